@@ -9,9 +9,12 @@ Problems (all from the symbolic model, centred frame):
 A. the brief's 6-dimensional problem: inf ||grad_q J|| for N = 2 robots, no obstacles, R = 10,
    r_s = 3, d = 4, nu = 10, delta = 1/2, over {||q_i|| <= R - r_i, ||q_0 - q_1|| <= d - delta
    (the pair term active, D(q) != {}), J >= delta, ||x - (1, 0)|| <= 0.1}, target relative gap
-   1e-3 within the time budget. Side by side: the objective as the model's expanded norm
-   (unit-vector dot products) alone or intersected with the component form, and the two split
-   rules (widest side scaled by the root box, or in metres).
+   1e-3 within the time budget. The objective is the model's expanded norm (unit-vector dot
+   products) intersected with the component form. Side by side: first-order enclosures in
+   (q, x); mean-value enclosures with Lagrangian relaxation and the smear split rule
+   (``centered=True``) in (q, x), in the target-relative frame y = q - x, and with the rotation
+   about the target fixed (``bounds.frames``: a relaxation whose sound side is a sound side of
+   the original problem; the witness side comes from the original region).
 B. a converging reference: one robot, target fixed at (4, 0), inf ||grad_q J|| = 2 |n - r_s|
    over {J >= delta} in the workspace; known answer 2 sqrt(delta); gaps 1e-2 .. 1e-4.
 C. enclosure throughput of the compiled evaluators (boxes per second).
@@ -36,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from canav_verify.bounds import _compile  # noqa: E402
 from canav_verify.bounds import paper_regions as pr  # noqa: E402
 from canav_verify.bounds.engine import bound_inf  # noqa: E402
+from canav_verify.bounds.frames import reduce_rotation, relative_to_target  # noqa: E402
 from canav_verify.bounds.region import Region  # noqa: E402
 from canav_verify.bounds.replay import replay  # noqa: E402
 from canav_verify.symbolic.model import build_model  # noqa: E402
@@ -83,25 +87,39 @@ def main(argv=None):
 
     print("== A. inf ||grad_q J||, N = 2, 6 dimensions, target gap 1e-3 ==")
     m, region, expanded, components = problem_a()
-    variants = [("expanded", [expanded], "scaled"), ("expanded", [expanded], "absolute"),
-                ("expanded+components", [expanded, components], "scaled"),
-                ("expanded+components", [expanded, components], "absolute")]
-    best = None
-    for name, forms, split in variants:
-        b = bound_inf(forms, region, gap=1e-3, budget_s=args.budget, max_boxes=10**9,
-                      max_open=4_000_000, split=split, seed=0)
-        print(f"  {name:20s} split={split:8s} {fmt_bracket(b)}  peak RSS {peak_mb():.0f} MB")
-        if best is None or b.lower > best[0].lower:
-            best = (b, forms, name, split)
-    b, forms, name, split = best
-    print(f"  best sound side: {b.lower:.6g} ({name}, {split}); witness side {b.upper:.6g}; "
-          f"target gap 1e-3 {'met' if b.relative_gap <= 1e-3 else 'NOT met'} in "
-          f"{args.budget:g} s")
+    forms = [expanded, components]
+    t = time.perf_counter()
+    rel, rel_forms = relative_to_target(region, forms, m.q, m.x)
+    red, red_forms, dropped = reduce_rotation(rel, rel_forms, rel.symbols[:4])
+    t_reduce = time.perf_counter() - t
+    print(f"  frames: y = q - x, then the rotation about the target fixed (invariance proved "
+          f"symbolically, {len(dropped)} non-invariant conjuncts relaxed) in {t_reduce:.2f} s")
+    variants = [("(q, x) first order", region, forms, dict(split="scaled")),
+                ("(q, x) centred", region, forms, dict(centered=True, split="smear")),
+                ("(y, x) centred", rel, list(rel_forms), dict(centered=True, split="smear")),
+                ("rotation fixed, centred", red, list(red_forms),
+                 dict(centered=True, split="smear"))]
+    runs = []
+    for name, reg, fs, kw in variants:
+        b = bound_inf(fs, reg, gap=1e-3, budget_s=args.budget, max_boxes=10**9,
+                      max_open=4_000_000, seed=0, **kw)
+        print(f"  {name:24s} {fmt_bracket(b)}  peak RSS {peak_mb():.0f} MB")
+        runs.append((name, reg, fs, b))
+    # the sound side may come from any variant (each is a lower bound of the same infimum);
+    # the witness side only from a run over the original region
+    name, reg, fs, best = max(runs, key=lambda r: r[3].lower)
+    witness = min(r[3].upper for r in runs[:1])
+    gap = (witness - best.lower) / max(abs(witness), 1e-300)
+    met = gap <= 1e-3 and best.seconds <= args.budget
+    print(f"  bracket [{best.lower:.6g}, {witness:.6g}]: sound side from '{name}' in "
+          f"{best.seconds:.2f} s + {t_reduce:.2f} s of symbolic reduction, {best.boxes:,d} "
+          f"boxes; witness side from the original region; relative gap {gap:.2g}: target 1e-3 "
+          f"in {args.budget:g} s {'met' if met else 'NOT met'}")
     if not args.no_replay:
-        r = replay(b.proof, forms, region, b.lower)
-        print(f"  replay (arb): ok={r.ok} leaves {r.n_leaves:,d} in {r.seconds:.1f} s "
+        r = replay(best.proof, fs, reg, best.lower)
+        print(f"  replay (arb) of '{name}': ok={r.ok} leaves {r.n_leaves:,d} in {r.seconds:.1f} s "
               f"({r.n_leaves / r.seconds:,.0f} leaves/s; engine/replay speed ratio "
-              f"{(b.proof.n_leaves / b.seconds) / (r.n_leaves / r.seconds):.1f}x), "
+              f"{(best.proof.n_leaves / best.seconds) / (r.n_leaves / r.seconds):.1f}x), "
               f"refined {r.n_refined}")
 
     print("\n== B. one robot, target fixed: inf ||grad_q J|| = 2 sqrt(delta) = "
@@ -114,6 +132,12 @@ def main(argv=None):
         ratio = "" if prev is None else f" ({bb.boxes / prev:.1f}x the boxes of the 10x gap)"
         print(f"  gap {gap:g}: {fmt_bracket(bb)} contains the answer: {contains}{ratio}")
         prev = bb.boxes
+        if gap == 1e-4:
+            bc = bound_inf(f, reg_b, gap=gap, budget_s=60, max_boxes=10**8, seed=0,
+                           centered=True, split="smear")
+            print(f"  gap {gap:g}, centred: {fmt_bracket(bc)} contains the answer: "
+                  f"{bc.lower <= 2 * math.sqrt(0.5) <= bc.upper} (first-order / centred boxes "
+                  f"{bb.boxes / bc.boxes:.0f}x)")
         if gap == 1e-3:
             t = time.perf_counter()
             r = replay(bb.proof, f, reg_b, bb.lower)

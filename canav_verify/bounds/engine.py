@@ -39,6 +39,7 @@ import sympy as sp
 
 from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import Bracket
+from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.witness import WitnessSearch
@@ -47,7 +48,7 @@ from canav_verify.errors import ArgumentError
 __all__ = ["EmptinessResult", "bound_inf", "bound_sup", "prove_empty"]
 
 METHOD = "interval-bnb"
-SPLIT_RULES = ("scaled", "absolute")
+SPLIT_RULES = ("scaled", "absolute", "smear")
 _TINY = 1e-300
 _N_CANDIDATES = 16  # midpoints of the best children tried as witnesses per batch
 _POLISH_EVERY = 64  # batches between local polishes of a new incumbent
@@ -55,7 +56,7 @@ _MAX_BACKOFF = 16  # at most this many batches between two witness-candidate att
 
 
 # ---- the open list ------------------------------------------------------------------------
-_ROWS = ("lo", "hi", "ub", "id", "inside")
+_ROWS = ("lo", "hi", "ub", "id", "inside", "sdim")
 
 
 class _Open:
@@ -74,6 +75,7 @@ class _Open:
         self.ub = np.empty(cap)
         self.id = np.empty(cap, dtype=np.int64)
         self.inside = np.empty(cap, dtype=bool)
+        self.sdim = np.empty(cap, dtype=np.int16)  # preferred split dimension, -1: none
         self.n = 0
         self.F = 0
         self.tau = math.inf
@@ -88,7 +90,7 @@ class _Open:
         for name, v in zip(_ROWS, values, strict=True):
             getattr(self, name)[dst] = v
 
-    def push(self, lo, hi, ub, ids, inside):
+    def push(self, lo, hi, ub, ids, inside, sdim):
         front = ub >= self.tau
         mf = int(front.sum())
         n, F = self.n, self.F
@@ -97,14 +99,14 @@ class _Open:
             at = max(n, F + mf)
             self._move(slice(F, F + disp), slice(at, at + disp))
             self._write(slice(F, F + mf), (lo[front], hi[front], ub[front], ids[front],
-                                           inside[front]))
+                                           inside[front], sdim[front]))
             self.F = F + mf
         n += mf
         back = ~front
         mb = len(ub) - mf
         if mb:
             self._write(slice(n, n + mb), (lo[back], hi[back], ub[back], ids[back],
-                                           inside[back]))
+                                           inside[back], sdim[back]))
         self.n = n + mb
 
     def max_ub(self) -> float:
@@ -199,6 +201,31 @@ class _Run:
     leaf_codes: np.ndarray
 
 
+def _preferred_dim(smear, width, scale, ids, inside) -> np.ndarray:
+    """Split dimension by the smear rule (-1: use the widest scaled side).
+
+    The dimension of largest smear ``|dg/dz_k(X)| * w_k``; a box with an unbounded smear (a
+    gradient singular on the box, e.g. a robot on the target) is cut along its widest scaled
+    side among those with a non-zero smear instead: cutting the singular dimension would go on
+    down to the float resolution. A
+    dimension the objective does not depend on is never cut by this rule, even where the
+    constraint is undecided: the box's bound holds on the whole box, so an undecided box costs
+    tightness only if the objective is low there, and then its smear drives the cuts (a rule
+    that also cut the widest side of undecided boxes cut the target's dimensions in the
+    target-relative frame, which multiplied the boxes without tightening anything).
+    """
+    n = len(ids)
+    if smear is None:
+        return np.full(n, -1, dtype=np.int16)
+    j = np.argmax(smear, axis=1).astype(np.int16)
+    singular = ~np.isfinite(smear).all(axis=1)
+    if singular.any():
+        w = np.where(smear[singular] != 0.0, width[singular] / scale, -1.0)
+        j[singular] = np.argmax(w, axis=1)
+    j[~(smear.max(axis=1) > 0.0)] = -1
+    return j
+
+
 def _converged(U: float, L: float, gap: float, atol: float = 0.0) -> bool:
     if not (math.isfinite(U) and math.isfinite(L)):
         return False
@@ -210,13 +237,19 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       atol: float = 0.0,
                       progress: Callable | None, batch: int, max_open: int,
                       n_samples: int, n_starts: int, split: str = "scaled",
-                      stop_at_witness: bool = False) -> _Run:
-    """Maximise ``g`` over ``region``. ``g_box(lo, hi) -> (glo, ghi)`` encloses ``g`` on boxes."""
+                      stop_at_witness: bool = False,
+                      prepare: Callable | None = None) -> _Run:
+    """Maximise ``g`` over ``region``.
+
+    ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
+    or None) chooses the split dimension (see :func:`_preferred_dim`). ``prepare(point)``, if
+    given, is called once with the initial witness (or None) before any box is enclosed.
+    """
     t0 = time.perf_counter()
     d = region.dim
     root_lo, root_hi = region.lo, region.hi
     root_w = root_hi - root_lo
-    scale = np.where(root_w > 0, root_w, 1.0) if split == "scaled" else np.ones(d)
+    scale = np.where(root_w > 0, root_w, 1.0) if split != "absolute" else np.ones(d)
     last_report = t0
 
     def elapsed():
@@ -230,6 +263,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                        deadline=t0 + 0.25 * budget_s)
         if w.point is not None:
             inc, inc_point = search.sign * w.value, w.point
+    if prepare is not None:
+        prepare(inc_point)
     if stop_at_witness and inc_point is not None:
         # a feasible point is already the answer; the tree is the bare root
         return _Run(0.0, inc, inc_point, 0, elapsed(), "converged", "feasible point found",
@@ -249,8 +284,10 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     if outside0[0]:
         codes.set_outside([0])
     else:
-        glo, ghi = g_box(root_lo[None, :], root_hi[None, :])
-        open_.push(root_lo[None, :], root_hi[None, :], ghi, np.zeros(1, np.int64), inside0)
+        glo, ghi, sm = g_box(root_lo[None, :], root_hi[None, :])
+        open_.push(root_lo[None, :], root_hi[None, :], ghi, np.zeros(1, np.int64), inside0,
+                   _preferred_dim(sm, root_hi[None, :] - root_lo[None, :], scale,
+                                  np.zeros(1, np.int64), inside0))
 
     status, message = "budget", ""
     since_polish, inc_polished = 0, True
@@ -281,15 +318,20 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             if open_.n + k > open_.cap:
                 status, message = "budget", f"open list full ({open_.cap} boxes)"
                 break
-        lo, hi, ub, ids, inside = open_.pop_best(k)
+        lo, hi, ub, ids, inside, sdim = open_.pop_best(k)
         k = ids.size
 
-        # bisect along the widest scaled side among the sides that can still be cut
+        # bisect along the preferred (smear) side, else the widest scaled side, among the
+        # sides that can still be cut
         mids = split_point(lo, hi)
         can = (lo < mids) & (mids < hi)
         score = np.where(can, (hi - lo) / scale, -1.0)
         j = np.argmax(score, axis=1)
         r = np.arange(k)
+        pref = sdim >= 0
+        if pref.any():
+            jp = np.where(pref, sdim, 0).astype(np.intp)
+            j = np.where(pref & can[r, jp], jp, j)
         ok = can[r, j]
         mid = mids[r, j]
         if not ok.all():
@@ -323,15 +365,17 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         clo, chi, cid, cin = clo[keep], chi[keep], cid[keep], cin[keep]
         if cid.size == 0:
             continue
-        glo, ghi = g_box(clo, chi)
+        glo, ghi, sm = g_box(clo, chi)
         # prune against the incumbent (strict: the box holding the incumbent always survives)
         low = ghi < inc
         if low.any():
             pruned_max = max(pruned_max, float(ghi[low].max()))
             live = ~low
             clo, chi, cid, cin, ghi = clo[live], chi[live], cid[live], cin[live], ghi[live]
+            sm = None if sm is None else sm[live]
         if cid.size == 0:
             continue
+        csd = _preferred_dim(sm, chi - clo, scale, cid, cin)
 
         # witness candidates: midpoints of the best children
         if search is not None and it >= next_try:
@@ -345,7 +389,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                     inc, inc_point, inc_polished, improved = val, p, False, True
             interval = 1 if improved else min(2 * interval, _MAX_BACKOFF)
             next_try = it + interval
-        open_.push(clo, chi, ghi, cid, cin)
+        open_.push(clo, chi, ghi, cid, cin, csd)
 
         since_polish += 1
         if search is not None and not inc_polished and since_polish >= _POLISH_EVERY:
@@ -396,30 +440,48 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 
 
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
-           max_open, n_samples, n_starts, split) -> Bracket:
+           max_open, n_samples, n_starts, split, centered=False) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
         raise ArgumentError(f"atol: must be a finite number >= 0, got {atol!r}")
     if split not in SPLIT_RULES:
         raise ArgumentError(f"split: must be one of {SPLIT_RULES}, got {split!r}")
+    if not isinstance(centered, bool):
+        raise ArgumentError(f"centered: must be True or False, got {centered!r}")
+    if split == "smear" and not centered:
+        raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
     E = _compile.enclosure_evaluator(region.symbols, forms)
-    if kind == "sup":
-        g_box = E
+    sign = 1.0 if kind == "sup" else -1.0
+    state = {"multipliers": (), "C": None}
+    prepare = None
+    if centered:
+        keep_smear = split == "smear"
+
+        def prepare(point):
+            mult = choose_multipliers(forms[0], region.constraint, region.symbols, point, kind)
+            state["multipliers"] = mult
+            state["C"] = centered_evaluator(
+                region.symbols, forms, kind=kind,
+                one_sided=relaxed_forms(forms, region.constraint, kind, mult))
+
+        def g_box(lo, hi):
+            a, b, sm = state["C"](lo, hi)
+            sm = sm if keep_smear else None
+            return (a, b, sm) if kind == "sup" else (-b, -a, sm)
     else:
         def g_box(lo, hi):
             a, b = E(lo, hi)
-            return -b, -a
+            return (a, b, None) if kind == "sup" else (-b, -a, None)
     search = WitnessSearch(forms, region, "max" if kind == "sup" else "min", interval=E)
-    sign = 1.0 if kind == "sup" else -1.0
     rep = None if progress is None else (
         lambda b, lo_g, up_g, s: progress(b, *sorted((sign * lo_g, sign * up_g)), s))
     run = _branch_and_bound(g_box, region, search, budget_s=float(budget_s),
                             max_boxes=int(max_boxes), gap=float(gap), atol=float(atol),
                             seed=int(seed), progress=rep, batch=int(batch),
                             max_open=int(max_open), n_samples=int(n_samples),
-                            n_starts=int(n_starts), split=split)
+                            n_starts=int(n_starts), split=split, prepare=prepare)
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -432,7 +494,7 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
         witness = {n: float(v) for n, v in zip(region.names, run.point, strict=True)}
     tree = ProofTree(kind=kind, bound=bound, symbols=region.names, root_lo=region.lo,
                      root_hi=region.hi, split_parent=run.tree_parent, split_dim=run.tree_dim,
-                     leaf_codes=run.leaf_codes)
+                     leaf_codes=run.leaf_codes, multipliers=state["multipliers"])
     return Bracket(kind=kind, region=region.name, lower=lower, upper=upper, witness=witness,
                    method=METHOD, boxes=run.boxes, seconds=run.seconds, status=run.status,
                    message=run.message, proof=tree)
@@ -466,9 +528,15 @@ _DOC_PARAMS = """
         Capacity of the open list (memory bound; when full the run stops with ``"budget"``).
     n_samples, n_starts : int, keyword-only
         Uniform samples and local optimisations of the initial witness search.
-    split : {"scaled", "absolute"}, keyword-only
+    split : {"scaled", "absolute", "smear"}, keyword-only
         Bisect the widest side with widths scaled by the root box's widths (default) or in
-        absolute units (better when every dimension has the same unit, e.g. metres).
+        absolute units (better when every dimension has the same unit, e.g. metres), or the
+        side of largest smear ``|df/dz_k| w_k`` (needs ``centered=True``; see
+        :mod:`.centered`).
+    centered : bool, keyword-only
+        Also enclose the objective with its mean-value form (second-order tight; costs the
+        objective's gradient) and intersect it with the natural enclosure. The replay re-proves
+        such leaves with the same construction in arb.
 
     Returns
     -------
@@ -480,19 +548,21 @@ _DOC_PARAMS = """
 def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
-              n_samples: int = 2048, n_starts: int = 8, split: str = "scaled") -> Bracket:
+              n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
+              centered: bool = False) -> Bracket:
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
-                  n_samples=n_samples, n_starts=n_starts, split=split)
+                  n_samples=n_samples, n_starts=n_starts, split=split, centered=centered)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
-              n_samples: int = 2048, n_starts: int = 8, split: str = "scaled") -> Bracket:
+              n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
+              centered: bool = False) -> Bracket:
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
-                  n_samples=n_samples, n_starts=n_starts, split=split)
+                  n_samples=n_samples, n_starts=n_starts, split=split, centered=centered)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"
@@ -540,7 +610,7 @@ def prove_empty(region: Region, *, budget_s: float = 30.0, max_boxes: int = 1_00
 
     def g_box(lo, hi):
         z = np.zeros(len(lo))
-        return z, z
+        return z, z, None
 
     run = _branch_and_bound(g_box, region, search, budget_s=float(budget_s),
                             max_boxes=int(max_boxes), gap=0.0, seed=int(seed),

@@ -106,6 +106,10 @@ class ProofTree:
         Dimension cut by each split.
     leaf_codes : numpy.ndarray of uint8
         ``OUTSIDE`` or ``BOUNDED`` per leaf, leaves in increasing id order.
+    multipliers : tuple of (int, float)
+        Lagrange multipliers ``(k, lambda_k)`` of the relaxed one-sided forms
+        (:func:`canav_verify.bounds.centered.relaxed_forms`) that may bound a ``BOUNDED`` leaf;
+        empty for a tree proved by enclosures of the objective alone.
     """
 
     kind: str
@@ -116,6 +120,7 @@ class ProofTree:
     split_parent: np.ndarray
     split_dim: np.ndarray
     leaf_codes: np.ndarray
+    multipliers: tuple = ()
 
     def __post_init__(self):
         if self.kind not in TREE_KINDS:
@@ -128,6 +133,13 @@ class ProofTree:
         set_(self, "split_parent", _frozen(self.split_parent, np.int32))
         set_(self, "split_dim", _frozen(self.split_dim, np.uint8))
         set_(self, "leaf_codes", _frozen(self.leaf_codes, np.uint8))
+        try:
+            mult = tuple((int(k), float(v)) for k, v in self.multipliers)
+        except (TypeError, ValueError) as err:
+            raise ArgumentError("multipliers: expected pairs (k, lambda)") from err
+        if any(k < 0 or not (v >= 0 and math.isfinite(v)) for k, v in mult):
+            raise ArgumentError("multipliers: indices and multipliers must be >= 0 and finite")
+        set_(self, "multipliers", mult)
         d = len(self.symbols)
         if self.root_lo.shape != (d,) or self.root_hi.shape != (d,):
             raise ArgumentError(f"root_lo/root_hi: expected {d} values each")
@@ -249,7 +261,8 @@ class ProofTree:
         return (self.kind == other.kind and same_bound and self.symbols == other.symbols
                 and all(np.array_equal(getattr(self, f), getattr(other, f))
                         for f in ("root_lo", "root_hi", "split_parent", "split_dim",
-                                  "leaf_codes")))
+                                  "leaf_codes"))
+                and self.multipliers == other.multipliers)
 
     __hash__ = None
 
@@ -272,7 +285,8 @@ class ProofTree:
             "split_parent": _b64(self.split_parent.astype("<i4")),
             "split_dim": _b64(self.split_dim.astype("u1")),
             "leaf_claims": _b64(np.packbits(self.leaf_codes.astype(bool), bitorder="little")),
-        }
+        } | ({"multipliers": [[k, _hex(v)] for k, v in self.multipliers]}
+             if self.multipliers else {})
 
     @classmethod
     def from_dict(cls, data: Mapping) -> ProofTree:
@@ -300,6 +314,8 @@ class ProofTree:
                        symbols=tuple(data["symbols"]),
                        root_lo=[_unhex(v, "root.lo") for v in data["root"]["lo"]],
                        root_hi=[_unhex(v, "root.hi") for v in data["root"]["hi"]],
-                       split_parent=parent, split_dim=dim, leaf_codes=codes)
+                       split_parent=parent, split_dim=dim, leaf_codes=codes,
+                       multipliers=tuple((k, _unhex(v, "multipliers"))
+                                         for k, v in data.get("multipliers", ())))
         except KeyError as err:
             raise ArgumentError(f"data: missing proof-tree field {err.args[0]!r}") from err

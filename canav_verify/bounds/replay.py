@@ -14,7 +14,11 @@ different code path (scalar, one leaf at a time) from the engine's vectorized fl
 
 * ``OUTSIDE`` leaf: the region's constraint must be certainly false on the leaf box;
 * ``BOUNDED`` leaf: ``f <= claim`` (sup) or ``f >= claim`` (inf) must hold for every point of the
-  box, or the box must be certainly outside the region.
+  box, or the box must be certainly outside the region, or a one-sided relaxed form built from
+  the tree's Lagrange multipliers (:func:`~canav_verify.bounds.centered.relaxed_forms`) must
+  prove it on the box's part of the region. Each of these is tried with the natural enclosure
+  first and then with the mean-value form (:mod:`~canav_verify.bounds.centered`), computed here
+  in arb from the same SymPy derivatives as the engine's.
 
 The two arithmetics do not give identical enclosures, so a leaf that
 does not re-prove at once is bisected by the replay itself (same split rule) up to
@@ -30,8 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
-from flint import ctx
+from flint import arb, ctx
 
+from canav_verify.bounds.centered import centered_parts, relaxed_forms
 from canav_verify.bounds.proof import OUTSIDE, ProofTree, TreeStructureError, split_point
 from canav_verify.bounds.region import Region
 from canav_verify.errors import ArgumentError
@@ -122,17 +127,20 @@ class _Prover:
 
                 forms = list(as_forms(f_expr, region.symbols, name="f_expr"))
                 self.F = {a: arb_lambdify(syms, forms, arithmetic=a) for a in self.sides}
+                self.forms = forms
+                self.one_sided = list(relaxed_forms(forms, region.constraint, tree.kind,
+                                                    tree.multipliers))
+                self.R = None if not self.one_sided else {
+                    a: arb_lambdify(syms, self.one_sided, arithmetic=a) for a in self.sides}
+                self._mv = None  # mean-value evaluators, compiled on first need
+                self.syms = syms
 
     def _outside(self, arith, args) -> bool:
         if self.T is None:
             return False
         return bool(self.T[arith](*args)[0].no)
 
-    def _bounded(self, arith, args) -> bool:
-        if self.trivial:
-            return True
-        # several equivalent forms: their enclosures intersect, so one proving it is enough
-        vals = self.F[arith](*args)
+    def _proves(self, arith, vals) -> bool:
         if arith == "ball":  # a NaN ball compares False both ways
             if self.kind == "sup":
                 return any(bool(v <= self.claim) for v in vals)
@@ -140,6 +148,57 @@ class _Prover:
         if self.kind == "sup":
             return any(not v.whole and bool(v.hi <= self.claim) for v in vals)
         return any(not v.whole and bool(v.lo >= self.claim) for v in vals)
+
+    def _bounded(self, arith, args) -> bool:
+        if self.trivial:
+            return True
+        # several equivalent forms: their enclosures intersect, so one proving it is enough
+        if self._proves(arith, self.F[arith](*args)):
+            return True
+        return self.R is not None and self._proves(arith, self.R[arith](*args))
+
+    def _mean_value(self, arith, lo, hi) -> bool:
+        """The claim by the mean-value form of some (one-sided) form, in arb."""
+        from canav_verify.intervals.arb_printer import arb_lambdify
+
+        if self._mv is None:
+            self._mv = []
+            for f in self.forms + self.one_sided:
+                p = centered_parts(f, self.syms)
+                live = [k for k, g in enumerate(p.gradient) if g != 0]
+                try:
+                    fns = {a: (arb_lambdify(self.syms, [p.inner]
+                                            + [p.gradient[k] for k in live], arithmetic=a),
+                               arb_lambdify(self.syms, [p.inner], arithmetic=a))
+                           for a in self.sides}
+                except NotImplementedError:
+                    continue  # a derivative arb cannot enclose (e.g. sign): natural only
+                self._mv.append((p.outer, live, fns))
+        side = self.sides[arith]
+        c = np.clip(split_point(lo, hi), lo, hi)
+        X = [side(a, b) for a, b in zip(lo, hi, strict=True)]
+        C = [side(v, v) for v in c]
+        for outer, live, fns in self._mv:
+            on_box, at_c = fns[arith]
+            vals = on_box(*X)
+            u = at_c(*C)[0]
+            for j, k in enumerate(live):
+                u = u + vals[1 + j] * (X[k] - C[k])
+            if outer == "sqrt":
+                if self.kind == "inf" and self.claim <= 0:
+                    return True  # a square root is >= 0
+                if self.kind == "sup" and self.claim < 0:
+                    continue
+                target = arb(self.claim) * arb(self.claim)
+                ok = (bool(u >= target) if self.kind == "inf" else bool(u <= target)) \
+                    if arith == "ball" else \
+                    (not u.whole and (bool(u.lo >= target) if self.kind == "inf"
+                                      else bool(u.hi <= target)))
+            else:
+                ok = self._proves(arith, [u])
+            if ok:
+                return True
+        return False
 
     def _once(self, lo, hi, code) -> bool:
         for arith, side in self.sides.items():
@@ -149,6 +208,8 @@ class _Prover:
                     return True
             elif self._bounded(arith, args) or self._outside(arith, args):
                 return True
+        if code != OUTSIDE and not self.trivial:
+            return any(self._mean_value(arith, lo, hi) for arith in self.sides)
         return False
 
     def prove(self, lo, hi, code, depth=0) -> bool:

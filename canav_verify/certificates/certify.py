@@ -19,8 +19,8 @@ import numpy as np
 
 from canav_verify import __version__
 from canav_verify.bounds.bracket import float_to_json
+from canav_verify.bounds.coarsen import coarsen
 from canav_verify.certificates import formulas as F
-from canav_verify.certificates.coarsen import coarsen
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, CertificateModel
 from canav_verify.certificates.validity import check_validity

@@ -216,6 +216,15 @@ def _heaviside(x, h0) -> ArbInterval:
     return as_ai(0).union(as_ai(1)).union(as_ai(h0))
 
 
+def _sign(x) -> ArbInterval:
+    x = as_ai(x)
+    if x.whole:
+        return _UNIT
+    lo = -1 if x.lo < 0 else (0 if x.lo == 0 else 1)
+    hi = 1 if x.hi > 0 else (0 if x.hi == 0 else -1)
+    return ArbInterval(arb(lo), arb(hi))
+
+
 def _piecewise(*pairs) -> ArbInterval:
     result = None
     for value, cond in pairs:
@@ -233,7 +242,16 @@ _UNIT = ArbInterval(arb(-1), arb(1))
 
 def _unit(component, ax, ay) -> ArbInterval:
     natural = as_ai(component) / _sqrt(_sqr(ax) + _sqr(ay))
-    if natural.whole:
+    if natural.whole:  # the box touches the origin: the component's sign still bounds it
+        c = as_ai(component)
+        if c.whole:
+            return _UNIT
+        if c.lo >= 0 and c.hi <= 0:
+            return ArbInterval(arb(0), arb(0))  # 0 on the box, and 0 at the origin
+        if c.lo >= 0:
+            return ArbInterval(arb(0), arb(1))
+        if c.hi <= 0:
+            return ArbInterval(arb(-1), arb(0))
         return _UNIT
     out = natural.intersection(_UNIT)
     return _UNIT if out is None else out
@@ -293,7 +311,7 @@ def namespace() -> dict:
 
     return {
         "_arb": as_ai, "_rat": _rat, "_sqr": _sqr, "_sqrt": _sqrt, "_pow": _pow, "_max": _max,
-        "_min": _min, "_heaviside": _heaviside, "_piecewise": _piecewise, "_unit_x": _unit_x,
-        "_unit_y": _unit_y, "_lt": _lt, "_le": _le, "_gt": _gt, "_ge": _ge, "_eq": _eq,
-        "_ne": _ne, "_TRUE": _TRUE, "_FALSE": _FALSE,
+        "_min": _min, "_heaviside": _heaviside, "_sign": _sign, "_piecewise": _piecewise,
+        "_unit_x": _unit_x, "_unit_y": _unit_y, "_lt": _lt, "_le": _le, "_gt": _gt, "_ge": _ge,
+        "_eq": _eq, "_ne": _ne, "_TRUE": _TRUE, "_FALSE": _FALSE,
     }

@@ -120,6 +120,21 @@ def _heaviside(x, h0) -> arb:
     return arb(0).union(arb(1)).union(_ball(h0))
 
 
+def _sign(x) -> arb:
+    x = _ball(x)
+    if x > 0:
+        return arb(1)
+    if x < 0:
+        return arb(-1)
+    if x.is_zero():
+        return arb(0)
+    if x.is_finite() and x.lower() >= 0:
+        return arb(0.5, 0.5)  # [0, 1]
+    if x.is_finite() and x.upper() <= 0:
+        return arb(-0.5, 0.5)  # [-1, 0]
+    return _UNIT
+
+
 def _piecewise(*pairs) -> arb:
     result = None
     for value, cond in pairs:
@@ -133,8 +148,17 @@ def _piecewise(*pairs) -> arb:
 
 
 def _unit(component, ax, ay) -> arb:
-    natural = _ball(component) / _sqrt(_sqr(_ball(ax)) + _sqr(_ball(ay)))
-    if not natural.is_finite() or not natural.overlaps(_UNIT):
+    c = _ball(component)
+    natural = c / _sqrt(_sqr(_ball(ax)) + _sqr(_ball(ay)))
+    if not natural.is_finite():  # the box touches the origin: the component's sign bounds it
+        if c.is_zero():
+            return arb(0)  # 0 on the box, and 0 at the origin
+        if c.is_finite() and c.lower() >= 0:
+            return arb(0.5, 0.5)  # [0, 1]
+        if c.is_finite() and c.upper() <= 0:
+            return arb(-0.5, 0.5)  # [-1, 0]
+        return _UNIT
+    if not natural.overlaps(_UNIT):
         return _UNIT
     return natural.intersection(_UNIT)
 
@@ -183,6 +207,7 @@ _NAMESPACE = {
     "_max": _max,
     "_min": _min,
     "_heaviside": _heaviside,
+    "_sign": _sign,
     "_piecewise": _piecewise,
     "_unit_x": _unit_x,
     "_unit_y": _unit_y,
@@ -260,6 +285,8 @@ class _ArbTranslator:
         if isinstance(e, sp.Heaviside):
             x, h0 = (e.args + (sp.S.Half,))[:2]
             return f"_heaviside({self.expr(x)}, {self.expr(h0)})"
+        if isinstance(e, sp.sign):
+            return f"_sign({self.expr(e.args[0])})"
         if isinstance(e, sp.Piecewise):
             pairs = ", ".join(f"({self.expr(v)}, {self.cond(c)})" for v, c in e.args)
             return f"_piecewise({pairs})"

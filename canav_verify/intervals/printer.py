@@ -11,7 +11,7 @@ elimination. Supported nodes:
 * Pow with an integer exponent (``sqr`` for 2) or an exponent ``p / 2**k`` (``k`` square
   roots, then the integer power ``p``: 1/2, -1/2, 3/2, -3/2, ...; SymPy folds nested roots such
   as ``sqrt(Abs(x))**3`` into ``Abs(x)**(3/4)``);
-* Abs, Max, Min, Heaviside, Piecewise, and the model's ``UnitX``/``UnitY``;
+* Abs, sign, Max, Min, Heaviside, Piecewise, and the model's ``UnitX``/``UnitY``;
 * in conditions: relationals (< <= > >= == !=), And, Or, Not, True, False.
 
 Anything else raises ``NotImplementedError`` naming the SymPy class.
@@ -39,7 +39,7 @@ from canav_verify.intervals.arith import (
     sqrt,
 )
 from canav_verify.intervals.constants import double_enclosure, exact_values
-from canav_verify.intervals.special import heaviside, piecewise, unit_x, unit_y
+from canav_verify.intervals.special import heaviside, piecewise, sign, unit_x, unit_y
 from canav_verify.intervals.truth import Truth, eq, ge, gt, le, lt, ne
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -63,6 +63,7 @@ _NAMESPACE = {
     "_max": imax,
     "_min": imin,
     "_heaviside": heaviside,
+    "_sign": sign,
     "_piecewise": piecewise,
     "_unit_x": unit_x,
     "_unit_y": unit_y,
@@ -126,6 +127,8 @@ class _Translator:
         if isinstance(e, sp.Heaviside):
             x, h0 = (e.args + (sp.S.Half,))[:2]
             return f"_heaviside({self.expr(x)}, {self.expr(h0)})"
+        if isinstance(e, sp.sign):
+            return f"_sign({self.expr(e.args[0])})"
         if isinstance(e, sp.Piecewise):
             pairs = ", ".join(f"({self.expr(v)}, {self.cond(c)})" for v, c in e.args)
             return f"_piecewise({pairs})"

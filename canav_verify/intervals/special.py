@@ -19,7 +19,7 @@ from canav_verify.intervals.arith import (
 )
 from canav_verify.intervals.truth import Truth
 
-__all__ = ["heaviside", "piecewise", "unit_x", "unit_y"]
+__all__ = ["heaviside", "piecewise", "sign", "unit_x", "unit_y"]
 
 _UNIT = _make(-1.0, 1.0)
 
@@ -40,6 +40,18 @@ def heaviside(x, h0=0.5) -> Interval:
     lo = np.where(pos, 1.0, np.where(neg, 0.0, np.minimum(0.0, h0.lo)))
     hi = np.where(pos, 1.0, np.where(neg, 0.0, np.maximum(1.0, h0.hi)))
     return _make(lo, hi)
+
+
+def sign(x) -> Interval:
+    """Enclosure of ``sign(x)`` (-1, 0 or 1; SymPy's ``sign(0) = 0``): ``[sign(lo), sign(hi)]``,
+    exact because ``sign`` is non-decreasing.
+
+    Parameters
+    ----------
+    x : Interval or float
+    """
+    x = as_interval(x)
+    return _make(np.sign(x.lo), np.sign(x.hi))
 
 
 def piecewise(*pairs) -> Interval:

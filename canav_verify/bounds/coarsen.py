@@ -90,4 +90,5 @@ def coarsen(tree: ProofTree, region, f_expr, claim: float | None = None) -> Proo
                      root_lo=tree.root_lo, root_hi=tree.root_hi,
                      split_parent=np.array(parents, dtype=np.int32),
                      split_dim=np.array(dims, dtype=np.uint8),
-                     leaf_codes=np.array(codes, dtype=np.uint8))
+                     leaf_codes=np.array(codes, dtype=np.uint8),
+                     multipliers=tree.multipliers)
