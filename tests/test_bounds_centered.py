@@ -286,3 +286,21 @@ def test_sign_enclosure(arith):
     if arith != "ball":  # a ball cannot hold [0, h] exactly: its enclosure may be [-1, 1]
         assert np.array_equal(lo, np.sign(ends[:, 0]))
         assert np.array_equal(hi, np.sign(ends[:, 1]))
+
+
+def test_mean_value_form_refuses_jumps():
+    """A jump hidden from the derivative (Heaviside, sign, Piecewise) would make it unsound."""
+    from canav_verify.bounds.centered import is_mean_value_safe
+
+    assert is_mean_value_safe(sp.Max(0, x) ** 2 + sp.Abs(y) + sp.sqrt(x**2 + y**2))
+    for jump in (sp.Heaviside(x), sp.sign(x) * y, sp.Piecewise((1, x > 0), (0, True))):
+        assert not is_mean_value_safe(jump)
+        with pytest.raises(ArgumentError, match="jump"):
+            centered_evaluator((x, y), [jump + x])
+    # a step at x = 0: the derivative is 0 on both sides, so a mean-value form from the centre
+    # of [-1, 1] would miss the step and claim inf >= Heaviside(0) = 1/2 instead of 0
+    reg = Region((x, y), ([-1.0, 0.0], [1.0, 1.0]))
+    with pytest.raises(ArgumentError, match="jump"):
+        bound_inf(sp.Heaviside(x) + y, reg, centered=True)
+    b = bound_inf(sp.Heaviside(x) + y, reg)
+    assert b.lower <= 0.0

@@ -33,7 +33,7 @@ from canav_verify.bounds.proof import split_point
 from canav_verify.errors import ArgumentError, CanavError
 
 __all__ = ["CenteredParts", "centered_evaluator", "centered_parts", "choose_multipliers",
-           "conjuncts", "relaxed_forms"]
+           "conjuncts", "is_mean_value_safe", "relaxed_forms"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,25 @@ class CenteredParts:
     outer: str | None
     inner: sp.Expr
     gradient: tuple
+
+
+def _continuous_heads():
+    from canav_verify.symbolic.functions import UnitX, UnitY
+
+    return (sp.Max, sp.Min, sp.Abs, sp.exp, sp.log, UnitX, UnitY)
+
+
+def is_mean_value_safe(expr) -> bool:
+    """Whether the mean-value form is sound for ``expr``: no jump a bounded derivative hides.
+
+    The form integrates the symbolic derivative along segments, so ``expr`` must be continuous
+    wherever that derivative stays bounded. Max, Min, Abs, exp, log, powers and the unit vectors
+    qualify (the unit vectors and negative powers jump only at a point where their derivative's
+    enclosure is unbounded, so the form gives nothing there); Heaviside, sign, Piecewise and any
+    other function head do not, and such an expression is refused.
+    """
+    heads = _continuous_heads()
+    return all(isinstance(f, heads) for f in sp.sympify(expr).atoms(sp.Function))
 
 
 def centered_parts(form: sp.Expr, symbols: Sequence[sp.Symbol]) -> CenteredParts:
@@ -89,6 +108,11 @@ def centered_evaluator(symbols: Sequence[sp.Symbol], forms, *, one_sided=(),
     d = len(symbols)
     forms, one_sided = tuple(forms), tuple(one_sided)
     parts = [centered_parts(f, symbols) for f in forms + one_sided]
+    for p in parts:
+        if not is_mean_value_safe(p.inner):
+            raise ArgumentError("centered: the objective (or a relaxed constraint) has a jump "
+                                f"the mean-value form cannot see ({p.inner.atoms(sp.Function)}); "
+                                "use centered=False")
     exprs, layout = [], []
     for p in parts:
         live = [k for k, g in enumerate(p.gradient) if g != 0]
@@ -214,7 +238,8 @@ def choose_multipliers(form, constraint, symbols, point, kind: str, *,
     p = centered_parts(form, symbols)
     P = np.asarray(point, dtype=np.float64)[None, :]
     gv = point_function(symbols, list(g))(P)[0]
-    active = [k for k in range(len(g)) if np.isfinite(gv[k]) and gv[k] >= -tol]
+    active = [k for k in range(len(g)) if np.isfinite(gv[k]) and gv[k] >= -tol
+              and is_mean_value_safe(g[k])]
     if not active:
         return ()
     grads = point_function(symbols, list(p.gradient)

@@ -36,7 +36,7 @@ import numpy as np
 import sympy as sp
 from flint import arb, ctx
 
-from canav_verify.bounds.centered import centered_parts, relaxed_forms
+from canav_verify.bounds.centered import centered_parts, is_mean_value_safe, relaxed_forms
 from canav_verify.bounds.proof import OUTSIDE, ProofTree, TreeStructureError, split_point
 from canav_verify.bounds.region import Region
 from canav_verify.errors import ArgumentError
@@ -165,6 +165,8 @@ class _Prover:
             self._mv = []
             for f in self.forms + self.one_sided:
                 p = centered_parts(f, self.syms)
+                if not is_mean_value_safe(p.inner):
+                    continue  # a jump the mean-value form cannot see: natural only
                 live = [k for k, g in enumerate(p.gradient) if g != 0]
                 try:
                     fns = {a: (arb_lambdify(self.syms, [p.inner]
