@@ -87,12 +87,13 @@ def validate_cmd(workspace, as_json):
 
 def _print_summary(ws, checks):
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     con = Console()
     nav = ws.navigation
     cert = ws.certification
-    con.print(f"[bold]{ws.name or 'workspace'}[/bold]: valid")
+    con.print(f"[bold]{escape(ws.name or 'workspace')}[/bold]: valid")
     con.print(
         f"  N = {ws.n_robots} robots, M = {ws.n_obstacles} obstacles, "
         f"R = {ws.workspace.radius:g} m, r_s = {ws.sensing.r_s:g} m, "
@@ -103,8 +104,6 @@ def _print_summary(ws, checks):
         f"log10 mu = {nav.log10_mu_value:g}, delta = {cert.delta:g}, epsilon = {cert.epsilon:g}, "
         f"sigma_max(Phi) = {ws.target.sigma_max_Phi:g}"
     )
-    from rich.markup import escape
-
     table = Table(title="feasibility assumptions (real geometry, closed form)")
     table.add_column("assumption")
     table.add_column("result")
@@ -204,7 +203,7 @@ def _print_conditions(cert, ws):
 
     con = Console()
     colour = {"holds": "green", "fails": "red", "inconclusive": "yellow"}
-    table = Table(title=f"{ws.name or 'workspace'}: {cert['verdict']}"
+    table = Table(title=f"{escape(ws.name or 'workspace')}: {cert['verdict']}"
                         f"{' (certified)' if cert['certified'] else ' (not certified)'}")
     for col in ("condition", "verdict", "bracket", "gain", "what would make it hold"):
         table.add_column(col)

@@ -99,3 +99,25 @@ def test_results_are_frozen_and_json_clean(three):
         run.outcome = "x"
     json.dumps(mc.to_dict(), allow_nan=False)
     assert set(run.min_clearance) == {three.pair_label(k) for k in three.pair_keys}
+
+
+def test_names_with_dollar_signs_do_not_break_the_figures(tmp_path):
+    """Names are drawn literally: '$\\bad$' would otherwise be parsed as matplotlib mathtext."""
+    from canav_verify.workspace import Workspace
+
+    d = load_scenario("ref-two-robots-one-obstacle").to_dict()
+    d["name"] = "$x^$"
+    d["robots"][0]["name"], d["robots"][1]["name"] = "$\\bad$", "a$b"
+    table = d.get("objective", {}).get("d")
+    if isinstance(table, list):
+        for entry in table:
+            entry["robots"] = ["$\\bad$" if n == "a" else "a$b" for n in entry["robots"]]
+    ws = Workspace.from_dict(d)
+    run_simulation(ws, runs=1, seed=0, out_dir=tmp_path, t_final=1.0)
+    assert (tmp_path / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from canav_verify.channel import write_channel_outputs
+
+    d5 = load_scenario("paper-fig5").to_dict()
+    d5["robots"][0]["name"] = "$\\bad$"
+    paths = write_channel_outputs(Workspace.from_dict(d5), tmp_path / "channel")
+    assert all(p.exists() for p in paths.values())

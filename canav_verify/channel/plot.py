@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from canav_verify._mpltext import plain
 from canav_verify.channel.snrmap import UNDECIDED, UNSAFE, SnrMap
 
 __all__ = ["plot_snr_map"]
@@ -125,7 +126,7 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
     if ws is not None:
         for rob in ws.robots:
             ax.add_patch(Circle(rob.start, rob.radius, fill=False, edgecolor="white", lw=1.5))
-            ax.annotate(rob.name, (rob.start[0], rob.start[1] + rob.radius + 0.8),
+            ax.annotate(plain(rob.name), (rob.start[0], rob.start[1] + rob.radius + 0.8),
                         ha="center", fontsize=8, color="white")
         reg = ws.target.region
         ax.add_patch(Circle(reg.center, reg.radius, fill=False, edgecolor="red", lw=1.5,

@@ -14,18 +14,13 @@ from dataclasses import dataclass
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
+from canav_verify._mpltext import plain  # noqa: F401 (re-exported: used by report modules)
 from canav_verify.errors import ArgumentError
 
 __all__ = ["Disc", "Scene", "Witness", "draw_scene", "robot_color", "finish_axes", "plain"]
 
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
            "tab:olive", "tab:cyan")
-
-
-def plain(text: str) -> str:
-    """``text`` for a matplotlib label, drawn literally: ``$`` would start mathtext (and a name
-    like ``$\\x$`` would fail to parse)."""
-    return str(text).replace("$", r"\$")
 
 
 def robot_color(i: int) -> str:

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
+from canav_verify._mpltext import plain
 from canav_verify.errors import ArgumentError
 
 __all__ = ["plot_trajectories", "plot_phi_landscape", "phi_landscape"]
@@ -108,7 +109,7 @@ def plot_trajectories(result, system, *, max_runs: int = 20, title: str | None =
         ax.plot(*x[r, -1], marker="*", color="tab:red", ms=11)
     for i, rob in enumerate(ws.robots):
         handles.append(Line2D([], [], color=_ROBOT_COLORS[i % len(_ROBOT_COLORS)], lw=1.2,
-                              label=f"robot {rob.name}"))
+                              label=f"robot {plain(rob.name)}"))
     handles += [
         Line2D([], [], marker="s", mfc="white", mec="0.3", ls="none", label="start"),
         Line2D([], [], marker="s", color="0.3", ls="none", label="end"),
@@ -122,9 +123,10 @@ def plot_trajectories(result, system, *, max_runs: int = 20, title: str | None =
     ax.set_ylabel("y (m)")
     s = result.summary()
     law = result.runs[0].law if result.runs else ""
-    ax.set_title(title or f"{ws.name or 'workspace'}: {n_show} of {s['runs']} run(s), "
-                 f"{s['collisions']} collision(s), {s['reached_Fd']} reached F_d\n{law}",
-                 fontsize=10)
+    name = plain(ws.name or "workspace")
+    ax.set_title(plain(title) if title else
+                 f"{name}: {n_show} of {s['runs']} run(s), {s['collisions']} collision(s), "
+                 f"{s['reached_Fd']} reached F_d\n{law}", fontsize=10)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8.5,
               framealpha=0.9, borderaxespad=0.0)
     return fig
