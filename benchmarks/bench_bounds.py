@@ -111,10 +111,10 @@ def main(argv=None):
     witness = min(r[3].upper for r in runs[:1])
     gap = (witness - best.lower) / max(abs(witness), 1e-300)
     met = gap <= 1e-3 and best.seconds <= args.budget
-    print(f"  bracket [{best.lower:.6g}, {witness:.6g}]: sound side from '{name}' in "
+    print(f"  target gap 1e-3 in {args.budget:g} s {'met' if met else 'NOT met'}: "
+          f"[{best.lower:.6g}, {witness:.6g}], gap {gap:.2g}, sound side from '{name}' in "
           f"{best.seconds:.2f} s + {t_reduce:.2f} s of symbolic reduction, {best.boxes:,d} "
-          f"boxes; witness side from the original region; relative gap {gap:.2g}: target 1e-3 "
-          f"in {args.budget:g} s {'met' if met else 'NOT met'}")
+          f"boxes; witness side from the original region")
     if not args.no_replay:
         r = replay(best.proof, fs, reg, best.lower)
         print(f"  replay (arb) of '{name}': ok={r.ok} leaves {r.n_leaves:,d} in {r.seconds:.1f} s "

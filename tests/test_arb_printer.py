@@ -237,3 +237,60 @@ def test_folded_roots_and_boolean_connectives():
     assert ite.yes and implies.yes
     ite, implies = g(box_to_arb(1.0, 2.0), box_to_arb(-1.0, 1.0))
     assert ite.unknown and implies.unknown
+
+
+def test_exact_end_division_by_a_divisor_touching_zero():
+    """[a, b] / [0, h] with a >= 0 is [a / h, +inf] (0 is outside the domain), as in the float
+    engine; sampled quotients stay inside; a divisor straddling 0 gives the whole line."""
+    import numpy as np
+
+    from canav_verify.intervals.arb_interval import ArbInterval
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        a, b = sorted(rng.uniform(-3, 3, 2))
+        h = float(rng.uniform(0.1, 2))
+        for den in ((0.0, h), (-h, 0.0)):
+            q = ArbInterval.from_floats(a, b) / ArbInterval.from_floats(*den)
+            if a < 0 < b:
+                assert q.whole
+                continue
+            assert not q.whole
+            for t in rng.uniform(0, 1, 5):
+                num = a + t * (b - a)
+                d = den[0] + (0.05 + 0.95 * rng.uniform()) * (den[1] - den[0])
+                if d == 0:
+                    continue
+                v = num / d
+                assert float(q.lo) <= v <= float(q.hi), (a, b, den, v, q)
+    assert (ArbInterval.from_floats(1.0, 2.0) / ArbInterval.from_floats(-1.0, 1.0)).whole
+    assert (ArbInterval.from_floats(1.0, 2.0) / ArbInterval.from_floats(0.0, 0.0)).whole
+    half = ArbInterval.from_floats(1.0, 2.0) / ArbInterval.from_floats(0.0, 4.0)
+    assert float(half.lo) == 0.25 and float(half.hi) == float("inf")
+    assert (half + ArbInterval.from_floats(1.0, 1.0)).whole  # an infinite end: whole line next
+
+
+@pytest.mark.parametrize("arithmetic", ["ball", "interval"])
+def test_unit_vector_on_a_box_touching_the_origin_matches_the_float_printer(arithmetic):
+    """UnitX/UnitY on [0, a] x [0, 0] (a robot on a half axis through the target): [0, 1] and
+    0, in the float printer (up to its one-ulp rounding) and in both arb arithmetics (the
+    replay must be as tight to re-prove the engine's leaves there)."""
+    import sympy as sp
+
+    from canav_verify.intervals import Interval, arb_lambdify, interval_lambdify
+    from canav_verify.intervals.arb_interval import ArbInterval
+    from canav_verify.symbolic.functions import UnitX, UnitY
+
+    a, b = sp.symbols("a b", real=True)
+    exprs = [UnitX(a, b), UnitY(a, b)]
+    fx, fy = interval_lambdify([a, b], exprs)(Interval(0.0, 0.47), Interval(0.0, 0.0))
+    tiny = 1e-300  # the float printer rounds each result outward by one ulp
+    assert -tiny <= float(fx.lo) <= 0.0 and float(fx.hi) == 1.0
+    assert -tiny <= float(fy.lo) <= 0.0 <= float(fy.hi) <= tiny
+    side = box_to_arb if arithmetic == "ball" else ArbInterval.from_floats
+    ux, uy = arb_lambdify([a, b], exprs, arithmetic=arithmetic)(side(0.0, 0.47), side(0.0, 0.0))
+    if arithmetic == "ball":
+        assert uy.is_zero() and ux.contains(0) and ux.contains(1)
+    else:
+        assert float(uy.lo) == float(uy.hi) == 0.0
+        assert float(ux.lo) == 0.0 and float(ux.hi) == 1.0

@@ -129,3 +129,37 @@ def test_checker_rejects_altered_split_record(one_robot):
 def test_certificate_json_round_trip(one_robot):
     text = json.dumps(one_robot)
     assert json.loads(text) == one_robot
+
+
+def _witness_items(data):
+    from canav_verify.certificates.checker import _check_validity_witnesses
+    from canav_verify.pipeline import prepare
+    from canav_verify.workspace import Workspace
+
+    items = []
+    prepared = prepare(Workspace.from_dict(data["workspace"]))
+    _check_validity_witnesses(data, prepared,
+                              lambda name, ok, msg="", s=0.0: items.append((name, ok, msg)))
+    return items
+
+
+def test_validity_witnesses_are_rechecked_and_tampering_caught():
+    """Each validity witness is re-checked in arb inside the region it names."""
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "certificates" / "ref-two-robots-one-obstacle"
+    data = json.loads((path / "certificate.json").read_text())
+    entries = data["conditions"]["validity"]["entries"]
+    with_w = [n for n, e in entries.items() if e.get("witness") is not None]
+    assert with_w, "the scenario has failing assumptions with witnesses"
+    items = _witness_items(data)
+    assert len(items) == len(with_w) and all(ok for _, ok, _ in items), items
+    for name in with_w:
+        moved = copy.deepcopy(data)
+        w = moved["conditions"]["validity"]["entries"][name]["witness"]
+        w["q"][0] = [w["q"][0][0] + 40.0, w["q"][0][1]]  # out of every shell
+        assert not dict((n, ok) for n, ok, _ in _witness_items(moved))[
+            f"validity:{name}:witness"]
+        lost = copy.deepcopy(data)
+        lost["conditions"]["validity"]["entries"][name]["witness_region"] = "validity:nowhere"
+        assert not any(ok for n, ok, _ in _witness_items(lost) if n.endswith(f"{name}:witness"))

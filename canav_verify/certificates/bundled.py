@@ -22,6 +22,8 @@ enough for the checker to replay in seconds (the default budget of ``canav certi
 BUDGET_OVERRIDES = {
     # one robot, 4-D regions: the ring where ||grad J|| is smallest needs ~1e5 boxes to separate
     "ref-one-robot-certified": {"max_boxes": 200_000},
+    # one robot, two obstacles: Lemma 5's eps_ij needs ~1e5 boxes for a sound side above 0
+    "paper-fig2": {"max_boxes": 200_000},
 }
 
 SKIPPED = {

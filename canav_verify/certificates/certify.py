@@ -21,7 +21,7 @@ from canav_verify import __version__
 from canav_verify.bounds.bracket import float_to_json
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.certificates import formulas as F
-from canav_verify.certificates.quantities import paper_quantities
+from canav_verify.certificates.quantities import eps_s_of, paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, CertificateModel
 from canav_verify.certificates.validity import check_validity
 from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, combine, decide
@@ -356,6 +356,7 @@ def _validity_json(prepared, val) -> dict:
             "statement": e["statement"], "verdict": e["verdict"], "method": e["method"],
             "detail": e.get("detail", ""),
             "witness": _witness_json(prepared, e.get("witness")),
+            "witness_region": e.get("witness_region"),
         }
     return {"entries": entries, "verdict": val.verdict}
 
@@ -473,23 +474,34 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
             "witness": None, "quantities": ["sup_J", "inf_grad_J", "sup_ratio_eq32"]})
 
     # Lemma 5 ----------------------------------------------------------------------------
-    reg = ws.target.region
-    tc = prepared.to_centred(reg.center)
-    obstacles = [(float(o[0]), float(o[1]), float(o[2])) for o in m.spec.obstacles]
-    eps_s = F.eps_s_bracket(obstacles=obstacles, robot_radii=[float(r) for r in
-                            m.spec.robot_radii], r_s=r_s, region_center=(float(tc[0]),
-                            float(tc[1])), region_radius=reg.radius)
-    v5 = decide((cert.epsilon,) * 2, "<", eps_s).verdict
+    eps_s = eps_s_of(prepared)
+    eij = {name: _pair(b) for name, b in B.items() if name.startswith("inf_eps_ij:")}
+    obstacles = Mp > 0
+    if eij:
+        # eps_1 = min(min eps_ij, eps_s); only the sound (lower) sides of eps_ij count: their
+        # regions use the upper end of eps_s's bracket (a superset), so their witness sides
+        # are not witnesses of the printed eps_ij and never make Lemma 5 fail
+        eps1 = (min([eps_s[0]] + [lo for lo, _ in eij.values()]), eps_s[1])
+        holds = cert.epsilon < eps1[0]
+        v5 = HOLDS if holds else FAILS if cert.epsilon >= eps_s[1] else INCONCLUSIVE
+        note = ("eps_1 = min(min_ij eps_ij, eps_s) (Lemma 5); eps_ij = inf |Gamma| / |Xi| over "
+                "B'_ij(eps_s) - F_d(delta) with the corrected Xi; only eps_ij's sound sides are "
+                "used, so epsilon >= eps_1 gives 'fails' only through eps_s")
+    else:
+        v5 = decide((cert.epsilon,) * 2, "<", eps_s).verdict
+        if obstacles and v5 != FAILS:
+            v5 = INCONCLUSIVE  # eps_s <= 0: no eps_ij region; the assumption itself fails
+        note = ("no obstacles: F0 is empty, Lemma 5 is vacuous" if not obstacles else
+                "eps_s <= 0: Lemma 5's target-distance assumption fails")
     lemma5 = {
         "eps_s": _derived(*eps_s, "min_j inf_x (||q_j - x|| - r_s)^2 - (max_i r_i + r_j)^2 "
                           "(Lemma 5), closed form over the target-region disc", []),
         "epsilon": cert.epsilon,
-        "verdict": v5 if v5 == FAILS else INCONCLUSIVE if obstacles else HOLDS,
-        "note": "epsilon < eps_s is necessary for Lemma 5; its eps_1 = min(min eps_ij, eps_s) "
-                "also needs eps_ij = inf |Gamma|/|Xi| (eq 42), which this version does not "
-                "bound, so with obstacles the verdict is at best inconclusive"
-                if obstacles else "no obstacles: F0 is empty, Lemma 5 is vacuous",
+        "verdict": v5,
+        "note": note,
     }
+    if eij:
+        lemma5["eps_1_lower"] = eps1[0]
     if eps_s[1] <= 0:
         findings.append({"kind": "condition-unmeetable",
                          "text": f"eps_s <= {eps_s[1]:.6g} <= 0: no epsilon > 0 satisfies "

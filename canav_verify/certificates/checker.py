@@ -298,7 +298,48 @@ def _check_validity_proofs(data, prepared, prec, add):
         res = replay(tree, None, regions[name], prec=prec, refine_depth=REFINE_DEPTH)
         add(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside",
             time.perf_counter() - t)
-    add("validity:witnesses", True, "validity witnesses are not re-checked in this version")
+    _check_validity_witnesses(data, prepared, add)
+
+
+def _check_validity_witnesses(data, prepared, add):
+    """Each validity witness is certainly in the region it is recorded for (arb, exact point).
+
+    The region is rebuilt from the entry's ``witness_region`` name; the point is the file-frame
+    witness minus the workspace centre, in arb; it must lie in the region's root box and its
+    constraint must be certainly true there (an entry with a witness but no region fails).
+    """
+    from flint import arb, ctx
+
+    from canav_verify.certificates.validity import witness_region
+    from canav_verify.intervals.arb_printer import arb_truth_lambdify
+
+    c = data["workspace"]["certification"]
+    for name, e in data["conditions"]["validity"]["entries"].items():
+        w = e.get("witness")
+        if w is None:
+            continue
+        label = f"validity:{name}:witness"
+        where = e.get("witness_region")
+        region = None if where is None else witness_region(prepared, where, delta=c["delta"],
+                                                          epsilon=c["epsilon"])
+        if region is None:
+            add(label, False, f"no region to re-check the witness in ({where!r})")
+            continue
+        old = ctx.prec
+        ctx.prec = 128
+        try:
+            pt = _arb_point(prepared, w, region.names)
+            if any(v is None for v in pt):
+                add(label, False, "the witness does not give every coordinate of its region")
+                continue
+            in_box = all(bool(arb(float(a)) <= v) and bool(v <= arb(float(b)))
+                         for v, a, b in zip(pt, region.lo, region.hi, strict=True))
+            truth = arb_truth_lambdify(region.symbols, [region.constraint])(*pt)[0]
+        finally:
+            ctx.prec = old
+        inside = in_box and getattr(truth, "yes", truth) is True
+        add(label, inside, f"certainly in {region.name}" if inside else
+            f"the witness is not certainly in {region.name}")
 
 
 def _sigma_bracket_ok(Phi, claimed) -> bool:
@@ -392,8 +433,15 @@ def _check_conditions(data, prepared, add):
         add("lemma5:eps_s", got == (math.inf, math.inf), f"recorded {got}")
     else:
         add("lemma5:eps_s", _lo_ok(got[0], es) and _hi_ok(got[1], es), f"recorded {got}")
-    v5 = decide((cert.epsilon,) * 2, "<", got).verdict
-    v5 = v5 if v5 == FAILS else INCONCLUSIVE if obstacles else HOLDS
+    eij = [_bracket(b)[0] for name, b in Q.items() if name.startswith("inf_eps_ij:")]
+    if eij:
+        e1 = min([got[0]] + eij)
+        add("lemma5:eps_1", l5.get("eps_1_lower") == e1,
+            f"recorded {l5.get('eps_1_lower')}, re-derived {e1}")
+        v5 = HOLDS if cert.epsilon < e1 else FAILS if cert.epsilon >= got[1] else INCONCLUSIVE
+    else:
+        v5 = decide((cert.epsilon,) * 2, "<", got).verdict
+        v5 = v5 if v5 == FAILS else INCONCLUSIVE if obstacles else HOLDS
     add("lemma5:verdict", v5 == l5["verdict"], f"recorded {l5['verdict']}, re-derived {v5}")
 
     # Lemma 6

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["QuantitySpec", "paper_quantities", "lemma1_region", "f3_region", "e_region"]
+__all__ = ["QuantitySpec", "e_region", "eps_s_of", "f3_region", "lemma1_region",
+           "lemma5_quantities", "paper_quantities"]
 
 
 @dataclass(frozen=True)
@@ -137,4 +138,65 @@ def paper_quantities(prepared, *, delta, epsilon) -> list[QuantitySpec]:
                      "Lemma 6, eq 49: sup beta' ||grad_x J|| ||x|| over F3 (x in the frame of "
                      "eq 3)"),
     ]
+    return out + lemma5_quantities(prepared, delta=delta)
+
+
+def eps_s_of(prepared) -> tuple[float, float]:
+    """Lemma 5's ``eps_s`` (closed form over the target-region disc): an outward bracket."""
+    from canav_verify.certificates import formulas as F
+
+    m = prepared.model
+    reg = prepared.workspace.target.region
+    tc = prepared.to_centred(reg.center)
+    obstacles = [(float(o[0]), float(o[1]), float(o[2])) for o in m.spec.obstacles]
+    return F.eps_s_bracket(obstacles=obstacles, robot_radii=[float(r) for r in
+                           m.spec.robot_radii], r_s=float(m.spec.r_s),
+                           region_center=(float(tc[0]), float(tc[1])),
+                           region_radius=reg.radius)
+
+
+def lemma5_quantities(prepared, *, delta) -> list[QuantitySpec]:
+    """Lemma 5's ``eps_ij`` (eq 42), bounded from below by ``inf -Gamma / |Xi|``.
+
+    One quantity ``inf_eps_ij:robot<i>-obstacle<o>`` per robot and obstacle (real or virtual),
+    over ``B'_ij(eps_s) - F_d(delta)`` within ``F'`` (the lemma is about critical points in
+    ``F0 ⊆ F'``; outside ``F'`` another ``beta'`` is negative and the signs of ``bar-beta'``,
+    ``Gamma`` and ``Xi`` flip), with x over the target region. The paper defines
+    ``eps_ij = inf |Gamma| / |Xi|`` and argues separately (eqs 43-44, under its assumptions) that
+    ``Gamma < 0``; ``-Gamma / |Xi| <= |Gamma| / |Xi|`` needs neither: ``epsilon < inf -Gamma /
+    |Xi|`` gives ``Gamma + beta'_ij Xi < 0`` at every critical point of phi in ``F0`` directly
+    (``beta'_ij < epsilon`` there, eq 41). ``Xi`` is the corrected form
+    (``Model.Xi(as_printed=False)``: eq 39 drops a term, see the derivation), with the
+    workspace's kappa. The shell uses the upper end of ``eps_s``'s bracket, a superset of the
+    printed region, so the sound (lower) side is a sound lower bound of the printed ``eps_ij``;
+    the witness side is not used for a verdict. Empty when there are no obstacles or
+    ``eps_s <= 0`` (the lemma's assumption fails).
+    """
+    from canav_verify.bounds.paper_regions import cond_B_prime, cond_F, cond_F_d
+
+    m = prepared.model
+    M = m.spec.n_obstacles
+    eps_lo, eps_hi = eps_s_of(prepared)
+    if M == 0 or not eps_hi > 0:
+        return []
+    kappa = sp.Rational(repr(float(prepared.workspace.navigation.kappa)))
+    eps = sp.Rational(repr(float(eps_hi)))
+    target = _target(prepared)
+    out = []
+    from canav_verify.bounds.paper_regions import _region
+
+    for i in range(m.N):
+        for o in range(M):
+            j = m.N + o
+            gamma = m.Gamma(i, j)
+            xi = m.Xi(i, j, as_printed=False).xreplace({m.kappa: kappa})
+            cond = sp.And(cond_F(m), cond_B_prime(m, (i, j), eps), sp.Not(cond_F_d(m, delta)))
+            region = _region(m, target, cond, f"F' & B'[robot{i}-obstacle{o}](eps_s) - F_d",
+                             "Lemma 5: B'_ij(eps_s) - F_d(delta) within F', x in the target "
+                             "region", needs_x=True)
+            out.append(QuantitySpec(
+                f"inf_eps_ij:robot{i}-obstacle{o}", "inf", region,
+                -gamma / sp.Abs(xi), 1.0,
+                f"Lemma 5, eq 42: inf -Gamma / |Xi| over B'_ij(eps_s) - F_d(delta) for robot {i} "
+                f"and obstacle {o} (Xi with the term eq 39 drops; a lower bound of eps_ij)"))
     return out

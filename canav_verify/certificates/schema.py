@@ -95,12 +95,17 @@ class Lemma4Model(_Strict):
 
 
 class Lemma5Model(_Strict):
-    """Lemma 5: ``epsilon < eps_s`` (and the part of ``eps_1`` that is bounded)."""
+    """Lemma 5: ``epsilon < eps_1 = min(min_ij eps_ij, eps_s)``.
+
+    ``eps_1_lower`` is the sound lower side of ``eps_1`` (from the ``inf_eps_ij:*`` quantities and
+    ``eps_s``), absent when there is no ``eps_ij`` to bound.
+    """
 
     eps_s: DerivedModel
     epsilon: float
     verdict: Verdict
     note: str = ""
+    eps_1_lower: float | None = None
 
 
 class Lemma6Model(_Strict):
@@ -121,6 +126,7 @@ class ValidityEntry(_Strict):
     method: str
     detail: str = ""
     witness: WitnessModel | None = None
+    witness_region: str | None = None
     quantity: str | None = None
 
 

@@ -24,7 +24,7 @@ import sympy as sp
 
 from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, combine
 
-__all__ = ["ValidityResult", "check_validity", "emptiness_regions"]
+__all__ = ["ValidityResult", "check_validity", "emptiness_regions", "witness_region"]
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,8 @@ class ValidityResult:
     ----------
     entries : dict
         Name -> dict with ``statement``, ``verdict``, ``method``, ``detail``, ``witness``
-        (model-frame point as a flat array over the region's symbols, or None).
+        (model-frame point as a mapping over the region's symbols, or None) and
+        ``witness_region`` (the name :func:`witness_region` rebuilds the witness's region from).
     proofs : dict
         Name -> proof tree (``ProofTree``) of each emptiness proof.
     verdict : str
@@ -167,7 +168,8 @@ def _assumption1(model, eps_sym, eps: float, budget_s: float, seed: int, region_
             _point_in_shell(model, key, q, eps, direction=0.3 + 2.1 * k)
         region = _disjoint_region(model, P, Q, eps_sym, eps, region_cls)
         if bool(region.feasible(q[None, :])[0]):
-            witnesses.append((P, Q, dict(zip(region.names, q, strict=True))))
+            witnesses.append((P, Q, dict(zip(region.names, q, strict=True)),
+                              f"validity:disjoint:{region.name}"))
             break
     shared = _shared_pairs(model)
     per = budget_s / max(len(shared), 1)
@@ -178,11 +180,12 @@ def _assumption1(model, eps_sym, eps: float, budget_s: float, seed: int, region_
             proved.append(region.name)
             proofs[f"validity:disjoint:{region.name}"] = (res, region)
         elif res.empty is False:
-            witnesses.append((P, Q, dict(res.witness)))
+            witnesses.append((P, Q, dict(res.witness), f"validity:disjoint:{region.name}"))
         else:
             undecided.append(region.name)
+    where = None
     if witnesses:
-        P, Q, q = witnesses[0]
+        P, Q, q, where = witnesses[0]
         verdict = FAILS
         detail = (f"B'[{_key_name(model, P)}] and B'[{_key_name(model, Q)}] intersect (witness); "
                   f"{len(proved)} pair(s) of shells proved disjoint, {len(undecided)} undecided")
@@ -195,7 +198,7 @@ def _assumption1(model, eps_sym, eps: float, budget_s: float, seed: int, region_
         "statement": "the sets B'_ij(eps) of eq 21 are pairwise disjoint for "
                      "1 <= i < j <= N + M' + 1 (valid workspace, assumption 1)",
         "verdict": verdict, "method": "witness + interval branch and bound (emptiness)",
-        "detail": detail, "witness": witness,
+        "detail": detail, "witness": witness, "witness_region": where,
     }
     return entry, proofs
 
@@ -212,7 +215,7 @@ def _assumption2(model, budget_s, seed, regions):
             proved.append(name)
             proofs[name] = (res, region)
         elif res.empty is False:
-            witnesses.append(dict(res.witness))
+            witnesses.append((dict(res.witness), name))
         else:
             undecided.append(name)
     verdict = FAILS if witnesses else HOLDS if not undecided else INCONCLUSIVE
@@ -224,7 +227,8 @@ def _assumption2(model, budget_s, seed, regions):
         "detail": f"{len(proved)} proved empty, {len(witnesses)} with a witness, "
                   f"{len(undecided)} undecided (root box: |q_i - x| <= r_s + sqrt(delta), "
                   "implied by J < delta)",
-        "witness": witnesses[0] if witnesses else None,
+        "witness": witnesses[0][0] if witnesses else None,
+        "witness_region": witnesses[0][1] if witnesses else None,
     }
     return entry, proofs
 
@@ -322,17 +326,10 @@ def _lemma5_d_close(model, eps_sym, eps: float, region_cls) -> dict:
     N, M = model.N, model.spec.n_obstacles
     for i, j in itertools.permutations(range(N), 2):
         for o in range(M):
-            key = (i, N + o)
             cx, cy, ro = (float(v) for v in model.spec.obstacles[o])
             ri, rj = float(model.spec.robot_radii[i]), float(model.spec.robot_radii[j])
             dij = float(model.spec.d[(min(i, j), max(i, j))])
-            in_F = [model.beta_terms[k] >= 0 for k in model.beta_terms]
-            closer = (model.beta_terms[(min(i, j), max(i, j))]
-                      + (ri + rj) ** 2 <= model.spec.d[(min(i, j), max(i, j))] ** 2)
-            lo = np.full(2 * N, -1e9)
-            region = region_cls(model.q, (lo, -lo),
-                                sp.And(_shell(model, key, eps_sym), closer, *in_F),
-                                name="near obstacle & closer than d_ij")
+            region = _lemma5_region(model, i, j, o, eps_sym, region_cls)
             others = [k for k in range(N) if k not in (i, j)]
             for ang in np.linspace(0, 2 * np.pi, 16, endpoint=False):
                 # robot i in the shell of obstacle o, robot j beside it (tangentially) closer
@@ -352,6 +349,7 @@ def _lemma5_d_close(model, eps_sym, eps: float, region_cls) -> dict:
                         "detail": f"robot{i} in B'[robot{i}-obstacle{o}] with robot{j} at "
                                   f"{(ri + rj + dij) / 2:g} < d_ij = {dij:g}, no collision",
                         "witness": dict(zip(region.names, q, strict=True)),
+                        "witness_region": f"validity:lemma5-d-close:{i},{j},{o}",
                     }
     return {
         "statement": "if robot i is near an obstacle (in B'_ij(eps)) then ||q_i - q_j|| > d_ij "
@@ -360,3 +358,45 @@ def _lemma5_d_close(model, eps_sym, eps: float, region_cls) -> dict:
         "detail": "no witness found by the construction; no emptiness proof attempted",
         "witness": None,
     }
+
+
+def _lemma5_region(model, i: int, j: int, o: int, eps_sym, region_cls):
+    """Robot i in the shell of obstacle o, robot j closer than d_ij, every beta >= 0."""
+    N = model.N
+    key = (i, N + o)
+    ri, rj = model.spec.robot_radii[i], model.spec.robot_radii[j]
+    pair = (min(i, j), max(i, j))
+    in_F = [model.beta_terms[k] >= 0 for k in model.beta_terms]
+    closer = model.beta_terms[pair] + (ri + rj) ** 2 <= model.spec.d[pair] ** 2
+    lo = np.full(2 * N, -1e9)
+    return region_cls(model.q, (lo, -lo), sp.And(_shell(model, key, eps_sym), closer, *in_F),
+                      name="near obstacle & closer than d_ij")
+
+
+def witness_region(prepared, name: str, *, delta: float, epsilon: float):
+    """The region a validity witness must lie in, rebuilt from its recorded name (or None).
+
+    The names are the ``witness_region`` of the entries: ``validity:disjoint:<shells>``,
+    ``validity:Fd:<shell>`` and ``validity:lemma5-d-close:i,j,o``.
+    """
+    from canav_verify.bounds.region import Region
+    from canav_verify.symbolic.spec import exact
+
+    model = prepared.model
+    eps_sym = exact(epsilon, "epsilon")
+    if name.startswith("validity:lemma5-d-close:"):
+        try:
+            i, j, o = (int(v) for v in name.rsplit(":", 1)[1].split(","))
+        except ValueError:
+            return None
+        N, M = model.N, model.spec.n_obstacles
+        if not (0 <= i < N and 0 <= j < N and i != j and 0 <= o < M):
+            return None
+        return _lemma5_region(model, i, j, o, eps_sym, Region)
+    if name.startswith("validity:disjoint:"):
+        for P, Q in itertools.combinations(list(model.beta_terms), 2):
+            r = _disjoint_region(model, P, Q, eps_sym, epsilon, Region)
+            if name == f"validity:disjoint:{r.name}":
+                return r
+        return None
+    return emptiness_regions(prepared, delta=delta, epsilon=epsilon).get(name)

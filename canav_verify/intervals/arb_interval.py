@@ -113,13 +113,40 @@ class ArbInterval:
 
     def __truediv__(self, other):
         o = as_ai(other)
-        if self.whole or o.whole or (o.lo <= 0 <= o.hi):
+        if self.whole or o.whole:
             return WHOLE
+        if o.lo <= 0 <= o.hi:
+            return self._div_touching_zero(o)
         qs = [self.lo / o.lo, self.lo / o.hi, self.hi / o.lo, self.hi / o.hi]
         if not all(q.is_finite() for q in qs):
             return WHOLE
         return ArbInterval(min((q.lower() for q in qs), key=_key),
                            max((q.upper() for q in qs), key=_key))
+
+    def _div_touching_zero(self, o) -> ArbInterval:
+        """Division by a divisor whose closed range touches 0 (0 itself is outside the domain).
+
+        As the float engine does: ``[0, bh]`` with a non-negative numerator gives
+        ``[lo / bh, +inf]``, with a non-positive one ``[-inf, hi / bh]``; ``[bl, 0]`` mirrors it;
+        anything else is the whole line. An infinite end is an arb infinity: every later
+        operation but a comparison turns the interval into the whole line (``_outer``).
+        """
+        inf = arb("inf")
+        if o.lo == 0 and o.hi > 0:
+            if self.lo >= 0:
+                q = self.lo / o.hi
+                return WHOLE if not q.is_finite() else ArbInterval(q.lower(), inf)
+            if self.hi <= 0:
+                q = self.hi / o.hi
+                return WHOLE if not q.is_finite() else ArbInterval(-inf, q.upper())
+        if o.hi == 0 and o.lo < 0:
+            if self.lo >= 0:
+                q = self.lo / o.lo
+                return WHOLE if not q.is_finite() else ArbInterval(-inf, q.upper())
+            if self.hi <= 0:
+                q = self.hi / o.lo
+                return WHOLE if not q.is_finite() else ArbInterval(q.lower(), inf)
+        return WHOLE
 
     def __rtruediv__(self, other):
         return as_ai(other) / self
@@ -241,13 +268,13 @@ _UNIT = ArbInterval(arb(-1), arb(1))
 
 
 def _unit(component, ax, ay) -> ArbInterval:
-    natural = as_ai(component) / _sqrt(_sqr(ax) + _sqr(ay))
+    c = as_ai(component)
+    if not c.whole and c.lo >= 0 and c.hi <= 0:
+        return ArbInterval(arb(0), arb(0))  # 0 on the box (and 0 at the origin)
+    natural = c / _sqrt(_sqr(ax) + _sqr(ay))
     if natural.whole:  # the box touches the origin: the component's sign still bounds it
-        c = as_ai(component)
         if c.whole:
             return _UNIT
-        if c.lo >= 0 and c.hi <= 0:
-            return ArbInterval(arb(0), arb(0))  # 0 on the box, and 0 at the origin
         if c.lo >= 0:
             return ArbInterval(arb(0), arb(1))
         if c.hi <= 0:

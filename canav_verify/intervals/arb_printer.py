@@ -149,10 +149,10 @@ def _piecewise(*pairs) -> arb:
 
 def _unit(component, ax, ay) -> arb:
     c = _ball(component)
+    if c.is_zero():
+        return arb(0)  # 0 on the box (and 0 at the origin)
     natural = c / _sqrt(_sqr(_ball(ax)) + _sqr(_ball(ay)))
     if not natural.is_finite():  # the box touches the origin: the component's sign bounds it
-        if c.is_zero():
-            return arb(0)  # 0 on the box, and 0 at the origin
         if c.is_finite() and c.lower() >= 0:
             return arb(0.5, 0.5)  # [0, 1]
         if c.is_finite() and c.upper() <= 0:

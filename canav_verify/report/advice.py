@@ -109,15 +109,18 @@ def _lemma5(c: dict) -> VerdictRow:
     e = float(c["epsilon"])
     v = c["verdict"]
     note = c.get("note", "")
+    e1 = c.get("eps_1_lower")
     if v == "holds":
         hint = "vacuous: no obstacles (F0 is empty)" if "vacuous" in note else (
-            f"holds: ε = {fmt_point(e)} < {fmt_down(lo)}, the sound lower side of ε_s")
+            f"holds: ε = {fmt_point(e)} < {fmt_down(e1 if e1 is not None else lo)}, the sound "
+            "lower side of ε_1 = min(min ε_ij, ε_s)")
     elif v == "fails":
         hint = (f"ε < {fmt_down(lo)} (sound lower side of ε_s) would meet ε < ε_s" if lo > 0
                 else "no ε > 0 works: ε_s ≤ 0, the target-distance assumption of Lemma 5 fails")
     elif e < lo:
-        hint = ("ε < ε_s is met (sound side); ε_1 also needs ε_ij = inf |Γ|/|Ξ| (eq 42), "
-                "which this version does not bound: inconclusive with obstacles")
+        hint = (f"ε < ε_s is met (sound side), but the proved ε_1 ≥ {fmt_down(e1)} does not "
+                "exceed ε: lower ε, or raise the box budget to tighten ε_ij" if e1 is not None
+                else "ε < ε_s is met (sound side), but ε_s ≤ 0 leaves no ε_ij region")
     else:
         hint = (f"inconclusive: ε = {fmt_point(e)} lies in the gap {fmt_bracket(lo, hi)}; "
                 f"ε < {fmt_down(lo)} would meet ε < ε_s (sound side)")

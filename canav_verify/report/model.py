@@ -19,7 +19,7 @@ from pydantic import ValidationError
 
 from canav_verify.certificates.schema import SCHEMA_ID, CertificateModel
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.report._format import fmt_bracket, fmt_gap, fmt_point, fmt_up, to_float
+from canav_verify.report._format import fmt_bracket, fmt_down, fmt_gap, fmt_point, fmt_up, to_float
 from canav_verify.report.advice import VerdictRow, verdict_rows
 from canav_verify.report.paper import CONDITION_ORDER, CONDITION_TEXT, ConditionText
 from canav_verify.report.scene import Scene, Witness
@@ -234,7 +234,11 @@ def _conditions(cm: CertificateModel) -> tuple[ConditionView, ...]:
                    ValueLine("verdict with h as printed", l1.verdict_printed)),
         "lemma4": (_derived("T by eq 32 (decides)", l4.T_eq32), _derived("T by eq 33", l4.T_eq33),
                    _derived("T by eq 36", l4.T_eq36), ValueLine("κ", fmt_point(l4.kappa))),
-        "lemma5": (_derived("ε_s", l5.eps_s), ValueLine("ε", fmt_point(l5.epsilon))),
+        "lemma5": (_derived("ε_s", l5.eps_s),
+                   *(() if l5.eps_1_lower is None else
+                     (ValueLine("ε_1 ≥ (sound side, from ε_ij and ε_s)",
+                                fmt_down(l5.eps_1_lower)),)),
+                   ValueLine("ε", fmt_point(l5.epsilon))),
         "lemma6": (_derived("log10 S(δ, ε, κ)", l6.log10_S),
                    _derived("σ_max(Φ)", l6.sigma_max_Phi),
                    ValueLine("log10 μ", fmt_point(l6.log10_mu))),

@@ -68,6 +68,7 @@ CONDITION_TEXT = {
         formulas=(
             "ε_s = min_j { (‖q_j − x‖ − r_s)² − [max_i (r_i + r_j)]² }   (Lemma 5)",
             "ε_ij = inf over B′_ij(ε_s) − F_d(δ) of |Γ| / |Ξ|   (eqs 41-42)",
+            "bounded as ε_ij ≥ inf −Γ / |Ξ| (with Ξ corrected; > 0 also proves Γ < 0)",
             "condition: ε < ε_1 = min{ min_ij ε_ij, ε_s }   (Lemma 5)",
         ),
     ),
