@@ -57,6 +57,7 @@ def test_objective_is_minus_gamma_over_abs_xi_and_below_the_printed_ratio(fig2):
     assert np.all(v[ok, 2] < 0)  # on this scenario Gamma < 0 at every sampled point
 
 
+@pytest.mark.slow  # the replay of an uncoarsened 1e5-leaf tree; the committed check covers it
 def test_sound_side_exceeds_epsilon_and_replays(fig2):
     ws, p = fig2
     spec = lemma5_quantities(p, delta=ws.certification.delta)[1]

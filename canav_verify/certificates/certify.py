@@ -501,7 +501,7 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
         "note": note,
     }
     if eij:
-        lemma5["eps_1_lower"] = eps1[0]
+        lemma5["eps_1_lower"] = _num(eps1[0])
     if eps_s[1] <= 0:
         findings.append({"kind": "condition-unmeetable",
                          "text": f"eps_s <= {eps_s[1]:.6g} <= 0: no epsilon > 0 satisfies "

@@ -436,7 +436,8 @@ def _check_conditions(data, prepared, add):
     eij = [_bracket(b)[0] for name, b in Q.items() if name.startswith("inf_eps_ij:")]
     if eij:
         e1 = min([got[0]] + eij)
-        add("lemma5:eps_1", l5.get("eps_1_lower") == e1,
+        rec = l5.get("eps_1_lower")
+        add("lemma5:eps_1", rec is not None and _f(rec) == e1,
             f"recorded {l5.get('eps_1_lower')}, re-derived {e1}")
         v5 = HOLDS if cert.epsilon < e1 else FAILS if cert.epsilon >= got[1] else INCONCLUSIVE
     else:

@@ -105,7 +105,7 @@ class Lemma5Model(_Strict):
     epsilon: float
     verdict: Verdict
     note: str = ""
-    eps_1_lower: float | None = None
+    eps_1_lower: Num | None = None
 
 
 class Lemma6Model(_Strict):

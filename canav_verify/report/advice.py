@@ -110,6 +110,7 @@ def _lemma5(c: dict) -> VerdictRow:
     v = c["verdict"]
     note = c.get("note", "")
     e1 = c.get("eps_1_lower")
+    e1 = None if e1 is None else to_float(e1)
     if v == "holds":
         hint = "vacuous: no obstacles (F0 is empty)" if "vacuous" in note else (
             f"holds: ε = {fmt_point(e)} < {fmt_down(e1 if e1 is not None else lo)}, the sound "

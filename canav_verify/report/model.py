@@ -237,7 +237,7 @@ def _conditions(cm: CertificateModel) -> tuple[ConditionView, ...]:
         "lemma5": (_derived("ε_s", l5.eps_s),
                    *(() if l5.eps_1_lower is None else
                      (ValueLine("ε_1 ≥ (sound side, from ε_ij and ε_s)",
-                                fmt_down(l5.eps_1_lower)),)),
+                                fmt_down(to_float(l5.eps_1_lower))),)),
                    ValueLine("ε", fmt_point(l5.epsilon))),
         "lemma6": (_derived("log10 S(δ, ε, κ)", l6.log10_S),
                    _derived("σ_max(Φ)", l6.sigma_max_Phi),
