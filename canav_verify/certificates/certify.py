@@ -502,6 +502,18 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
     }
     if eij:
         lemma5["eps_1_lower"] = _num(eps1[0])
+    positive = [name for name in eij if B[name].upper < 0 and B[name].witness is not None]
+    if positive:
+        first = positive[0]
+        pair = first.split(":", 1)[1]
+        findings.append({
+            "kind": "printed-inequality-violated",
+            "text": f"eq 44's sign argument fails: Gamma > 0 at a point of F' & B'[{pair}](eps_s) "
+                    f"- F_d (-Gamma/|Xi| <= {B[first].upper:.6g} < 0 there; {len(positive)} of "
+                    f"{len(eij)} robot-obstacle pairs have such a point). The proof of Lemma 5 "
+                    "needs Gamma < 0; eq 43 ignores the other robots' terms of hess J, which its "
+                    "d-close assumption would remove",
+            "witness": _witness_json(prepared, B[first].witness), "quantities": positive})
     if eps_s[1] <= 0:
         findings.append({"kind": "condition-unmeetable",
                          "text": f"eps_s <= {eps_s[1]:.6g} <= 0: no epsilon > 0 satisfies "
