@@ -493,9 +493,10 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
         eps1 = (min([eps_s[0]] + [lo for lo, _ in eij.values()]), eps_s[1])
         holds = cert.epsilon < eps1[0]
         v5 = HOLDS if holds else FAILS if cert.epsilon >= eps_s[1] else INCONCLUSIVE
-        note = ("eps_1 = min(min_ij eps_ij, eps_s) (Lemma 5); eps_ij = inf |Gamma| / |Xi| over "
-                "B'_ij(eps_s) - F_d(delta) with the corrected Xi; only eps_ij's sound sides are "
-                "used, so epsilon >= eps_1 gives 'fails' only through eps_s")
+        note = ("eps_1 = min(min_ij eps_ij, eps_s) (Lemma 5); each eps_ij (eq 42) is bounded "
+                "below by inf -Gamma / |Xi| over F' & B'_ij(eps_s) - F_d(delta), with the "
+                "corrected Xi (a positive bound also proves Gamma < 0); only these sound sides "
+                "are used, so epsilon >= eps_1 gives 'fails' only through eps_s")
     else:
         v5 = decide((cert.epsilon,) * 2, "<", eps_s).verdict
         if obstacles and v5 != FAILS:
