@@ -24,7 +24,14 @@ from canav_verify.certificates import formulas as F
 from canav_verify.certificates.quantities import eps_s_of, paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, CertificateModel
 from canav_verify.certificates.validity import check_validity
-from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, combine, decide
+from canav_verify.certificates.verdicts import (
+    FAILS,
+    HOLDS,
+    INCONCLUSIVE,
+    combine,
+    decide,
+    lemma5_verdict,
+)
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
 from canav_verify.workspace import Workspace
@@ -486,21 +493,16 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
     eps_s = eps_s_of(prepared)
     eij = {name: _pair(b) for name, b in B.items() if name.startswith("inf_eps_ij:")}
     obstacles = Mp > 0
+    # only the sound (lower) sides of eps_ij count: their regions use the upper end of eps_s's
+    # bracket (a superset), so their witness sides are not witnesses of the printed eps_ij
+    v5, eps1 = lemma5_verdict(cert.epsilon, eps_s, [lo for lo, _ in eij.values()],
+                              obstacles=obstacles)
     if eij:
-        # eps_1 = min(min eps_ij, eps_s); only the sound (lower) sides of eps_ij count: their
-        # regions use the upper end of eps_s's bracket (a superset), so their witness sides
-        # are not witnesses of the printed eps_ij and never make Lemma 5 fail
-        eps1 = (min([eps_s[0]] + [lo for lo, _ in eij.values()]), eps_s[1])
-        holds = cert.epsilon < eps1[0]
-        v5 = HOLDS if holds else FAILS if cert.epsilon >= eps_s[1] else INCONCLUSIVE
         note = ("eps_1 = min(min_ij eps_ij, eps_s) (Lemma 5); each eps_ij (eq 42) is bounded "
                 "below by inf -Gamma / |Xi| over F' & B'_ij(eps_s) - F_d(delta), with the "
                 "corrected Xi (a positive bound also proves Gamma < 0); only these sound sides "
                 "are used, so epsilon >= eps_1 gives 'fails' only through eps_s")
     else:
-        v5 = decide((cert.epsilon,) * 2, "<", eps_s).verdict
-        if obstacles and v5 != FAILS:
-            v5 = INCONCLUSIVE  # eps_s <= 0: no eps_ij region; the assumption itself fails
         note = ("no obstacles: F0 is empty, Lemma 5 is vacuous" if not obstacles else
                 "eps_s <= 0: Lemma 5's target-distance assumption fails")
     lemma5 = {
@@ -511,7 +513,7 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
         "note": note,
     }
     if eij:
-        lemma5["eps_1_lower"] = _num(eps1[0])
+        lemma5["eps_1_lower"] = _num(eps1)
     positive = [name for name in eij if B[name].upper < 0 and B[name].witness is not None]
     if positive:
         first = positive[0]

@@ -31,7 +31,14 @@ from flint import arb
 
 from canav_verify.bounds.bracket import float_from_json
 from canav_verify.certificates import arb_formulas as A
-from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, combine, decide
+from canav_verify.certificates.verdicts import (
+    FAILS,
+    HOLDS,
+    INCONCLUSIVE,
+    combine,
+    decide,
+    lemma5_verdict,
+)
 from canav_verify.errors import CanavError
 
 __all__ = ["CheckItem", "CheckReport", "check_certificate", "load_certificate"]
@@ -434,15 +441,11 @@ def _check_conditions(data, prepared, add):
     else:
         add("lemma5:eps_s", _lo_ok(got[0], es) and _hi_ok(got[1], es), f"recorded {got}")
     eij = [_bracket(b)[0] for name, b in Q.items() if name.startswith("inf_eps_ij:")]
-    if eij:
-        e1 = min([got[0]] + eij)
+    v5, e1 = lemma5_verdict(cert.epsilon, got, eij, obstacles=bool(obstacles))
+    if e1 is not None:
         rec = l5.get("eps_1_lower")
         add("lemma5:eps_1", rec is not None and _f(rec) == e1,
-            f"recorded {l5.get('eps_1_lower')}, re-derived {e1}")
-        v5 = HOLDS if cert.epsilon < e1 else FAILS if cert.epsilon >= got[1] else INCONCLUSIVE
-    else:
-        v5 = decide((cert.epsilon,) * 2, "<", got).verdict
-        v5 = v5 if v5 == FAILS else INCONCLUSIVE if obstacles else HOLDS
+            f"recorded {rec}, re-derived {e1}")
     add("lemma5:verdict", v5 == l5["verdict"], f"recorded {l5['verdict']}, re-derived {v5}")
 
     # Lemma 6
