@@ -38,7 +38,13 @@ def test_committed_certificate_is_current(name):
     assert budgets["max_boxes"] == expect["max_boxes"], HINT
 
 
-@pytest.mark.parametrize("name", bundled_names())
+SLOW_CHECKS = {"paper-fig2", "paper-fig5"}
+"""Checked in the slow suite only: 115 s and 21 s on 2 cores; the other scenarios (paper-fig3
+among them, 8 s) are the fast representatives."""
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CHECKS
+                                  else n for n in bundled_names()])
 def test_committed_certificate_passes_the_checker(name):
     rep = check_certificate(_load(name))
     assert rep.ok, [(i.name, i.message) for i in rep.failures]
