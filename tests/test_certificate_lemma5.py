@@ -13,7 +13,9 @@ import sympy as sp
 from canav_verify.bounds import _compile
 from canav_verify.bounds.engine import bound_inf
 from canav_verify.bounds.replay import replay
+from canav_verify.certificates.conditions import CONDITIONS, CheckContext, lemma5
 from canav_verify.certificates.quantities import eps_s_of, lemma5_quantities
+from canav_verify.certificates.schema import CertificateModel
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 
@@ -70,12 +72,12 @@ def test_sound_side_exceeds_epsilon_and_replays(fig2):
 
 
 def _conditions_items(data):
-    from canav_verify.certificates.checker import _check_conditions
-
-    items = []
+    """Lemma 5's re-check (the checker's, without replaying fig2's trees)."""
+    cm = CertificateModel.model_validate(data)
     prepared = prepare(load_scenario("paper-fig2"))
-    _check_conditions(data, prepared, lambda n, ok, msg="", s=0.0: items.append((n, ok, msg)))
-    return dict((n, ok) for n, ok, _ in items)
+    recorded = {c.KEY: getattr(cm.conditions, c.KEY) for c in CONDITIONS}
+    ctx = CheckContext(prepared, cm.quantities, recorded, cm.proof)
+    return {i.name: i.ok for i in lemma5.recheck(ctx, cm.conditions.lemma5)}
 
 
 def test_committed_fig2_lemma5_holds_and_checker_rederives_it():

@@ -132,15 +132,17 @@ def test_certificate_json_round_trip(one_robot):
 
 
 def _witness_items(data):
-    from canav_verify.certificates.checker import _check_validity_witnesses
+    from canav_verify.certificates.checker import _Tools
+    from canav_verify.certificates.schema import ValidityModel
     from canav_verify.pipeline import prepare
     from canav_verify.workspace import Workspace
 
-    items = []
     prepared = prepare(Workspace.from_dict(data["workspace"]))
-    _check_validity_witnesses(data, prepared,
-                              lambda name, ok, msg="", s=0.0: items.append((name, ok, msg)))
-    return items
+    tools = _Tools(data, prepared, 64)
+    val = ValidityModel.model_validate(data["conditions"]["validity"])
+    return [(c.name, c.ok, c.message) for c in
+            (tools.witness_in(f"validity:{n}:witness", e.witness_region, e.witness)
+             for n, e in val.entries.items() if e.witness is not None)]
 
 
 def test_validity_witnesses_are_rechecked_and_tampering_caught():

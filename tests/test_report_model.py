@@ -34,8 +34,31 @@ def _conditions(**over):
     return cond
 
 
+def _complete(cond: dict) -> dict:
+    """The schema's remaining fields (formulas, statements) filled in: the hints ignore them."""
+    for c in cond.values():
+        for v in c.values():
+            if isinstance(v, dict) and "lower" in v:
+                v.setdefault("formula", "")
+                v.setdefault("inputs", [])
+    for k, v in {"L": "L_active", "T_eq33": "T_eq32", "T_eq36": "T_eq32"}.items():
+        for c in cond.values():
+            if v in c and k not in c:
+                c[k] = dict(c[v])
+    for e in cond["validity"]["entries"].values():
+        e.setdefault("statement", "")
+        e.setdefault("method", "")
+    return cond
+
+
+def _bracket(d: dict) -> dict:
+    return {"kind": "inf", "region": "F3(delta, epsilon)", "witness": None, "method": "",
+            "boxes": 0, "seconds": 0.0, "status": "budget", **d}
+
+
 def _rows(cond, quantities=None, n=2):
-    return {r.key: r for r in verdict_rows(cond, quantities or {}, n_robots=n)}
+    q = {k: _bracket(v) for k, v in (quantities or {}).items()}
+    return {r.key: r for r in verdict_rows(_complete(cond), q, n_robots=n)}
 
 
 def test_hints_give_the_sound_side_that_would_make_a_failing_condition_hold():

@@ -27,6 +27,8 @@ __all__ = [
     "arb_eps_s",
     "ball_le",
     "ball_ge",
+    "hi_ok",
+    "lo_ok",
 ]
 
 PREC_BITS = 128
@@ -162,3 +164,25 @@ def _ball_min(a: arb, b: arb) -> arb:
     if b < a:
         return b
     return a.union(b)
+
+
+def lo_ok(claimed: float, rigorous) -> bool:
+    """The claimed lower side is <= the rigorous value (a ball, a float, or None = -inf)."""
+    if claimed == -math.inf:
+        return True
+    if rigorous is None:
+        return False
+    if isinstance(rigorous, float):
+        return claimed <= rigorous
+    return ball_le(claimed, rigorous)
+
+
+def hi_ok(claimed: float, rigorous) -> bool:
+    """The claimed upper side is >= the rigorous value (None = +inf)."""
+    if claimed == math.inf:
+        return True
+    if rigorous is None:
+        return False
+    if isinstance(rigorous, float):
+        return claimed >= rigorous
+    return ball_ge(claimed, rigorous)

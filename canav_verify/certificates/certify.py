@@ -7,33 +7,38 @@ in a different arithmetic.
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
+import json
 import math
 import platform
 import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
+import flint
+import mpmath
+import numpy
 import numpy as np
+import scipy
+import sympy
 
 from canav_verify import __version__
-from canav_verify.bounds.bracket import float_to_json
+from canav_verify.bounds import _compile
 from canav_verify.bounds.coarsen import coarsen
-from canav_verify.certificates import formulas as F
-from canav_verify.certificates.quantities import eps_s_of, paper_quantities
-from canav_verify.certificates.schema import SCHEMA_ID, CertificateModel
-from canav_verify.certificates.validity import check_validity
-from canav_verify.certificates.verdicts import (
-    FAILS,
-    HOLDS,
-    INCONCLUSIVE,
-    combine,
-    decide,
-    lemma5_verdict,
-)
+from canav_verify.bounds.engine import bound_inf, bound_sup
+from canav_verify.bounds.witness import WitnessSearch
+from canav_verify.certificates.conditions import CONDITIONS, Context
+from canav_verify.certificates.critical import find_collinear_critical_point
+from canav_verify.certificates.quantities import paper_quantities
+from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
+from canav_verify.certificates.verdicts import HOLDS, combine
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
+from canav_verify.symbolic.spec import exact
 from canav_verify.workspace import Workspace
 
 __all__ = ["Certificate", "certify"]
@@ -63,33 +68,7 @@ class Certificate:
         return self.model.model_dump(mode="json", by_alias=True)
 
     def to_json(self) -> str:
-        import json
-
         return json.dumps(self.to_dict(), indent=1, sort_keys=False) + "\n"
-
-
-def _num(v: float):
-    return float_to_json(v)
-
-
-def _derived(lo, hi, formula, inputs) -> dict:
-    return {"lower": _num(lo), "upper": _num(hi), "formula": formula, "inputs": list(inputs)}
-
-
-def _pair(b) -> tuple[float, float]:
-    return (b.lower, b.upper)
-
-
-def _witness_json(prepared, witness) -> dict | None:
-    """A witness (mapping symbol name -> model-frame value) in the file's frame."""
-    if witness is None:
-        return None
-    vals = {str(k): float(v) for k, v in dict(witness).items()}
-    c = prepared.center
-    q = [[vals[f"q{i}x"] + c[0], vals[f"q{i}y"] + c[1]] for i in range(prepared.model.N)
-         if f"q{i}x" in vals]
-    x = [vals["xx"] + c[0], vals["xy"] + c[1]] if "xx" in vals else None
-    return {"q": q, "x": x}
 
 
 def _git_revision() -> str | None:
@@ -102,12 +81,6 @@ def _git_revision() -> str | None:
 
 
 def _versions() -> dict:
-    import flint
-    import mpmath
-    import numpy
-    import scipy
-    import sympy
-
     return {"python": platform.python_version(), "numpy": numpy.__version__,
             "scipy": scipy.__version__, "sympy": sympy.__version__,
             "mpmath": mpmath.__version__, "python-flint": flint.__version__}
@@ -132,8 +105,6 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     -------
     Certificate
     """
-    from canav_verify.bounds.engine import bound_inf, bound_sup
-
     c = ws.certification
     budget_s = c.budget_s if budget_s is None else float(budget_s)
     gap = c.gap if gap is None else float(gap)
@@ -150,11 +121,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             "engine has no sound enclosure (the simulator and `canav channel` do support it)")
     report("channel and model", 0.0)
     prepared = prepare(ws)
-    from canav_verify.symbolic.spec import exact
-
     specs = paper_quantities(prepared, delta=exact(delta, "delta"),
                              epsilon=exact(eps, "epsilon"))
-    total_w = sum(s.weight for s in specs) + 2.0  # + validity
+    provers = [cond for cond in CONDITIONS if getattr(cond, "PROVER", None)]
+    total_w = sum(s.weight for s in specs) + sum(cond.WEIGHT for cond in provers)
     quantities, proofs, timings, brackets = {}, {}, {}, {}
     done_w = 0.0
     grad_floor = None
@@ -193,22 +163,33 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for spec in specs:
         brackets[spec.name] = _snap_witness(brackets[spec.name], spec, prepared,
                                             grad_floor if spec.uses_floor else None)
-    exact = _exact_critical_point(prepared, specs, brackets)
+    critical = _exact_critical_point(prepared, specs, brackets)
     for name, b in brackets.items():
         d = b.to_dict(offset=tuple(prepared.center))
         quantities[name] = {**quantities[name], **d}
-        if exact is not None and name in EXACT_WITNESS_SIDES:
-            quantities[name]["exact_witness"] = exact
+        if critical is not None and name in EXACT_WITNESS_SIDES:
+            quantities[name]["exact_witness"] = critical
 
-    report("validity", done_w / total_w)
-    val = check_validity(prepared, delta=delta, epsilon=eps, budget_s=budget_s * 2.0 / total_w,
-                         seed=seed)
-    for name, (res, region) in val.proofs.items():
-        if res.tree is not None:
-            proofs[name] = coarsen(res.tree, region, None).to_dict()
+    records = {}
+    for cond in provers:  # conditions with their own proof record (e.g. validity)
+        report(cond.KEY, done_w / total_w)
+        module, _, func = cond.PROVER.partition(":")
+        rec = getattr(importlib.import_module(module), func)(
+            prepared, delta=delta, epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
+            seed=seed)
+        records[cond.KEY] = rec
+        for name, (res, region) in rec.proofs.items():
+            if res.tree is not None:
+                proofs[name] = coarsen(res.tree, region, None).to_dict()
+        done_w += cond.WEIGHT
 
-    conditions, findings = _conditions(prepared, brackets, val)
-    verdict = combine(cond["verdict"] for cond in conditions.values())
+    recorded = {name: BracketModel.model_validate(d) for name, d in quantities.items()}
+    conditions, findings = {}, []
+    for cond in CONDITIONS:  # registry order: a condition may use the ones before it
+        out = cond.derive(Context(prepared, recorded, dict(conditions), records.get(cond.KEY)))
+        conditions[cond.KEY] = out.model
+        findings += out.findings
+    verdict = combine(m.verdict for m in conditions.values())
     effective = prepared.effective.to_dict()
     cert = {
         "schema": SCHEMA_ID,
@@ -216,7 +197,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         "certified": verdict == HOLDS,
         "workspace": ws.to_dict(),
         "effective_workspace": effective,
-        "quantities": quantities,
+        "quantities": recorded,
         "conditions": conditions,
         "findings": findings,
         "proof": proofs,
@@ -239,8 +220,6 @@ not (and it is weaker, so still sound)."""
 
 
 def _widen_sound_side(b):
-    import dataclasses
-
     if b.kind == "sup" and math.isfinite(b.upper):
         return dataclasses.replace(b, upper=b.upper + SLACK * abs(b.upper))
     if b.kind == "inf" and math.isfinite(b.lower):
@@ -257,11 +236,6 @@ def _snap_witness(b, spec, prepared, floor):
     be certainly in the region), so the checker, which evaluates at ``w_file - c`` in exact
     arithmetic, sees a side the point really attains.
     """
-    import dataclasses
-    from fractions import Fraction
-
-    from canav_verify.bounds import _compile
-
     if b.witness is None:
         return b
     region = spec.region
@@ -295,10 +269,6 @@ EXACT_WITNESS_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq3
 
 def _exact_critical_point(prepared, specs, brackets):
     """Look for the exact critical point of J in F3 (N >= 2) and set the witness sides."""
-    import dataclasses
-
-    from canav_verify.certificates.critical import find_collinear_critical_point
-
     spec = next((s for s in specs if s.name == "inf_grad_J"), None)
     if spec is None or prepared.model.N < 2:
         return None
@@ -326,10 +296,6 @@ def _share_witnesses(specs, brackets: dict, grad_floor) -> None:
     quantity over that region; the value used is the outward-rounded interval value at the
     point, so the improved witness side stays a proved bound ("the sup is at least this").
     """
-    import dataclasses
-
-    from canav_verify.bounds.witness import WitnessSearch
-
     by_region = {}
     for spec in specs:
         by_region.setdefault(id(spec.region), []).append(spec)
@@ -363,209 +329,3 @@ def _share_witnesses(specs, brackets: dict, grad_floor) -> None:
             brackets[spec.name] = dataclasses.replace(
                 new, message=(b.message + "; " if b.message else "")
                 + "witness side improved by another quantity's witness")
-
-
-def _validity_json(prepared, val) -> dict:
-    entries = {}
-    for name, e in val.entries.items():
-        entries[name] = {
-            "statement": e["statement"], "verdict": e["verdict"], "method": e["method"],
-            "detail": e.get("detail", ""),
-            "witness": _witness_json(prepared, e.get("witness")),
-            "witness_region": e.get("witness_region"),
-        }
-    return {"entries": entries, "verdict": val.verdict}
-
-
-def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
-    ws = prepared.workspace
-    m = prepared.model
-    N, Mp = m.N, m.spec.n_obstacles
-    R, r_s = float(m.spec.R), float(m.spec.r_s)
-    nav, cert = ws.navigation, ws.certification
-    findings = []
-
-    # Lemma 1 (eq 19) --------------------------------------------------------------------
-    if N >= 2:
-        Lp = F.L_bracket(_pair(B["inf_h_printed"]), n_robots=N, R=R, r_s=r_s)
-        La = F.L_bracket(_pair(B["inf_h_active"]), n_robots=N, R=R, r_s=r_s)
-        form = "2 sqrt(N) (2R' - r_s) / (3 sqrt(inf h))"
-        v_printed = decide((ws.objective.nu,) * 2, ">", Lp).verdict
-        v_active = decide((ws.objective.nu,) * 2, ">", La).verdict
-        lemma1 = {
-            "L": _derived(*Lp, form + " with h as printed (eq 18)", ["inf_h_printed"]),
-            "L_active": _derived(*La, form + " with every pair closer than d_ij",
-                                 ["inf_h_active"]),
-            "nu": ws.objective.nu, "verdict_printed": v_printed, "verdict": v_active,
-            "note": "the verdict uses h over every active pair (what B of eq 16 sums); "
-                    "nu > L is required (the printed >= is decided as >)",
-        }
-        hp, ha = B["inf_h_printed"], B["inf_h_active"]
-        if ha.upper < hp.lower:
-            findings.append({
-                "kind": "printed-definition-unsound",
-                "text": (f"eq 18 as printed sums only pairs in D(q), but B of eq 16 sums every "
-                         f"pair closer than d_ij: inf h over active pairs is at most "
-                         f"{ha.upper:.6g} (witness) while inf h as printed is at least "
-                         f"{hp.lower:.6g}, so L(delta) of eq 19 as printed is too small to "
-                         "guarantee grad J != 0."),
-                "witness": _witness_json(prepared, ha.witness),
-                "quantities": ["inf_h_printed", "inf_h_active"],
-            })
-    else:
-        lemma1 = {
-            "L": _derived(0.0, 0.0, "vacuous for N = 1 (no robot pairs, D(q) is empty)", []),
-            "L_active": _derived(0.0, 0.0, "vacuous for N = 1", []),
-            "nu": ws.objective.nu, "verdict_printed": HOLDS, "verdict": HOLDS,
-            "note": "N = 1: Lemma 1 is vacuous",
-        }
-
-    # eq 17 as printed: sup ||A||^2 = 4N(2R - r_s)^2 (with x anywhere in W)
-    e17 = F.eq17_bound(R=R, r_s=r_s, n_robots=N)
-    sA = B["sup_A_norm2"]
-    if sA.lower > e17[1]:
-        findings.append({"kind": "printed-inequality-violated",
-                         "text": f"eq 17 is violated: sup ||A||^2 >= {sA.lower:.6g} > "
-                                 f"4N(2R' - r_s)^2 = {e17[1]:.6g}",
-                         "witness": _witness_json(prepared, sA.witness),
-                         "quantities": ["sup_A_norm2"]})
-    elif sA.upper < e17[0]:
-        findings.append({"kind": "printed-bound-loose",
-                         "text": f"eq 17 prints sup ||A||^2 = 4N(2R' - r_s)^2 = {e17[0]:.6g} (x "
-                                 f"anywhere in W); with x in the target region the sup is at most "
-                                 f"{sA.upper:.6g}, so L(delta) of eq 19 is conservative by a factor "
-                                 f"of at least {math.sqrt(e17[0] / sA.upper):.3g} here",
-                         "witness": None, "quantities": ["sup_A_norm2"]})
-
-    # Lemma 4 (eqs 32, 33, 36) ------------------------------------------------------------
-    sJ, ig, sr, r32 = B["sup_J"], B["inf_grad_J"], B["sup_grad_beta_over_beta"], B["sup_ratio_eq32"]
-    T33 = F.T_product_bracket(_pair(sJ), _pair(ig), _pair(sr))
-    e35 = F.eq35_bound(R=R, n_robots=N, n_obstacles=Mp, epsilon=cert.epsilon)
-    T36 = F.T_product_bracket(_pair(sJ), _pair(ig), e35)
-    # T32 <= T33 <= T36 mathematically, so each upper side bounds T32.
-    T32 = (r32.lower, min(r32.upper, T33[1], T36[1]))
-    kappa = nav.kappa
-    v4 = decide((kappa, kappa), ">", T32).verdict
-    lemma4 = {
-        "T_eq32": _derived(*T32, "sup over F3 of J ||grad beta'|| / (||grad J|| beta') (eq 32); "
-                           "upper side also bounded by eqs 33 and 36", ["sup_ratio_eq32"]),
-        "T_eq33": _derived(*T33, "sup J / inf ||grad J|| * sup ||grad beta'||/beta' (eq 33)",
-                           ["sup_J", "inf_grad_J", "sup_grad_beta_over_beta"]),
-        "T_eq36": _derived(*T36, "sup J / inf ||grad J|| * 2R'N/eps (sqrt2 (N-1) + 2M' + 1) "
-                           "(eqs 35-36)", ["sup_J", "inf_grad_J"]),
-        "kappa": kappa, "verdict": v4,
-        "note": "the verdict decides kappa > T for the weakest printed sufficient condition "
-                "(eq 32), using the tightest sound upper side of eqs 32, 33 and 36",
-    }
-    if sr.lower > e35[1]:
-        findings.append({"kind": "printed-inequality-violated",
-                         "text": f"eq 35 is violated: sup ||grad beta'||/beta' >= {sr.lower:.6g} "
-                                 f"> {e35[1]:.6g}", "witness": None,
-                         "quantities": ["sup_grad_beta_over_beta"]})
-    if ig.upper <= 0 or T32[0] == math.inf:
-        findings.append({
-            "kind": "condition-unmeetable",
-            "text": "inf ||grad J|| over F3 is 0: grad J vanishes exactly at a point of F3 "
-                    "(two robots on a ray from the target at r_s -+ s/2 with s = 3 nu (d - s)^2, "
-                    "which has a root for every nu; see certificates.critical), so T(delta, "
-                    "epsilon) of eqs 32-36 is infinite and kappa > T cannot be met by any kappa "
-                    "(this refutes Lemma 4's sufficient condition, not convergence itself)",
-            "witness": _witness_json(prepared, ig.witness),
-            "quantities": ["inf_grad_J"]})
-    elif ig.upper <= 1e-6 * max(1.0, sJ.lower):
-        findings.append({
-            "kind": "critical-point-candidate",
-            "text": f"||grad J|| <= {ig.upper:.3g} at a point of F3 (witness): J has a critical "
-                    f"point candidate outside F_d(delta), where the ratio of eq 32 reaches at "
-                    f"least {T32[0]:.6g}; kappa > T(delta, epsilon) needs kappa above that "
-                    "(and no kappa works if grad J vanishes exactly there)",
-            "witness": _witness_json(prepared, ig.witness),
-            "quantities": ["inf_grad_J", "sup_ratio_eq32"]})
-    if all(math.isfinite(v) and v > 0 for v in (*T32, *T33, *T36)):
-        findings.append({
-            "kind": "conservatism",
-            "text": f"each step of Lemma 4 loosens T: T(eq 33) / T(eq 32) lies in "
-                    f"[{T33[0] / T32[1]:.3g}, {T33[1] / T32[0]:.3g}] and T(eq 36) / T(eq 33) in "
-                    f"[{T36[0] / T33[1]:.3g}, {T36[1] / T33[0]:.3g}] (ratios of the brackets)",
-            "witness": None, "quantities": ["sup_J", "inf_grad_J", "sup_ratio_eq32"]})
-
-    # Lemma 5 ----------------------------------------------------------------------------
-    eps_s = eps_s_of(prepared)
-    eij = {name: _pair(b) for name, b in B.items() if name.startswith("inf_eps_ij:")}
-    obstacles = Mp > 0
-    # only the sound (lower) sides of eps_ij count: their regions use the upper end of eps_s's
-    # bracket (a superset), so their witness sides are not witnesses of the printed eps_ij
-    v5, eps1 = lemma5_verdict(cert.epsilon, eps_s, [lo for lo, _ in eij.values()],
-                              obstacles=obstacles)
-    if eij:
-        note = ("eps_1 = min(min_ij eps_ij, eps_s) (Lemma 5); each eps_ij (eq 42) is bounded "
-                "below by inf -Gamma / |Xi| over F' & B'_ij(eps_s) - F_d(delta), with the "
-                "corrected Xi (a positive bound also proves Gamma < 0); only these sound sides "
-                "are used, so epsilon >= eps_1 gives 'fails' only through eps_s")
-    else:
-        note = ("no obstacles: F0 is empty, Lemma 5 is vacuous" if not obstacles else
-                "eps_s <= 0: Lemma 5's target-distance assumption fails")
-    lemma5 = {
-        "eps_s": _derived(*eps_s, "min_j inf_x (||q_j - x|| - r_s)^2 - (max_i r_i + r_j)^2 "
-                          "(Lemma 5), closed form over the target-region disc", []),
-        "epsilon": cert.epsilon,
-        "verdict": v5,
-        "note": note,
-    }
-    if eij:
-        lemma5["eps_1_lower"] = _num(eps1)
-    positive = [name for name in eij if B[name].upper < 0 and B[name].witness is not None]
-    if positive:
-        first = positive[0]
-        pair = first.split(":", 1)[1]
-        findings.append({
-            "kind": "printed-inequality-violated",
-            "text": f"eq 44's sign argument fails: Gamma > 0 at a point of F' & B'[{pair}](eps_s) "
-                    f"- F_d (-Gamma/|Xi| <= {B[first].upper:.6g} < 0 there; {len(positive)} of "
-                    f"{len(eij)} robot-obstacle pairs have such a point). The proof of Lemma 5 "
-                    "needs Gamma < 0; eq 43 ignores the other robots' terms of hess J, which its "
-                    "d-close assumption would remove",
-            "witness": _witness_json(prepared, B[first].witness), "quantities": positive})
-    if eps_s[1] <= 0:
-        findings.append({"kind": "condition-unmeetable",
-                         "text": f"eps_s <= {eps_s[1]:.6g} <= 0: no epsilon > 0 satisfies "
-                                 "Lemma 5 (its target-distance assumption fails)",
-                         "witness": None, "quantities": []})
-
-    # Lemma 6 (eqs 48-49) -----------------------------------------------------------------
-    sig = F.sigma_max_bracket(ws.target.Phi)
-    lS = F.log10_S_bracket(inf_beta_grad_J=_pair(B["inf_beta_grad_J"]), sup_J=_pair(sJ),
-                           sup_beta=_pair(B["sup_beta"]),
-                           sup_beta_grad_x_J_norm_x=_pair(B["sup_beta_grad_x_J_norm_x"]),
-                           T=T32, kappa=kappa)
-    log10_mu = nav.log10_mu_value
-    if sig[1] == 0.0:
-        v6 = HOLDS if lS[0] > -math.inf else FAILS if lS[1] == -math.inf else INCONCLUSIVE
-    else:
-        lsig = (math.log10(sig[0]) if sig[0] > 0 else -math.inf, math.log10(sig[1]))
-        lsig = (math.nextafter(lsig[0], -math.inf), math.nextafter(lsig[1], math.inf))
-        rhs = (log10_mu + lS[0], log10_mu + lS[1])
-        rhs = (math.nextafter(rhs[0], -math.inf), math.nextafter(rhs[1], math.inf))
-        v6 = decide(lsig, "<", rhs).verdict
-    lemma6 = {
-        "log10_S": _derived(*lS, "log10 of (inf beta'||grad J||)^2 max(kappa - T, 0)^2 / "
-                            "(kappa^2 [(sup J)^kappa + sup beta']^(1+1/kappa) sup beta'||grad_x "
-                            "J|| ||x||), derived from eq 48",
-                            ["inf_beta_grad_J", "sup_J", "sup_beta", "sup_beta_grad_x_J_norm_x",
-                             "sup_ratio_eq32"]),
-        "sigma_max_Phi": _derived(*sig, "largest singular value of Phi (closed form)", []),
-        "log10_mu": log10_mu, "verdict": v6,
-        "note": "S covers the whole right-hand side of eq 49 divided by mu; Lemma 6 establishes "
-                "d phi/dt < 0 on F3 only",
-    }
-    validity = _validity_json(prepared, val)
-    for name, e in validity["entries"].items():
-        if e["verdict"] == FAILS and e["witness"] is not None:
-            findings.append({"kind": "assumption-fails",
-                             "text": f"valid-workspace assumption '{name}' fails as printed: "
-                                     f"{e['detail']}", "witness": e["witness"],
-                             "quantities": []})
-    conditions = {"lemma1": lemma1, "lemma4": lemma4, "lemma5": lemma5, "lemma6": lemma6,
-                  "validity": validity}
-    return conditions, findings
-

@@ -27,19 +27,18 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from flint import arb
+from flint import arb, ctx
 
 from canav_verify.bounds.bracket import float_from_json
+from canav_verify.bounds.proof import ProofTree
+from canav_verify.bounds.replay import replay
 from canav_verify.certificates import arb_formulas as A
-from canav_verify.certificates.verdicts import (
-    FAILS,
-    HOLDS,
-    INCONCLUSIVE,
-    combine,
-    decide,
-    lemma5_verdict,
-)
+from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext, Context
+from canav_verify.certificates.schema import CertificateModel
+from canav_verify.certificates.validity import emptiness_regions, witness_region
+from canav_verify.certificates.verdicts import HOLDS, combine
 from canav_verify.errors import CanavError
+from canav_verify.intervals.arb_printer import arb_truth_lambdify
 
 __all__ = ["CheckItem", "CheckReport", "check_certificate", "load_certificate"]
 
@@ -165,8 +164,7 @@ def check_certificate(data: dict, *, prec: int = 64,
         "recorded effective workspace")
 
     _check_quantities(data, prepared, prec, add, report)
-    _check_validity_proofs(data, prepared, prec, add)
-    _check_conditions(data, prepared, add)
+    _check_conditions(data, prepared, add, _Tools(data, prepared, prec))
     return CheckReport(tuple(items), time.perf_counter() - t0)
 
 
@@ -284,198 +282,85 @@ def _check_witness(name, spec, expr, b, prepared, add):
          f"the witness value {val} does not attain the recorded side {side!r}"))
 
 
-def _check_validity_proofs(data, prepared, prec, add):
-    from canav_verify.bounds.proof import ProofTree
-    from canav_verify.bounds.replay import replay
-    from canav_verify.certificates.validity import emptiness_regions
+class _Tools:
+    """The checker's machinery for conditions with their own proof record."""
 
-    c = data["workspace"]["certification"]
-    regions = emptiness_regions(prepared, delta=c["delta"], epsilon=c["epsilon"])
-    for name, tree_d in data["proof"].items():
-        if not name.startswith("validity:"):
-            continue
+    def __init__(self, data, prepared, prec):
+        c = data["workspace"]["certification"]
+        self.prepared, self.prec = prepared, prec
+        self.delta, self.epsilon = c["delta"], c["epsilon"]
+        self.regions = emptiness_regions(prepared, delta=self.delta, epsilon=self.epsilon)
+
+    def replay_empty(self, name, tree_d):
+        """Re-prove an emptiness tree over the region named ``name``."""
         t = time.perf_counter()
-        if name not in regions:
-            add(name, False, "no such emptiness region")
-            continue
-        tree = ProofTree.from_dict(tree_d)
+        if name not in self.regions:
+            return Check(name, False, "no such emptiness region")
+        try:
+            tree = ProofTree.from_dict(tree_d)
+        except CanavError as exc:
+            return Check(name, False, f"unreadable proof tree: {exc}")
         if tree.kind != "empty":
-            add(name, False, f"tree of kind {tree.kind!r}, expected 'empty'")
-            continue
-        res = replay(tree, None, regions[name], prec=prec, refine_depth=REFINE_DEPTH)
-        add(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside",
-            time.perf_counter() - t)
-    _check_validity_witnesses(data, prepared, add)
+            return Check(name, False, f"tree of kind {tree.kind!r}, expected 'empty'")
+        res = replay(tree, None, self.regions[name], prec=self.prec, refine_depth=REFINE_DEPTH)
+        return Check(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside",
+                     time.perf_counter() - t)
 
+    def witness_in(self, label, where, w):
+        """A file-frame witness is certainly in the region named ``where`` (arb, exact point).
 
-def _check_validity_witnesses(data, prepared, add):
-    """Each validity witness is certainly in the region it is recorded for (arb, exact point).
-
-    The region is rebuilt from the entry's ``witness_region`` name; the point is the file-frame
-    witness minus the workspace centre, in arb; it must lie in the region's root box and its
-    constraint must be certainly true there (an entry with a witness but no region fails).
-    """
-    from flint import arb, ctx
-
-    from canav_verify.certificates.validity import witness_region
-    from canav_verify.intervals.arb_printer import arb_truth_lambdify
-
-    c = data["workspace"]["certification"]
-    for name, e in data["conditions"]["validity"]["entries"].items():
-        w = e.get("witness")
-        if w is None:
-            continue
-        label = f"validity:{name}:witness"
-        where = e.get("witness_region")
-        region = None if where is None else witness_region(prepared, where, delta=c["delta"],
-                                                          epsilon=c["epsilon"])
+        The point is the file-frame witness minus the workspace centre, in arb; it must lie in
+        the region's root box and its constraint must be certainly true there.
+        """
+        region = None if where is None else witness_region(
+            self.prepared, where, delta=self.delta, epsilon=self.epsilon)
         if region is None:
-            add(label, False, f"no region to re-check the witness in ({where!r})")
-            continue
+            return Check(label, False, f"no region to re-check the witness in ({where!r})")
         old = ctx.prec
         ctx.prec = 128
         try:
-            pt = _arb_point(prepared, w, region.names)
+            pt = _arb_point(self.prepared, w.model_dump(), region.names)
             if any(v is None for v in pt):
-                add(label, False, "the witness does not give every coordinate of its region")
-                continue
+                return Check(label, False, "the witness does not give every coordinate of its "
+                             "region")
             in_box = all(bool(arb(float(a)) <= v) and bool(v <= arb(float(b)))
                          for v, a, b in zip(pt, region.lo, region.hi, strict=True))
             truth = arb_truth_lambdify(region.symbols, [region.constraint])(*pt)[0]
         finally:
             ctx.prec = old
         inside = in_box and getattr(truth, "yes", truth) is True
-        add(label, inside, f"certainly in {region.name}" if inside else
-            f"the witness is not certainly in {region.name}")
+        return Check(label, inside, f"certainly in {region.name}" if inside else
+                     f"the witness is not certainly in {region.name}")
 
 
-def _sigma_bracket_ok(Phi, claimed) -> bool:
-    """Exact rational check that ``claimed`` brackets the largest singular value of ``Phi``.
-
-    ``sigma^2 = (s + sqrt(D)) / 2`` with ``s`` the sum of squared entries and
-    ``D = s^2 - 4 det^2``; ``c <= sigma`` iff ``2c^2 - s <= sqrt(D)``, decided by squaring when
-    both sides are non-negative. (Exact, so a true value that is itself a double is handled.)
-    """
-    from fractions import Fraction
-
-    (a, b), (c, d) = ((Fraction(v) for v in row) for row in Phi)
-    s = a * a + b * b + c * c + d * d
-    det = a * d - b * c
-    D = s * s - 4 * det * det
-
-    def le_sigma(x: float) -> bool:  # x <= sigma
-        if x <= 0:
-            return True
-        t = 2 * Fraction(x) ** 2 - s
-        return t <= 0 or t * t <= D
-
-    def ge_sigma(x: float) -> bool:  # x >= sigma
-        if x == math.inf:
-            return True
-        if x < 0:
-            return False
-        t = 2 * Fraction(x) ** 2 - s
-        return t >= 0 and t * t >= D
-
-    lo, hi = claimed
-    return le_sigma(lo) and ge_sigma(hi)
+def _check_conditions(data, prepared, add, tools=None):
+    """Every condition re-checked by its own module, its findings re-derived, the verdict."""
+    cm = CertificateModel.model_validate(data)
+    recorded = {c.KEY: getattr(cm.conditions, c.KEY) for c in CONDITIONS}
+    ctx = CheckContext(prepared, cm.quantities, recorded, cm.proof, tools)
+    findings = []
+    for cond in CONDITIONS:
+        model = recorded[cond.KEY]
+        for item in cond.recheck(ctx, model):
+            add(item.name, item.ok, item.message, item.seconds)
+        findings += cond.findings(Context(prepared, cm.quantities, recorded), model)
+    _check_findings(cm.findings, findings, add)
+    overall = combine(m.verdict for m in recorded.values())
+    add("verdict", overall == cm.verdict and cm.certified == (overall == HOLDS),
+        f"recorded {cm.verdict} (certified={cm.certified}), re-derived {overall}")
 
 
-def _bracket(d) -> tuple[float, float]:
-    return (_f(d["lower"]), _f(d["upper"]))
-
-
-def _check_conditions(data, prepared, add):
-    ws = prepared.workspace
-    m = prepared.model
-    N, Mp = m.N, m.spec.n_obstacles
-    R, r_s = float(m.spec.R), float(m.spec.r_s)
-    Q = data["quantities"]
-    C = data["conditions"]
-    nav, cert = ws.navigation, ws.certification
-
-    # Lemma 1
-    l1 = C["lemma1"]
-    if N >= 2:
-        for key, qname in (("L", "inf_h_printed"), ("L_active", "inf_h_active")):
-            h = _bracket(Q[qname])
-            lo, hi = A.arb_L(*h, n_robots=N, R=R, r_s=r_s)
-            got = _bracket(l1[key])
-            add(f"lemma1:{key}", _lo_ok(got[0], lo if lo is not None else 0.0)
-                and _hi_ok(got[1], hi), f"recorded [{got[0]!r}, {got[1]!r}]")
-        v = decide((ws.objective.nu,) * 2, ">", _bracket(l1["L_active"])).verdict
-        vp = decide((ws.objective.nu,) * 2, ">", _bracket(l1["L"])).verdict
-        add("lemma1:verdict", v == l1["verdict"] and vp == l1["verdict_printed"],
-            f"recorded {l1['verdict']}/{l1['verdict_printed']}, re-derived {v}/{vp}")
-    else:
-        add("lemma1:verdict", l1["verdict"] == HOLDS, "N = 1: vacuous")
-
-    # Lemma 4
-    l4 = C["lemma4"]
-    sJ, ig, sr, r32 = (_bracket(Q[k]) for k in ("sup_J", "inf_grad_J",
-                                                   "sup_grad_beta_over_beta", "sup_ratio_eq32"))
-    lo33, hi33 = A.arb_T_product(sJ, ig, sr)
-    e35 = A.arb_eq35(R=R, n_robots=N, n_obstacles=Mp, epsilon=cert.epsilon)
-    lo36, hi36 = A.arb_T_product(sJ, ig, (e35, e35))
-    T33, T36, T32 = _bracket(l4["T_eq33"]), _bracket(l4["T_eq36"]), _bracket(l4["T_eq32"])
-    add("lemma4:T_eq33", _lo_ok(T33[0], lo33 if lo33 is not None else 0.0) and
-        _hi_ok(T33[1], hi33), f"recorded {T33}")
-    add("lemma4:T_eq36", _lo_ok(T36[0], lo36 if lo36 is not None else 0.0) and
-        _hi_ok(T36[1], hi36), f"recorded {T36}")
-    hi32 = min(r32[1], T33[1], T36[1])
-    add("lemma4:T_eq32", T32[0] <= r32[0] and T32[1] >= hi32, f"recorded {T32}")
-    v4 = decide((nav.kappa,) * 2, ">", T32).verdict
-    add("lemma4:verdict", v4 == l4["verdict"], f"recorded {l4['verdict']}, re-derived {v4}")
-
-    # Lemma 5
-    l5 = C["lemma5"]
-    reg = ws.target.region
-    tc = prepared.to_centred(reg.center)
-    obstacles = [(float(o[0]), float(o[1]), float(o[2])) for o in m.spec.obstacles]
-    es = A.arb_eps_s(obstacles=obstacles, robot_radii=[float(r) for r in m.spec.robot_radii],
-                     r_s=r_s, region_center=(float(tc[0]), float(tc[1])),
-                     region_radius=reg.radius)
-    got = _bracket(l5["eps_s"])
-    if es is None:
-        add("lemma5:eps_s", got == (math.inf, math.inf), f"recorded {got}")
-    else:
-        add("lemma5:eps_s", _lo_ok(got[0], es) and _hi_ok(got[1], es), f"recorded {got}")
-    eij = [_bracket(b)[0] for name, b in Q.items() if name.startswith("inf_eps_ij:")]
-    v5, e1 = lemma5_verdict(cert.epsilon, got, eij, obstacles=bool(obstacles))
-    if e1 is not None:
-        rec = l5.get("eps_1_lower")
-        add("lemma5:eps_1", rec is not None and _f(rec) == e1,
-            f"recorded {rec}, re-derived {e1}")
-    add("lemma5:verdict", v5 == l5["verdict"], f"recorded {l5['verdict']}, re-derived {v5}")
-
-    # Lemma 6
-    l6 = C["lemma6"]
-    got_sig = _bracket(l6["sigma_max_Phi"])
-    ok_sig = _sigma_bracket_ok(ws.target.Phi, got_sig)
-    add("lemma6:sigma_max_Phi", ok_sig, f"recorded {got_sig}")
-    ib, sb, sx = (_bracket(Q[k]) for k in ("inf_beta_grad_J", "sup_beta",
-                                              "sup_beta_grad_x_J_norm_x"))
-    lS = _bracket(l6["log10_S"])
-    s_lo = A.arb_log10_S(ib[0], T32[1], sJ[1], sb[1], sx[1], nav.kappa)
-    s_hi = A.arb_log10_S(ib[1], T32[0], sJ[0], sb[0], sx[0], nav.kappa)
-    ok_lo = lS[0] == -math.inf or (s_lo is not None and _lo_ok(lS[0], s_lo))
-    ok_hi = lS[1] == math.inf or (s_hi is not None and _hi_ok(lS[1], s_hi))
-    add("lemma6:log10_S", ok_lo and ok_hi, f"recorded {lS}")
-    if got_sig[1] == 0.0:
-        v6 = HOLDS if lS[0] > -math.inf else FAILS if lS[1] == -math.inf else INCONCLUSIVE
-    else:
-        lsig = (math.log10(got_sig[0]) if got_sig[0] > 0 else -math.inf, math.log10(got_sig[1]))
-        lsig = (math.nextafter(lsig[0], -math.inf), math.nextafter(lsig[1], math.inf))
-        mu = nav.log10_mu_value
-        rhs = (math.nextafter(mu + lS[0], -math.inf), math.nextafter(mu + lS[1], math.inf))
-        v6 = decide(lsig, "<", rhs).verdict
-    add("lemma6:verdict", v6 == l6["verdict"], f"recorded {l6['verdict']}, re-derived {v6}")
-
-    # Validity and overall
-    val = C["validity"]
-    vv = combine(e["verdict"] for e in val["entries"].values())
-    add("validity:verdict", vv == val["verdict"], f"recorded {val['verdict']}, re-derived {vv}")
-    overall = combine(C[k]["verdict"] for k in ("lemma1", "lemma4", "lemma5", "lemma6",
-                                                 "validity"))
-    add("verdict", overall == data["verdict"] and data["certified"] == (overall == HOLDS),
-        f"recorded {data['verdict']} (certified={data['certified']}), re-derived {overall}")
+def _check_findings(recorded, derived, add):
+    """The recorded findings are exactly the re-derived ones (none missing, none made up)."""
+    want = [f.model_dump(mode="json") for f in derived]
+    got = [f.model_dump(mode="json") for f in recorded]
+    missing = [f for f in want if f not in got]
+    extra = [f for f in got if f not in want]
+    for f in missing:
+        add(f"findings:{f['kind']}", False, f"missing: {f['text'][:80]!r}")
+    for f in extra:
+        add(f"findings:{f['kind']}", False, f"not re-derived from the certificate: "
+            f"{f['text'][:80]!r}")
+    if not missing and not extra:
+        add("findings", want == got, f"{len(want)} finding(s) re-derived" if want == got else
+            "the findings are re-derived in a different order")

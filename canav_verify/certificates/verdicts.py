@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["HOLDS", "FAILS", "INCONCLUSIVE", "VERDICTS", "Decision", "decide", "combine",
-           "lemma5_verdict"]
+__all__ = ["HOLDS", "FAILS", "INCONCLUSIVE", "VERDICTS", "Decision", "decide", "combine"]
 
 HOLDS, FAILS, INCONCLUSIVE = "holds", "fails", "inconclusive"
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
@@ -94,20 +93,3 @@ def combine(verdicts) -> str:
     if all(v == HOLDS for v in verdicts):
         return HOLDS
     return INCONCLUSIVE
-
-
-def lemma5_verdict(epsilon: float, eps_s: tuple, eps_ij_lower, *, obstacles: bool):
-    """Lemma 5's verdict ``epsilon < eps_1 = min(min_ij eps_ij, eps_s)`` and ``eps_1``'s sound side.
-
-    Only the sound (lower) sides of the ``eps_ij`` count, so ``fails`` comes from ``eps_s``
-    alone. Without ``eps_ij`` (no obstacles: vacuous; or ``eps_s <= 0``: no region) the verdict
-    is ``epsilon < eps_s``, at best ``inconclusive`` when there are obstacles. Returns
-    ``(verdict, eps_1_lower)``, the latter None without ``eps_ij``.
-    """
-    lows = list(eps_ij_lower)
-    if lows:
-        e1 = min([eps_s[0]] + lows)
-        v = HOLDS if epsilon < e1 else FAILS if epsilon >= eps_s[1] else INCONCLUSIVE
-        return v, e1
-    v = decide((epsilon,) * 2, "<", eps_s).verdict
-    return (INCONCLUSIVE if obstacles and v != FAILS else v), None

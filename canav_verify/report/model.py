@@ -327,14 +327,13 @@ def build_report(certificate, *, simulation=None, sweep=None) -> Report:
         raise ArgumentError(f"certificate.workspace: {exc}") from None
     scene = Scene.from_certificate(ws, cm.effective_workspace)
     name = ws.name or "workspace"
-    plain = cm.model_dump(mode="json", by_alias=True)
     findings = tuple(FindingView(k + 1, f.kind, f.text,
                                  Witness.from_dict(f.witness.model_dump()) if f.witness else None,
                                  tuple(f.quantities)) for k, f in enumerate(cm.findings))
     return Report(
         title=f"canav-verify report: {name}", name=name, description=ws.description,
         verdict=cm.verdict, certified=cm.certified, facts=_facts(ws, cm),
-        verdict_rows=verdict_rows(plain["conditions"], plain["quantities"],
+        verdict_rows=verdict_rows(cm.conditions, cm.quantities,
                                   n_robots=ws.n_robots),
         quantities=tuple(_quantity(n, b) for n, b in cm.quantities.items()),
         conditions=_conditions(cm), findings=findings, provenance=_provenance(cm.provenance),

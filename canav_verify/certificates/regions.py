@@ -1,5 +1,9 @@
 """The paper's regions as :class:`~canav_verify.bounds.region.Region` objects, exactly as printed.
 
+The paper layer: the engine (:mod:`canav_verify.bounds`) knows generic regions only; the
+conditions name their regions by :class:`~canav_verify.certificates.conditions.RegionRef` and
+:func:`region_of` builds them here for the engine (the checker builds its own).
+
 Each set is built from the model's expressions (``beta_terms``, ``J``, the robot positions) with
 the printed relations, so what the engine bounds over is the paper's set and nothing nicer:
 
@@ -23,6 +27,7 @@ one ulp outward so the box contains the exact set.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +35,7 @@ import sympy as sp
 
 from canav_verify.bounds.region import Region
 from canav_verify.errors import ArgumentError
+from canav_verify.symbolic.spec import exact
 
 __all__ = [
     "Target",
@@ -53,6 +59,8 @@ __all__ = [
     "region_F_d",
     "region_F_prime",
     "region_lemma1",
+    "region_of",
+    "target_of",
 ]
 
 
@@ -79,8 +87,6 @@ class Target:
 
 
 def _num(value, name):
-    from canav_verify.symbolic.spec import exact
-
     return exact(value, name)
 
 
@@ -288,3 +294,51 @@ def region_F3(model, delta, epsilon, target: Target, *, form: str = "printed") -
                    "F3(delta, epsilon)",
                    "eq 26: F' minus (F_d u F0 u F1 u F2 u dF'), x in the target region",
                    needs_x=True)
+
+
+# ---- the regions the conditions name (RegionRef.name) ----------------------------------------
+_EPS_IJ = re.compile(r"F' & B'\[robot(\d+)-obstacle(\d+)\]\(eps_s\) - F_d")
+
+
+def target_of(prepared) -> Target:
+    """The target-region disc of a prepared workspace, in the model's frame."""
+    reg = prepared.workspace.target.region
+    c = prepared.to_centred(reg.center)
+    return Target((float(c[0]), float(c[1])), float(reg.radius))
+
+
+def region_of(prepared, ref, *, delta, epsilon, eps_s_upper=None) -> Region:
+    """The region a condition's quantity is bounded over, from its ``RegionRef`` name.
+
+    Parameters
+    ----------
+    prepared : canav_verify.pipeline.Prepared
+    ref : RegionRef or str
+    delta, epsilon : exact numbers
+        The regions' parameters (eqs 21-26).
+    eps_s_upper : float, optional
+        The upper end of Lemma 5's ``eps_s`` bracket (the shell of the ``eps_ij`` regions).
+    """
+    name = getattr(ref, "name", ref)
+    m = prepared.model
+    target = target_of(prepared)
+    if name == "E":  # E (Lemma 1: every q_j in the workspace disc), x over the target region
+        return region_E(m, target=target)
+    if name == "E & D(q) != {}":  # Lemma 1, over q only (h does not depend on x)
+        return region_lemma1(m, delta)
+    if name == "F3(delta, epsilon)":
+        # the reduced form: outside F_d every B'_ij(eps) is removed, so on F3 every
+        # beta'_ij >= eps, and F_d (eq 22) itself is removed
+        return region_F3(m, delta, epsilon, target, form="reduced")
+    hit = _EPS_IJ.fullmatch(name)
+    if hit is None:
+        raise ArgumentError(f"ref: no paper region is named {name!r}")
+    if eps_s_upper is None:
+        raise ArgumentError(f"eps_s_upper: needed for {name!r}")
+    i, o = int(hit[1]), int(hit[2])
+    if not (0 <= i < m.N and 0 <= o < m.spec.n_obstacles):
+        raise ArgumentError(f"ref: {name!r} names a robot or obstacle the model does not have")
+    eps = sp.Rational(repr(float(eps_s_upper)))
+    cond = sp.And(cond_F(m), cond_B_prime(m, (i, m.N + o), eps), sp.Not(cond_F_d(m, delta)))
+    return _region(m, target, cond, name, "Lemma 5: B'_ij(eps_s) - F_d(delta) within F', x in "
+                   "the target region", needs_x=True)

@@ -1,0 +1,114 @@
+"""The paper's conditions, one module each, and the registry every consumer loops over.
+
+``certify`` bounds every condition's quantities and derives each condition; the checker
+re-checks each one; the report's verdict table asks each for its advice. Each verdict rule is
+written once, in its condition's module, and used by all three.
+
+The condition protocol
+----------------------
+A condition is a module (or any object) with:
+
+``KEY``
+    The key under ``certificate["conditions"]`` (and of the :class:`ConditionsModel` field).
+``TITLE``
+    Its short name with equation numbers, e.g. ``"Lemma 4 (eqs 32-36)"``.
+``MODEL``
+    Its pydantic schema model (in :mod:`canav_verify.certificates.schema`).
+``quantities(prepared, *, delta, epsilon) -> list[Quantity]``
+    The sups and infs it needs, each over a :class:`RegionRef` (the engine builds the region
+    in :mod:`canav_verify.certificates.regions`, the checker builds its own from the name).
+``derive(ctx: Context) -> Derived``
+    Its typed model (verdict and numbers) and its findings, from the recorded brackets
+    ``ctx.quantities`` (file frame), the conditions before it ``ctx.conditions`` and, for a
+    condition with its own proof record, ``ctx.own``.
+``findings(ctx, model) -> tuple[FindingModel, ...]``
+    The findings of a derived model: the checker calls it on the recorded model and rejects a
+    certificate whose findings differ.
+``recheck(ctx: CheckContext, model) -> list[Check]``
+    The checker's re-check of the recorded model: every derived number re-derived in another
+    arithmetic (arb, exact rationals) and the verdict re-decided by the same rule as ``derive``.
+``advice(model, quantities, fmt, *, n_robots, epsilon) -> Advice``
+    The summary row: what is decided and what would make it hold (``fmt`` formats numbers
+    rounded outward: ``fmt.up``, ``fmt.down``, ``fmt.point``, ``fmt.bracket``).
+
+and optionally, for a condition that brings its own proof record instead of (or besides)
+brackets of quantities:
+
+``PROVER``
+    ``"package.module:function"``, called by ``certify`` as ``function(prepared, *, delta,
+    epsilon, budget_s, seed)``; the record it returns reaches ``derive`` as ``ctx.own``, and its
+    ``record.proofs`` (name -> ``(result, region)`` with ``result.tree``) are written to
+    ``certificate["proof"]`` under names starting with ``KEY + ":"``. It is named by a string so
+    that importing a condition never imports the bound engine (the checker imports every
+    condition, and must stay free of the engine: ``tests/test_checker_imports.py``).
+``WEIGHT``
+    The prover's share of the time budget, against the quantities' weights.
+
+A sixth condition, for example the navigation-function certificate (issue 14), slots in as::
+
+    # canav_verify/certificates/conditions/navigation.py
+    from canav_verify.certificates.conditions._base import Advice, Check, Derived
+    from canav_verify.certificates.schema import NavigationModel   # add to ConditionsModel
+
+    KEY, TITLE, MODEL = "navigation", "phi is a navigation function (Thm 1)", NavigationModel
+    PROVER = "canav_verify.navigation:prove"   # its own proof, in its own package
+    WEIGHT = 2.0
+
+    def quantities(prepared, *, delta, epsilon):
+        return []
+
+    def derive(ctx):
+        rec = ctx.own                          # what canav_verify.navigation.prove returned
+        model = NavigationModel(verdict=rec.verdict, ...)
+        return Derived(model, findings(ctx, model))
+
+    def findings(ctx, model):
+        return ()
+
+    def recheck(ctx, model):
+        # replay the recorded trees with the checker's tools, or a checker of its own
+        # (which must not import the bound engine either)
+        return [ctx.tools.replay_empty(n, t) for n, t in ctx.proof.items()
+                if n.startswith("navigation:")]
+
+    def advice(model, quantities, fmt, *, n_robots, epsilon):
+        return Advice(TITLE, "phi Morse, no critical point off F_d", "", None, "κ", ..., "...")
+
+and one line in :data:`CONDITIONS` below.
+"""
+
+from __future__ import annotations
+
+from canav_verify.certificates.conditions import lemma1, lemma4, lemma5, lemma6, validity
+from canav_verify.certificates.conditions._base import (
+    Advice,
+    Check,
+    CheckContext,
+    Context,
+    Derived,
+    Quantity,
+    RegionRef,
+)
+
+__all__ = ["CONDITIONS", "QUANTITY_ORDER", "Advice", "Check", "CheckContext", "Context",
+           "Derived", "Quantity", "RegionRef", "by_key", "quantities"]
+
+CONDITIONS = (lemma1, lemma4, lemma5, lemma6, validity)
+"""Every condition, in the order of the certificate and the report (Lemma 6 uses Lemma 4)."""
+
+QUANTITY_ORDER = (lemma1, lemma4, lemma6, lemma5, validity)
+"""The order the quantities are bounded and recorded in (Lemma 5's ``eps_ij`` last)."""
+
+
+def by_key(key: str):
+    """The condition module of ``key``."""
+    for c in CONDITIONS:
+        if c.KEY == key:
+            return c
+    raise KeyError(key)
+
+
+def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
+    """Every condition's quantities, in :data:`QUANTITY_ORDER`."""
+    return [q for c in QUANTITY_ORDER for q in c.quantities(prepared, delta=delta,
+                                                             epsilon=epsilon)]
