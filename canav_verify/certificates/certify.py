@@ -31,11 +31,11 @@ from canav_verify.bounds import _compile
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.witness import WitnessSearch
-from canav_verify.certificates.conditions import CONDITIONS, Context
+from canav_verify.certificates.conditions import CONDITIONS, Context, overall
 from canav_verify.certificates.critical import find_collinear_critical_point
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
-from canav_verify.certificates.verdicts import HOLDS, combine
+from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.spec import exact
@@ -189,12 +189,13 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         out = cond.derive(Context(prepared, recorded, dict(conditions), records.get(cond.KEY)))
         conditions[cond.KEY] = out.model
         findings += out.findings
-    verdict = combine(m.verdict for m in conditions.values())
+    verdict, route = overall(conditions)
     effective = prepared.effective.to_dict()
     cert = {
         "schema": SCHEMA_ID,
         "verdict": verdict,
         "certified": verdict == HOLDS,
+        "route": route,
         "workspace": ws.to_dict(),
         "effective_workspace": effective,
         "quantities": recorded,

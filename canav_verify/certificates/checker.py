@@ -33,10 +33,10 @@ from canav_verify.bounds.bracket import float_from_json
 from canav_verify.bounds.proof import ProofTree
 from canav_verify.bounds.replay import replay
 from canav_verify.certificates import arb_formulas as A
-from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext, Context
+from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext, Context, overall
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.certificates.validity import emptiness_regions, witness_region
-from canav_verify.certificates.verdicts import HOLDS, combine
+from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.errors import CanavError
 from canav_verify.intervals.arb_printer import arb_truth_lambdify
 
@@ -345,9 +345,11 @@ def _check_conditions(data, prepared, add, tools=None):
             add(item.name, item.ok, item.message, item.seconds)
         findings += cond.findings(Context(prepared, cm.quantities, recorded), model)
     _check_findings(cm.findings, findings, add)
-    overall = combine(m.verdict for m in recorded.values())
-    add("verdict", overall == cm.verdict and cm.certified == (overall == HOLDS),
-        f"recorded {cm.verdict} (certified={cm.certified}), re-derived {overall}")
+    verdict, route = overall(recorded)
+    add("verdict", verdict == cm.verdict and cm.certified == (verdict == HOLDS)
+        and route == cm.route,
+        f"recorded {cm.verdict} (certified={cm.certified}, route {cm.route}), re-derived "
+        f"{verdict} (route {route})")
 
 
 def _check_findings(recorded, derived, add):

@@ -118,6 +118,26 @@ class Lemma6Model(_Strict):
     note: str = ""
 
 
+class LawGainModel(_Strict):
+    """One control law's moving-target gain: ``log10 mu_min`` and the verdict at its gain."""
+
+    law: Literal["psi", "scheduled", "paper"]
+    c: str
+    log10_mu: float
+    log10_mu_min: DerivedModel
+    verdict: Verdict
+
+
+class MovingTargetModel(_Strict):
+    """Moving target: ``d psi/dt < 0`` on F3 for ``u = -mu c grad psi``, per law (issue 18)."""
+
+    static: bool
+    law: Literal["psi", "scheduled", "paper"]
+    laws: dict[str, LawGainModel]
+    verdict: Verdict
+    note: str = ""
+
+
 class ValidityEntry(_Strict):
     """One "valid workspace" assumption and how it was decided."""
 
@@ -145,6 +165,7 @@ class ConditionsModel(_Strict):
     lemma5: Lemma5Model
     lemma6: Lemma6Model
     validity: ValidityModel
+    moving_target: MovingTargetModel
 
 
 class FindingModel(_Strict):
@@ -162,6 +183,7 @@ class CertificateModel(_Strict):
     schema_: Literal["canav-certificate/1"] = Field(alias="schema")
     verdict: Verdict
     certified: bool
+    route: Literal["paper", "navigation", "none"]
     workspace: dict[str, Any]
     effective_workspace: dict[str, Any]
     quantities: dict[str, BracketModel]

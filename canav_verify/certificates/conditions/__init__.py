@@ -79,7 +79,14 @@ and one line in :data:`CONDITIONS` below.
 
 from __future__ import annotations
 
-from canav_verify.certificates.conditions import lemma1, lemma4, lemma5, lemma6, validity
+from canav_verify.certificates.conditions import (
+    lemma1,
+    lemma4,
+    lemma5,
+    lemma6,
+    moving_target,
+    validity,
+)
 from canav_verify.certificates.conditions._base import (
     Advice,
     Check,
@@ -89,15 +96,47 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     RegionRef,
 )
+from canav_verify.certificates.verdicts import HOLDS, combine
 
-__all__ = ["CONDITIONS", "QUANTITY_ORDER", "Advice", "Check", "CheckContext", "Context",
+__all__ = ["CONDITIONS", "NAVIGATION_ROUTE", "PAPER_ROUTE", "overall", "QUANTITY_ORDER", "Advice", "Check", "CheckContext", "Context",
            "Derived", "Quantity", "RegionRef", "by_key", "quantities"]
 
-CONDITIONS = (lemma1, lemma4, lemma5, lemma6, validity)
+CONDITIONS = (lemma1, lemma4, lemma5, lemma6, validity, moving_target)
 """Every condition, in the order of the certificate and the report (Lemma 6 uses Lemma 4)."""
 
-QUANTITY_ORDER = (lemma1, lemma4, lemma6, lemma5, validity)
+PAPER_ROUTE = ("lemma1", "lemma4", "lemma5", "lemma6", "validity")
+"""The paper's sufficient conditions: together they certify the paper's law (Thm 1)."""
+
+NAVIGATION_ROUTE = ("navigation", "moving_target")
+"""The repaired route (DESIGN 6): phi is a navigation function, and psi decreases on F3 when the
+target moves (trivially for a static target)."""
+
+QUANTITY_ORDER = (lemma1, lemma4, lemma6, lemma5, validity, moving_target)
 """The order the quantities are bounded and recorded in (Lemma 5's ``eps_ij`` last)."""
+
+
+_RANK = {"holds": 2, "inconclusive": 1, "fails": 0}
+
+
+def overall(conditions) -> tuple[str, str]:
+    """The certificate's verdict and the route that decides it.
+
+    A deployment is certified when either route holds entirely: the paper's Lemmas 1-6 with the
+    valid-workspace assumptions, or the navigation-function certificate together with the
+    moving-target condition. Otherwise the verdict is the better of the two routes' verdicts
+    (``fails`` only when both are refuted). The route is ``"paper"``, ``"navigation"`` or
+    ``"none"``.
+    """
+    paper = combine(conditions[k].verdict for k in PAPER_ROUTE)
+    nav_parts = [conditions.get(k) for k in NAVIGATION_ROUTE]
+    if paper == HOLDS:
+        return HOLDS, "paper"
+    if any(p is None for p in nav_parts):
+        return paper, "none"
+    nav = combine(p.verdict for p in nav_parts)
+    if nav == HOLDS:
+        return HOLDS, "navigation"
+    return max(paper, nav, key=_RANK.__getitem__), "none"
 
 
 def by_key(key: str):

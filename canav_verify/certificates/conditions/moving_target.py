@@ -1,0 +1,313 @@
+"""Moving target: the smallest gain for which psi decreases on F3, per control law (issue 18).
+
+On the interior of F', ``phi^kappa = sigmoid(kappa psi)`` with ``psi = ln J - ln(beta') / kappa``,
+so every law of the form ``u = -mu c(q, x) grad_q psi`` with ``c > 0`` gives, with the target
+dynamics ``x_dot = Phi x`` of eq 3 (``beta'`` does not depend on ``x``)::
+
+    d psi / dt = -mu c ||grad_q psi||^2 + (grad_x J)^T Phi x / J.
+
+Hence ``d psi/dt < 0`` on F3 for every target position of the region when
+``mu > sup_F3 R / c`` with::
+
+    R = J (grad_x J)^T Phi x / ||grad_q J - (J / kappa) grad_q beta' / beta'||^2
+
+(``J ||grad_q psi||^2 = ||grad_q J - (J/kappa) grad beta'/beta'||^2 / J``). The three laws:
+
+* ``psi``: ``c = 1``;
+* ``scheduled`` (the paper's footnote 3): ``c = phi``, and ``phi >= delta / ((sup J)^kappa +
+  sup beta')^(1/kappa)`` on F3;
+* ``paper`` (``u = -mu grad phi``): ``c = phi (1 - w)`` with ``1 - w = beta'/(J^kappa + beta')
+  >= epsilon^P / ((sup J)^kappa + sup beta')`` on F3 (``P`` factors ``beta'_ij >= epsilon``).
+
+``sup R`` is one bracket over F3 (the exact ``Phi``, no ``sigma_max`` relaxation). Each law's
+``log10 mu_min`` has the sound upper side ``log10 sup R - log10 inf c`` and the witness lower
+side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R``. This is a statement about
+where the Lyapunov function decreases while the target is in the region, not a convergence
+theorem; the speed cap ``simulation.v_max`` is not covered (it lowers the effective gain).
+The paper's Lemma 6 stays as printed, in :mod:`.lemma6`.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import mpmath
+import sympy as sp
+from flint import arb
+
+from canav_verify.certificates import arb_formulas as A
+from canav_verify.certificates.conditions._base import (
+    Advice,
+    Check,
+    Context,
+    Derived,
+    Quantity,
+    num,
+    pair,
+)
+from canav_verify.certificates.conditions.lemma4 import F3, on_F3
+from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
+from canav_verify.certificates.schema import MovingTargetModel as MODEL
+from canav_verify.certificates.verdicts import FAILS, HOLDS, decide
+from canav_verify.symbolic.spec import exact
+
+KEY = "moving_target"
+TITLE = "Moving target (psi decreases on F3)"
+LAWS = ("psi", "scheduled", "paper")
+LAW_C = {"psi": "c = 1", "scheduled": "c = phi (footnote 3)",
+         "paper": "c = phi (1 - w), w = J^kappa / (J^kappa + beta') (u = -mu grad phi)"}
+RATIO = "sup_psi_law_ratio"
+UNREALISTIC_LOG10_MU = 12.0
+"""A gain above ``10^12`` is reported as one no robot has."""
+
+__all__ = ["KEY", "LAWS", "MODEL", "TITLE", "advice", "derive", "findings", "quantities",
+           "recheck", "static"]
+
+
+def static(ws) -> bool:
+    """``Phi = 0``: the target does not move."""
+    return all(float(v) == 0.0 for row in ws.target.Phi for v in row)
+
+
+def ratio_expression(prepared, *, epsilon):
+    """``R = J (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||^2`` on F3."""
+    m, ws = prepared.model, prepared.workspace
+    clamp = on_F3(m, epsilon)
+    kappa = exact(ws.navigation.kappa, "navigation.kappa")
+    off = prepared.dynamics_offset
+    xt = [m.x[k] + sp.Rational(repr(float(off[k]))) for k in range(2)]
+    Phi = [[sp.Rational(repr(float(v))) for v in row] for row in ws.target.Phi]
+    Phix = [Phi[r][0] * xt[0] + Phi[r][1] * xt[1] for r in range(2)]
+    gx = m.grad_x_J_engine
+    num_ = gx[0] * Phix[0] + gx[1] * Phix[1]
+    D = [g - m.J / kappa * b for g, b in zip(m.grad_q_J_engine, m.grad_beta_over_beta,
+                                             strict=True)]
+    den = sp.Add(*(d**2 for d in D))
+    return clamp(m.J * num_ / den)
+
+
+def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
+    """``sup_psi_law_ratio`` over F3; nothing for a static target."""
+    if static(prepared.workspace):
+        return []
+    return [Quantity(RATIO, "sup", F3, ratio_expression(prepared, epsilon=epsilon), 2.0,
+                     "moving target: sup over F3 of J (grad_x J)^T Phi x / ||grad_q J - (J/kappa)"
+                     " grad beta'/beta'||^2, the gain the psi law needs")]
+
+
+# ---- log-space bounds of c (mpmath intervals for derive, arb for the re-check) ----------------
+def _n_pairs(prepared) -> int:
+    return len(prepared.model.pair_keys)
+
+
+def _log10_c_lower_mp(law, *, delta, epsilon, kappa, sup_J, sup_beta, n_pairs):
+    """Sound lower side of ``log10 inf_F3 c`` (mpmath intervals at 113 bits)."""
+    if law == "psi":
+        return mpmath.iv.mpf(0)
+    iv = mpmath.iv
+    k = iv.mpf(kappa)
+    ln_D = _iv_logaddexp(k * iv.log(iv.mpf(sup_J)), iv.log(iv.mpf(sup_beta)))
+    ln_c = iv.log(iv.mpf(delta)) - ln_D / k  # phi >= delta / D^(1/kappa)
+    if law == "paper":
+        ln_c = ln_c + n_pairs * iv.log(iv.mpf(epsilon)) - ln_D  # 1 - w >= eps^P / D
+    return ln_c / iv.log(iv.mpf(10))
+
+
+def _iv_logaddexp(a, b):
+    iv = mpmath.iv
+    hi = iv.mpf([max(a.a, b.a), max(a.b, b.b)])
+    return hi + iv.log(1 + iv.exp(-abs(a - b)))
+
+
+def _log10_c_at(prepared, law, witness) -> float:
+    """An upper side of ``log10 c(w)`` at the recorded witness (60 digits, widened by 1e-30)."""
+    if law == "psi":
+        return 0.0
+    m, ws = prepared.model, prepared.workspace
+    c = prepared.center
+    subs = {}
+    for i, (qx, qy) in enumerate(witness.q):
+        subs[m.q[2 * i]] = sp.Rational(Fraction(qx) - Fraction(float(c[0])))
+        subs[m.q[2 * i + 1]] = sp.Rational(Fraction(qy) - Fraction(float(c[1])))
+    subs[m.x[0]] = sp.Rational(Fraction(witness.x[0]) - Fraction(float(c[0])))
+    subs[m.x[1]] = sp.Rational(Fraction(witness.x[1]) - Fraction(float(c[1])))
+    with mpmath.workdps(60):
+        J = mpmath.mpf(str(m.J.xreplace(subs).evalf(60)))
+        beta = mpmath.mpf(str(m.beta.xreplace(subs).evalf(60)))
+        k = mpmath.mpf(ws.navigation.kappa)
+        a, b = k * mpmath.log(J), mpmath.log(beta)
+        ln_D = max(a, b) + mpmath.log1p(mpmath.exp(-abs(a - b)))  # ln(J^kappa + beta')
+        ln_c = mpmath.log(J) - ln_D / k
+        if law == "paper":
+            ln_c += mpmath.log(beta) - ln_D
+        v = ln_c / mpmath.log(10)
+        return float(v + mpmath.mpf("1e-30") * (1 + abs(v)))
+
+
+def gain_of(ws, law) -> float:
+    """``log10 mu`` of a law: the paper's law runs with ``navigation``'s gain, the other two with
+    ``simulation.log10_mu`` when set."""
+    if law != "paper" and ws.simulation.log10_mu is not None:
+        return float(ws.simulation.log10_mu)
+    return float(ws.navigation.log10_mu_value)
+
+
+def _log10_mu_min(prepared, law, R, witness, *, delta, epsilon, sup_J,
+                  sup_beta) -> tuple[float, float]:
+    """``log10 mu_min`` of one law: ``(witness side, sound side)``."""
+    ws = prepared.workspace
+    if R[1] <= 0:
+        return (-math.inf, -math.inf)  # psi never increases: every mu > 0 works
+    with mpmath.workprec(113):
+        if R[1] == math.inf:
+            hi = math.inf
+        else:
+            lc = _log10_c_lower_mp(law, delta=delta, epsilon=epsilon,
+                                   kappa=ws.navigation.kappa, sup_J=sup_J, sup_beta=sup_beta,
+                                   n_pairs=_n_pairs(prepared))
+            v = mpmath.iv.log(mpmath.iv.mpf(R[1])) / mpmath.iv.log(mpmath.iv.mpf(10)) - lc
+            hi = float(mpmath.mpf(v.b)) if math.isfinite(float(mpmath.mpf(v.b))) else math.inf
+            hi = math.nextafter(hi, math.inf)
+        if R[0] <= 0 or witness is None:
+            lo = -math.inf
+        else:
+            lr = mpmath.iv.log(mpmath.iv.mpf(R[0])) / mpmath.iv.log(mpmath.iv.mpf(10))
+            lo = math.nextafter(float(mpmath.mpf(lr.a)) - _log10_c_at(prepared, law, witness),
+                                -math.inf)
+    return (lo, hi)
+
+
+def law_verdict(log10_mu: float, mu_min: tuple[float, float]) -> str:
+    """``mu > mu_min``, decided in log10 (``-inf`` sound side: every gain works)."""
+    if mu_min[1] == -math.inf:
+        return HOLDS
+    return decide((log10_mu, log10_mu), ">", mu_min).verdict
+
+
+def derive(ctx: Context) -> Derived:
+    """Each law's ``log10 mu_min`` bracket and its verdict at the law's gain."""
+    prepared = ctx.prepared
+    ws = prepared.workspace
+    law = ws.simulation.law
+    if static(ws):
+        model = MODEL(static=True, law=law, laws={}, verdict=HOLDS,
+                      note="static target (Phi = 0): d psi/dt = -mu c ||grad psi||^2 <= 0 for "
+                           "every law, so the moving-target condition (and Lemma 6) holds "
+                           "trivially")
+        return Derived(model, ())
+    c = ws.certification
+    R = ctx.bracket(RATIO)
+    sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
+    witness = ctx.quantities[RATIO].witness
+    laws = {}
+    for name in LAWS:
+        mm = _log10_mu_min(prepared, name, R, witness, delta=c.delta, epsilon=c.epsilon,
+                           sup_J=sup_J, sup_beta=sup_beta)
+        g = gain_of(ws, name)
+        laws[name] = LawGainModel(
+            law=name, c=LAW_C[name], log10_mu=g, verdict=law_verdict(g, mm),
+            log10_mu_min=DerivedModel(
+                lower=num(mm[0]), upper=num(mm[1]),
+                formula="log10 sup_F3 R - log10 inf_F3 c (sound); log10 R(w) - log10 c(w) at "
+                        "the witness w of sup R", inputs=[RATIO, "sup_J", "sup_beta"]))
+    model = MODEL(static=False, law=law, laws=laws, verdict=laws[law].verdict,
+                  note="d psi/dt < 0 on F3 while the target is in the region (x_dot = Phi x), "
+                       "for the uncapped law; a Lyapunov decrease, not a convergence theorem")
+    return Derived(model, findings(ctx, model))
+
+
+def findings(ctx, model) -> tuple:
+    """A gain no robot has: the paper's law's ``mu_min`` beyond ``10^12`` (witness side)."""
+    if model.static:
+        return ()
+    p = model.laws["paper"]
+    lo = pair(p.log10_mu_min)[0]
+    if lo <= UNREALISTIC_LOG10_MU:
+        return ()
+    psi_hi = pair(model.laws["psi"].log10_mu_min)[1]
+    psi = f"; the psi law needs log10 mu > {psi_hi:.4g} (sound side)" if math.isfinite(
+        psi_hi) else ""
+    return (FindingModel(
+        kind="gain-unrealistic",
+        text=f"the paper's law u = -mu grad phi needs log10 mu >= {lo:.6g} for phi (and psi) "
+             f"to decrease at a point of F3 (witness): grad phi = phi (1 - w) grad psi, and "
+             f"1 - w = beta'/(J^kappa + beta') is astronomically small away from the goal{psi}",
+        witness=ctx.quantities[RATIO].witness, quantities=[RATIO]),)
+
+
+def _arb_log10(v: float) -> arb:
+    return arb(v).log() / arb(10).log()
+
+
+def _arb_log10_c_lower(law, *, delta, epsilon, kappa, sup_J, sup_beta, n_pairs) -> arb:
+    if law == "psi":
+        return arb(0)
+    k = arb(kappa)
+    a, b = k * arb(sup_J).log(), arb(sup_beta).log()
+    big = a if a > b else b if b > a else a.union(b)
+    ln_D = big + (1 + (-abs(a - b)).exp()).log()  # ln((sup J)^kappa + sup beta')
+    ln_c = arb(delta).log() - ln_D / k
+    if law == "paper":
+        ln_c = ln_c + n_pairs * arb(epsilon).log() - ln_D
+    return ln_c / arb(10).log()
+
+
+def recheck(ctx, model) -> list[Check]:
+    """Each law's sound side re-derived in arb from the re-proved ``sup R``; verdicts re-decided."""
+    ws = ctx.prepared.workspace
+    out = [Check("moving_target:static", model.static == static(ws),
+                 f"recorded static={model.static}")]
+    if model.static:
+        return out + [Check("moving_target:verdict", model.verdict == HOLDS, model.verdict)]
+    c = ws.certification
+    R = ctx.bracket(RATIO)
+    sJ, sb = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
+    for name in LAWS:
+        rec = model.laws.get(name)
+        if rec is None:
+            out.append(Check(f"moving_target:{name}", False, "missing"))
+            continue
+        lo, hi = pair(rec.log10_mu_min)
+        if R[1] <= 0:
+            ok = hi == -math.inf
+        elif hi == math.inf:
+            ok = True
+        elif R[1] == math.inf or not (sJ < math.inf and sb < math.inf):
+            ok = False
+        else:
+            with A._Prec():
+                rig = _arb_log10(R[1]) - _arb_log10_c_lower(
+                    name, delta=c.delta, epsilon=c.epsilon, kappa=ws.navigation.kappa,
+                    sup_J=sJ, sup_beta=sb, n_pairs=len(ctx.prepared.model.pair_keys))
+                ok = A.hi_ok(hi, rig)
+        v = law_verdict(gain_of(ws, name), (lo, hi))
+        out.append(Check(f"moving_target:{name}", ok and v == rec.verdict
+                         and rec.log10_mu == gain_of(ws, name),
+                         f"recorded log10 mu_min {(lo, hi)}, verdict {rec.verdict} (re-derived "
+                         f"{v})"))
+    out.append(Check("moving_target:verdict", model.verdict == model.laws[model.law].verdict
+                     and model.law == ws.simulation.law, model.verdict))
+    return out
+
+
+def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
+    """What gain the simulated law needs for psi to decrease on F3."""
+    if model.static:
+        return Advice(TITLE, "d ψ/dt < 0 on F3", "", None, "", 0.0,
+                      "static target: holds trivially for every law and every μ > 0")
+    rec = model.laws[model.law]
+    lo, hi = pair(rec.log10_mu_min)
+    others = ", ".join(f"{n}: log10 μ > {fmt.up(pair(r.log10_mu_min)[1])}"
+                       for n, r in model.laws.items())
+    if rec.verdict == HOLDS:
+        hint = f"holds for the {model.law} law ({others})"
+    elif hi == math.inf:
+        hint = (f"no finite gain is proved for the {model.law} law: the sound side of sup R is "
+                f"+inf (F3 may hold a critical point of ψ); {others}")
+    elif rec.verdict == FAILS:
+        hint = f"log10 μ > {fmt.up(hi)} would hold for the {model.law} law ({others})"
+    else:
+        hint = f"inconclusive: log10 μ > {fmt.up(hi)} would hold ({others})"
+    return Advice(TITLE, f"μ > sup R / c ({model.law} law)", "log10 μ_min", (lo, hi),
+                  "log10 μ", rec.log10_mu, hint)
