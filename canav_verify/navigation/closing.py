@@ -1,0 +1,139 @@
+"""Closing boxes of the NF branch and bound: one batch of boxes -> a claim per box or a split.
+
+For each box, in order: (a) a constraint certainly false (outside); (b) ``u . w_S F > 0`` with
+``u`` the normalised scaled field at the box centre (or the enclosure's midpoint), ``F = kappa
+grad J - J grad log beta'``; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes around
+J's cone point ``q_j = x``; (c) ``eta^T w_S^2 kappa J^2 hess psi eta < 0`` with ``eta`` the
+eigenvector of the smallest eigenvalue at the centre. ``S`` (the shell mask) holds the pairs
+whose ``beta'_ij`` may be small on the box: ``inf beta'_ij <= TAU sup beta'_ij``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from canav_verify.intervals.arith import Interval
+from canav_verify.navigation import compose
+from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
+from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, RADIAL, SADDLE, split_point
+
+__all__ = ["BatchClaims", "close_batch"]
+
+TAU = 0.25
+OPEN = 255
+
+
+@dataclass(frozen=True)
+class BatchClaims:
+    """Per box: ``code`` (a claim or OPEN), ``constraint``, ``vector``, ``mask``, ``radial``."""
+
+    code: np.ndarray
+    constraint: np.ndarray
+    vector: np.ndarray
+    mask: np.ndarray
+    radial: np.ndarray
+
+
+def _masks(LO, HI, P) -> np.ndarray:
+    small = LO[:, :P] <= TAU * HI[:, :P]
+    bits = (1 << np.arange(P, dtype=np.int64))[None, :]
+    return (small * bits).sum(axis=1)
+
+
+def _normalise(V) -> tuple[np.ndarray, np.ndarray]:
+    n = np.linalg.norm(V, axis=1)
+    good = np.isfinite(n) & (n > 0)
+    U = np.zeros_like(V)
+    U[good] = V[good] / n[good, None]
+    return U, good
+
+
+def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
+    """Try every claim on the boxes ``[lo, hi]`` (arrays (n, 2N+2)).
+
+    Parameters
+    ----------
+    ev : ClaimEvaluators
+    lo, hi : ndarray
+    kappa : float
+        An exact double (the certified gain).
+    saddle_width : float
+        Claim (c) is tried only on boxes whose widest side is at most this (it costs more).
+    """
+    n, q = lo.shape[0], ev.psi.dim
+    P = ev.region.n_pairs
+    L = ev.layout
+    code = np.full(n, OPEN, dtype=np.uint8)
+    constraint = np.zeros(n, dtype=np.uint8)
+    vector = np.zeros((n, q))
+    radial = np.zeros(n, dtype=np.int8)
+    GLO, GHI = ev.constraints(lo, hi)
+    false = np.concatenate([GHI[:, :P] <= 0, GHI[:, P:] < 0], axis=1)
+    out = false.any(axis=1)
+    code[out] = OUTSIDE
+    constraint[out] = np.argmax(false[out], axis=1)
+    mask = _masks(GLO, GHI, P)
+    idx = np.flatnonzero(~out)
+    if idx.size == 0:
+        return BatchClaims(code, constraint, vector, mask, radial)
+    blo, bhi, m = lo[idx], hi[idx], mask[idx]
+    C = split_point(blo, bhi)
+    V = ev.pieces(blo, bhi)
+    sel, inv = ev.selectors(m)
+    FLO, FHI = as_arrays(compose.field(L, V, kappa, sel, inv))
+    psel, pinv = ev.point_selectors(m)
+    Vc = ev.pieces_at(C)
+    with np.errstate(all="ignore"):
+        Fc = np.stack(compose.field(L, Vc, kappa, psel, pinv), axis=1)
+    U, good = _normalise(Fc)
+    ok = good & (dot_lower(FLO, FHI, U) > 0)
+    with np.errstate(invalid="ignore"):
+        U2, good2 = _normalise(np.where(np.isfinite(FLO) & np.isfinite(FHI),
+                                        FLO / 2 + FHI / 2, 0.0))
+    ok2 = ~ok & good2 & (dot_lower(FLO, FHI, U2) > 0)
+    U[ok2] = U2[ok2]
+    ok |= ok2
+    code[idx[ok]] = NO_CRITICAL
+    vector[idx[ok]] = U[ok]
+    for j in range(ev.region.n_robots):
+        a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
+        a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
+        # near J's cone point: the a-box is within its own width of a = 0
+        gap = np.maximum(np.maximum(a_lo, -a_hi), 0.0)
+        cone = np.all(gap <= a_hi - a_lo, axis=1) & (code[idx] == OPEN)
+        if not cone.any():
+            continue
+        Rv = compose.radial(L, V, kappa, sel, inv, j)
+        RL, RH = np.asarray(Rv.lo), np.asarray(Rv.hi)
+        pos = cone & (RL > 0)
+        neg = cone & ~pos & (RH < 0)
+        code[idx[pos | neg]] = RADIAL
+        radial[idx[pos]] = j + 1
+        radial[idx[neg]] = -(j + 1)
+    width = (bhi - blo).max(axis=1)
+    try_c = (code[idx] == OPEN) & (width <= saddle_width)
+    if try_c.any():
+        with np.errstate(all="ignore"):
+            Mc = compose.curvature(L, Vc, kappa, psel, pinv)
+        M = np.empty((idx.size, q, q))
+        for a, b in ev.upper:
+            M[:, a, b] = M[:, b, a] = Mc[(a, b)]
+        fin = try_c & np.all(np.isfinite(M), axis=(1, 2))
+        E = np.zeros((idx.size, q))
+        neg = np.zeros(idx.size, dtype=bool)
+        if fin.any():
+            w, vecs = np.linalg.eigh(M[fin])
+            E[fin] = vecs[:, :, 0]
+            neg[fin] = w[:, 0] < 0
+        if neg.any():
+            r = np.flatnonzero(neg)
+            sub = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in V]
+            s2, i2 = ev.selectors(m[r])
+            Cv = compose.curvature(L, sub, kappa, s2, i2)
+            CLO, CHI = as_arrays([Cv[k] for k in ev.upper])
+            okc = quad_upper(CLO, CHI, E[r], ev.upper) < 0
+            code[idx[r[okc]]] = SADDLE
+            vector[idx[r[okc]]] = E[r[okc]]
+    return BatchClaims(code, constraint, vector, mask, radial)

@@ -1,0 +1,176 @@
+"""The scaled field and curvature composed from their pieces (any arithmetic with + - * /).
+
+The pieces are the model's own subexpressions: ``J``, ``grad J``, ``hess J``, each ``beta'_k``
+and ``grad beta'_k`` (``hess beta'_k`` is a constant matrix), and per robot ``e_j`` and
+``e_j . grad_j J``. Composing them is the natural interval extension of the forms of
+:class:`canav_verify.symbolic.psi.PsiModel` (the tests check the composition against those
+SymPy forms), written once for every arithmetic: numpy floats (guides), the engine's float
+intervals and the re-check's arb intervals. With shell mask S, robot i's weight is
+``W_i = prod_{k in S, i in k} beta'_k`` and ``R_ik = W_i / beta'_k`` is computed without a
+division when ``k`` is in S.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+__all__ = ["PieceLayout", "curvature", "field", "piece_layout", "radial"]
+
+
+@dataclass(frozen=True)
+class PieceLayout:
+    """Where each piece sits in the flat list of piece expressions.
+
+    Attributes
+    ----------
+    exprs : tuple of sympy.Expr
+    n : int
+        ``2N``.
+    pairs : tuple
+        Pair keys (mask bit order).
+    J, gJ, beta, gb, HJ, along, e : indices into ``exprs`` (``gb``: dict (k, c) -> index,
+        nonzero entries only; ``HJ``: dict (a, b) -> index, a <= b).
+    hb : dict
+        ``(k, a, b) -> constant`` second derivatives of beta'_k (nonzero only).
+    """
+
+    exprs: tuple
+    n: int
+    pairs: tuple
+    J: int
+    gJ: tuple
+    beta: tuple
+    gb: dict
+    HJ: dict
+    along: tuple
+    e: tuple
+    hb: dict
+
+
+def piece_layout(model) -> PieceLayout:
+    """The pieces of ``model`` (a symbolic Model) in a fixed order."""
+    from canav_verify.symbolic.functions import UnitX, UnitY
+
+    exprs = []
+
+    def put(e):
+        exprs.append(e)
+        return len(exprs) - 1
+
+    n = model.dim
+    J = put(model.J)
+    gJ = tuple(put(g) for g in model.grad_q_J_engine)
+    pairs = model.pair_keys
+    beta = tuple(put(model.beta_terms[k]) for k in pairs)
+    gb, hb = {}, {}
+    for kk, k in enumerate(pairs):
+        g = model.grad_beta_terms[k]
+        for c in range(n):
+            if g[c] != 0:
+                gb[(kk, c)] = put(g[c])
+            for d in range(n):
+                h = sp.diff(g[c], model.q[d])
+                if h != 0:
+                    if not h.is_number:
+                        raise ValueError("hess beta'_k must be constant")
+                    hb[(kk, c, d)] = float(h)
+    HJ = {(a, b): put(model.hess_q_J[a, b]) for a in range(n) for b in range(a, n)}
+    along, e = [], []
+    gJe = model.grad_q_J_engine
+    for j in range(model.N):
+        qj = model.robot(j)
+        a = (qj[0] - model.x[0], qj[1] - model.x[1])
+        ux, uy = UnitX(*a), UnitY(*a)
+        al = sp.expand(ux * gJe[2 * j] + uy * gJe[2 * j + 1])
+        along.append(put(sp.expand(al.subs(ux**2, 1 - uy**2))))
+        e.append((put(ux), put(uy)))
+    return PieceLayout(tuple(exprs), n, pairs, J, gJ, beta, gb, HJ, tuple(along), tuple(e), hb)
+
+
+class _Weights:
+    """``W_i`` and ``R_ik`` for one set of pieces and mask selectors."""
+
+    def __init__(self, L, v, sel, inv):
+        self.L, self.v, self.sel, self.inv = L, v, sel, inv
+        self._W, self._R = {}, {}
+
+    def W(self, i):
+        if i not in self._W:
+            out = 1.0
+            for kk, k in enumerate(self.L.pairs):
+                if i in k:
+                    out = self.sel(kk, self.v[self.L.beta[kk]]) * out
+            self._W[i] = out
+        return self._W[i]
+
+    def R(self, i, kk):
+        if (i, kk) not in self._R:
+            out = self.inv(kk, self.v[self.L.beta[kk]])
+            for k2, k in enumerate(self.L.pairs):
+                if i in k and k2 != kk:
+                    out = self.sel(k2, self.v[self.L.beta[k2]]) * out
+            self._R[(i, kk)] = out
+        return self._R[(i, kk)]
+
+
+def field(L: PieceLayout, v, kappa, sel, inv) -> list:
+    """``D_S (kappa grad J - J grad log beta')`` from piece values ``v``.
+
+    ``sel(k, b)`` is ``b`` when pair k is in S and 1 otherwise; ``inv(k, b)`` is 1 when k is in
+    S and ``1 / b`` otherwise.
+    """
+    w = _Weights(L, v, sel, inv)
+    J = v[L.J]
+    out = []
+    for c in range(L.n):
+        i = c // 2
+        s = 0.0
+        for kk, k in enumerate(L.pairs):
+            if (kk, c) in L.gb:
+                s = s + v[L.gb[(kk, c)]] * w.R(i, kk)
+        out.append(kappa * w.W(i) * v[L.gJ[c]] - J * s)
+    return out
+
+
+def radial(L: PieceLayout, v, kappa, sel, inv, robot: int):
+    """``e_j . D_S (...)`` in robot j's block (``e_j . e_j = 1`` exactly in ``along``)."""
+    w = _Weights(L, v, sel, inv)
+    ex, ey = (v[t] for t in L.e[robot])
+    s = 0.0
+    for kk, _ in enumerate(L.pairs):
+        gx, gy = L.gb.get((kk, 2 * robot)), L.gb.get((kk, 2 * robot + 1))
+        if gx is None and gy is None:
+            continue
+        t = 0.0
+        if gx is not None:
+            t = ex * v[gx] + t
+        if gy is not None:
+            t = ey * v[gy] + t
+        s = s + t * w.R(robot, kk)
+    return kappa * w.W(robot) * v[L.along[robot]] - v[L.J] * s
+
+
+def curvature(L: PieceLayout, v, kappa, sel, inv) -> dict:
+    """``D_S (kappa J^2 hess psi) D_S`` upper triangle ``{(a, b): value}``."""
+    w = _Weights(L, v, sel, inv)
+    J = v[L.J]
+    out = {}
+    for a in range(L.n):
+        for b in range(a, L.n):
+            i, j = a // 2, b // 2
+            hl = 0.0
+            for kk, _ in enumerate(L.pairs):
+                h = L.hb.get((kk, a, b))
+                ga, gb_ = L.gb.get((kk, a)), L.gb.get((kk, b))
+                if h is None and (ga is None or gb_ is None):
+                    continue
+                if h is not None:
+                    hl = hl + h * (w.R(i, kk) * w.W(j))
+                if ga is not None and gb_ is not None:
+                    hl = hl - (v[ga] * v[gb_]) * (w.R(i, kk) * w.R(j, kk))
+            out[(a, b)] = (kappa * (w.W(i) * w.W(j)) * (J * v[L.HJ[(a, b)]]
+                                                        - v[L.gJ[a]] * v[L.gJ[b]])
+                           - (J * J) * hl)
+    return out

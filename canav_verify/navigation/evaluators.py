@@ -1,0 +1,138 @@
+"""Compiled evaluators of the navigation claims: float intervals (prover) and numpy (guides).
+
+One interval function encloses the region's constraints, another every piece of
+:func:`~canav_verify.navigation.compose.piece_layout`; the claims are composed from the pieces
+(:mod:`.compose`) with the shell mask of each box as a selector, so one vectorized pass serves
+every mask.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from canav_verify.bounds._compile import point_function
+from canav_verify.intervals.arith import Interval
+from canav_verify.intervals.printer import interval_lambdify
+from canav_verify.navigation import compose
+
+__all__ = ["ClaimEvaluators", "dot_lower", "quad_upper"]
+
+
+def _args(lo, hi) -> list:
+    return [Interval(lo[:, i], hi[:, i]) for i in range(lo.shape[1])]
+
+
+def _clean(iv, n) -> Interval:
+    lo = np.broadcast_to(np.asarray(iv.lo, dtype=float), (n,))
+    hi = np.broadcast_to(np.asarray(iv.hi, dtype=float), (n,))
+    bad = np.isnan(lo) | np.isnan(hi)
+    return Interval(np.where(bad, -np.inf, lo), np.where(bad, np.inf, hi))
+
+
+class ClaimEvaluators:
+    """Interval and point evaluators for one :class:`NavigationRegion`."""
+
+    def __init__(self, region):
+        self.region = region
+        self.psi = region.psi
+        self.syms = list(region.symbols[:-1])  # q, x (kappa enters the composition)
+        q = self.psi.dim
+        self.upper = [(a, b) for a in range(q) for b in range(a, q)]
+
+    @cached_property
+    def layout(self) -> compose.PieceLayout:
+        """The pieces."""
+        return compose.piece_layout(self.region.model)
+
+    @cached_property
+    def _g(self):
+        return interval_lambdify(self.syms, list(self.region.constraints), name="nav_region")
+
+    @cached_property
+    def _pieces(self):
+        return interval_lambdify(self.syms, list(self.layout.exprs), name="nav_pieces")
+
+    @cached_property
+    def _pieces_at(self):
+        return point_function(self.syms, list(self.layout.exprs))
+
+    # ---- interval enclosures -----------------------------------------------------------------
+    def constraints(self, lo, hi):
+        """Enclosures ``(LO, HI)`` of the region's constraints, shape (n, P + 2)."""
+        n = lo.shape[0]
+        outs = [_clean(iv, n) for iv in self._g(*_args(lo, hi))]
+        return (np.stack([o.lo for o in outs], axis=1), np.stack([o.hi for o in outs], axis=1))
+
+    def pieces(self, lo, hi) -> list:
+        """Interval enclosures of every piece (one Interval of shape (n,) each)."""
+        n = lo.shape[0]
+        return [_clean(iv, n) for iv in self._pieces(*_args(lo, hi))]
+
+    @staticmethod
+    def selectors(masks):
+        """``sel``/``inv`` for interval pieces under per-box masks (int array)."""
+        masks = np.asarray(masks, dtype=np.int64)
+
+        def sel(k, b):
+            on = (masks >> k & 1).astype(bool)
+            return Interval(np.where(on, b.lo, 1.0), np.where(on, b.hi, 1.0))
+
+        def inv(k, b):
+            on = (masks >> k & 1).astype(bool)
+            safe = Interval(np.where(on, 1.0, b.lo), np.where(on, 1.0, b.hi))
+            r = 1.0 / safe
+            return Interval(np.where(on, 1.0, r.lo), np.where(on, 1.0, r.hi))
+
+        return sel, inv
+
+    @staticmethod
+    def point_selectors(masks):
+        """``sel``/``inv`` for float pieces."""
+        masks = np.asarray(masks, dtype=np.int64)
+
+        def sel(k, b):
+            return np.where((masks >> k & 1).astype(bool), b, 1.0)
+
+        def inv(k, b):
+            on = (masks >> k & 1).astype(bool)
+            with np.errstate(all="ignore"):
+                return np.where(on, 1.0, 1.0 / np.where(on, 1.0, b))
+
+        return sel, inv
+
+    def pieces_at(self, P) -> list:
+        """Float pieces at points (n, 2N+2)."""
+        V = self._pieces_at(P)
+        return [V[:, k] for k in range(V.shape[1])]
+
+
+def as_arrays(ivs) -> tuple[np.ndarray, np.ndarray]:
+    """Stack a list of Intervals into ``(LO, HI)`` of shape (n, m) (NaN -> whole line)."""
+    LO = np.stack([np.asarray(v.lo, dtype=float) for v in ivs], axis=1)
+    HI = np.stack([np.asarray(v.hi, dtype=float) for v in ivs], axis=1)
+    bad = np.isnan(LO) | np.isnan(HI)
+    LO[bad], HI[bad] = -np.inf, np.inf
+    return LO, HI
+
+
+def dot_lower(LO, HI, U) -> np.ndarray:
+    """Sound lower end of ``sum_k U_k [LO_k, HI_k]`` per row (U exact floats)."""
+    acc = Interval(np.zeros(LO.shape[0]), np.zeros(LO.shape[0]))
+    for k in range(LO.shape[1]):
+        acc = acc + Interval(LO[:, k], HI[:, k]) * U[:, k]
+    lo = np.asarray(acc.lo)
+    return np.where(np.isnan(lo), -np.inf, lo)
+
+
+def quad_upper(LO, HI, E, upper) -> np.ndarray:
+    """Sound upper end of ``eta^T C eta`` per row from the upper triangle of C."""
+    acc = Interval(np.zeros(LO.shape[0]), np.zeros(LO.shape[0]))
+    for j, (a, b) in enumerate(upper):
+        coef = Interval(E[:, a], E[:, a]) * E[:, b]  # the rounded product, enclosed
+        if a != b:
+            coef = coef * 2.0
+        acc = acc + Interval(LO[:, j], HI[:, j]) * coef
+    hi = np.asarray(acc.hi)
+    return np.where(np.isnan(hi), np.inf, hi)
