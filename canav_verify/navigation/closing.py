@@ -42,6 +42,24 @@ def _masks(LO, HI, P) -> np.ndarray:
     return (small * bits).sum(axis=1)
 
 
+def _shells_ok(L, V, U, m, P) -> np.ndarray:
+    """``u . grad beta'_k < 0`` certainly (or identically 0) for every shell k in the mask."""
+    ok = np.ones(U.shape[0], dtype=bool)
+    for kk in range(P):
+        on = (m >> kk & 1).astype(bool)
+        if not on.any():
+            continue
+        d = Interval(np.zeros(U.shape[0]), np.zeros(U.shape[0]))
+        zero = np.ones(U.shape[0], dtype=bool)
+        for c in range(U.shape[1]):
+            if (kk, c) in L.gb:
+                d = d + V[L.gb[(kk, c)]] * U[:, c]
+                zero &= U[:, c] == 0
+        dh = np.asarray(d.hi)
+        ok &= ~on | zero | (dh < 0)
+    return ok
+
+
 def _normalise(V) -> tuple[np.ndarray, np.ndarray]:
     n = np.linalg.norm(V, axis=1)
     good = np.isfinite(n) & (n > 0)
@@ -81,20 +99,38 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     blo, bhi, m = lo[idx], hi[idx], mask[idx]
     C = split_point(blo, bhi)
     V = ev.pieces(blo, bhi)
-    sel, inv = ev.selectors(m)
-    FLO, FHI = as_arrays(compose.field(L, V, kappa, sel, inv))
-    psel, pinv = ev.point_selectors(m)
+    sel1, inv1 = ev.onesided_selectors(m, GHI[idx, :P])
+    FLO, FHI = as_arrays(compose.field(L, V, kappa, sel1, inv1))
     Vc = ev.pieces_at(C)
+    psel, pinv = ev.point_selectors(np.zeros(idx.size, dtype=np.int64))
     with np.errstate(all="ignore"):
         Fc = np.stack(compose.field(L, Vc, kappa, psel, pinv), axis=1)
-    U, good = _normalise(Fc)
-    ok = good & (dot_lower(FLO, FHI, U) > 0)
+        toward = np.zeros_like(Fc)  # -sum of the unit normals of the shells in S
+        for kk in range(P):
+            on = (m >> kk & 1).astype(bool)
+            g = np.zeros_like(Fc)
+            for c in range(q):
+                if (kk, c) in L.gb:
+                    g[:, c] = Vc[L.gb[(kk, c)]]
+            nrm = np.linalg.norm(g, axis=1, keepdims=True)
+            toward -= np.where(on[:, None] & (nrm > 0), g / np.where(nrm > 0, nrm, 1.0), 0.0)
+    # candidates for u: the signs of the components with a certain sign (then u . F >= the
+    # sum of their distances from 0), the field at the centre, the shells' inward normals, the
+    # enclosure's midpoint
+    U = np.where(FLO > 0, 1.0, np.where(FHI < 0, -1.0, 0.0))
+    ok = np.any(U != 0, axis=1) & (dot_lower(FLO, FHI, U) > 0) & _shells_ok(L, V, U, m, P)
     with np.errstate(invalid="ignore"):
-        U2, good2 = _normalise(np.where(np.isfinite(FLO) & np.isfinite(FHI),
-                                        FLO / 2 + FHI / 2, 0.0))
-    ok2 = ~ok & good2 & (dot_lower(FLO, FHI, U2) > 0)
-    U[ok2] = U2[ok2]
-    ok |= ok2
+        mid = np.where(np.isfinite(FLO) & np.isfinite(FHI), FLO / 2 + FHI / 2, 0.0)
+    for cand in (Fc, toward, mid):
+        U1, good = _normalise(cand)
+        todo = ~ok & good
+        if not todo.any():
+            continue
+        t = np.flatnonzero(todo)
+        sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
+        ok1 = (dot_lower(FLO[t], FHI[t], U1[t]) > 0) & _shells_ok(L, sub, U1[t], m[t], P)
+        U[t[ok1]] = U1[t[ok1]]
+        ok[t[ok1]] = True
     code[idx[ok]] = NO_CRITICAL
     vector[idx[ok]] = U[ok]
     for j in range(ev.region.n_robots):
@@ -105,13 +141,18 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         cone = np.all(gap <= a_hi - a_lo, axis=1) & (code[idx] == OPEN)
         if not cone.any():
             continue
-        Rv = compose.radial(L, V, kappa, sel, inv, j)
+        Rv = compose.radial(L, V, kappa, sel1, inv1, j)
         RL, RH = np.asarray(Rv.lo), np.asarray(Rv.hi)
-        pos = cone & (RL > 0)
-        neg = cone & ~pos & (RH < 0)
-        code[idx[pos | neg]] = RADIAL
-        radial[idx[pos]] = j + 1
-        radial[idx[neg]] = -(j + 1)
+        for sgn in (1, -1):
+            dots = compose.radial_shell_dots(L, V, j)
+            good = cone & ((RL > 0) if sgn > 0 else (RH < 0))
+            for kk, d in dots.items():
+                on = (m >> kk & 1).astype(bool)
+                dh = np.asarray((d * float(sgn)).hi)
+                good &= ~on | (dh < 0)
+            code[idx[good]] = RADIAL
+            radial[idx[good]] = sgn * (j + 1)
+            cone &= ~good
     width = (bhi - blo).max(axis=1)
     try_c = (code[idx] == OPEN) & (width <= saddle_width)
     if try_c.any():

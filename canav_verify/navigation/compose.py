@@ -152,6 +152,23 @@ def radial(L: PieceLayout, v, kappa, sel, inv, robot: int):
     return kappa * w.W(robot) * v[L.along[robot]] - v[L.J] * s
 
 
+def radial_shell_dots(L: PieceLayout, v, robot: int) -> dict:
+    """``e_j . grad_j beta'_k`` per pair k involving robot j."""
+    ex, ey = (v[t] for t in L.e[robot])
+    out = {}
+    for kk, _ in enumerate(L.pairs):
+        gx, gy = L.gb.get((kk, 2 * robot)), L.gb.get((kk, 2 * robot + 1))
+        if gx is None and gy is None:
+            continue
+        t = 0.0
+        if gx is not None:
+            t = ex * v[gx] + t
+        if gy is not None:
+            t = ey * v[gy] + t
+        out[kk] = t
+    return out
+
+
 def curvature(L: PieceLayout, v, kappa, sel, inv) -> dict:
     """``D_S (kappa J^2 hess psi) D_S`` upper triangle ``{(a, b): value}``."""
     w = _Weights(L, v, sel, inv)

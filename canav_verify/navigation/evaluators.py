@@ -88,6 +88,24 @@ class ClaimEvaluators:
         return sel, inv
 
     @staticmethod
+    def onesided_selectors(masks, beta_hi):
+        """``sel = 1`` and ``inv = 1 / sup beta'_k`` on the shells of the mask, ``1 / beta'_k``
+        elsewhere (claim (b): valid where ``u . grad beta'_k < 0``, see :mod:`.closing`)."""
+        masks = np.asarray(masks, dtype=np.int64)
+        beta_hi = np.asarray(beta_hi, dtype=float)
+
+        def sel(k, b):
+            return 1.0
+
+        def inv(k, b):
+            on = (masks >> k & 1).astype(bool)
+            top = np.where(beta_hi[:, k] > 0, beta_hi[:, k], 1.0)
+            safe = Interval(np.where(on, top, b.lo), np.where(on, top, b.hi))
+            return 1.0 / safe
+
+        return sel, inv
+
+    @staticmethod
     def point_selectors(masks):
         """``sel``/``inv`` for float pieces."""
         masks = np.asarray(masks, dtype=np.int64)
