@@ -127,7 +127,7 @@ def field(L: PieceLayout, v, kappa, sel, inv) -> list:
     for c in range(L.n):
         i = c // 2
         s = 0.0
-        for kk, k in enumerate(L.pairs):
+        for kk in range(len(L.pairs)):
             if (kk, c) in L.gb:
                 s = s + v[L.gb[(kk, c)]] * w.R(i, kk)
         out.append(kappa * w.W(i) * v[L.gJ[c]] - J * s)

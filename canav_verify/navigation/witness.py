@@ -246,8 +246,13 @@ def prove_minimum(ev, kappa: float, q, x) -> MinimumWitness | None:
     q = np.asarray(q, dtype=float)
     x = np.asarray(x, dtype=float)
     P_ = region.n_pairs
-    sel0 = (lambda k, b: 1.0)
-    inv0 = (lambda k, b: 1.0 / b)
+
+    def sel0(k, b):
+        return 1.0
+
+    def inv0(k, b):
+        return 1.0 / b
+
     Vy, _ = _interval_pieces(ev, q, q, x)
     Fy = compose.field(L, Vy, float(kappa), sel0, inv0)
     jy, _ = jacobian_and_curvature(L, Vy, float(kappa), sel0, inv0)

@@ -1,0 +1,364 @@
+"""Independent re-check of a navigation record in arb arithmetic (python-flint).
+
+Rebuilds the region from the workspace (not from the record), the leaf boxes from the split
+record, and re-proves every closed leaf's claim and the failure witness with evaluators that
+:mod:`canav_verify.intervals.arb_printer` generates from the same SymPy pieces: arb balls first,
+then intervals with exact arb end points (:mod:`canav_verify.intervals.arb_interval`) where balls
+are too wide. It imports neither the bound engine nor the float interval arithmetic of the
+prover (the arb printer itself still imports the shared code generator, see the package notes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from flint import arb
+
+from canav_verify.errors import ArgumentError, CanavError
+from canav_verify.intervals.arb_interval import WHOLE, ArbInterval
+from canav_verify.intervals.arb_printer import arb_lambdify, box_to_arb
+from canav_verify.navigation import compose
+from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    OUTSIDE,
+    RADIAL,
+    SADDLE,
+    UNDECIDED,
+    NavigationTree,
+)
+from canav_verify.navigation.region import navigation_region
+
+__all__ = ["recheck_navigation"]
+
+RECORD_FORMAT = "canav-navigation-record/1"
+MAX_LISTED = 10
+
+
+class _Ball:
+    """arb balls."""
+
+    name = "ball"
+
+    @staticmethod
+    def box(lo, hi):
+        return [box_to_arb(a, b) for a, b in zip(lo, hi, strict=True)]
+
+    @staticmethod
+    def lo(v):
+        v = v if isinstance(v, arb) else arb(v)
+        return v.lower() if v.is_finite() else arb("-inf")
+
+    @staticmethod
+    def hi(v):
+        v = v if isinstance(v, arb) else arb(v)
+        return v.upper() if v.is_finite() else arb("inf")
+
+    @staticmethod
+    def make(a, b):
+        return box_to_arb(a, b)
+
+    @staticmethod
+    def point(a):
+        return arb(a)
+
+
+class _Ends:
+    """Intervals with exact arb end points."""
+
+    name = "interval"
+
+    @staticmethod
+    def box(lo, hi):
+        return [ArbInterval.from_floats(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
+
+    @staticmethod
+    def lo(v):
+        if isinstance(v, int | float):
+            return arb(v)
+        return arb("-inf") if v.whole else v.lo
+
+    @staticmethod
+    def hi(v):
+        if isinstance(v, int | float):
+            return arb(v)
+        return arb("inf") if v.whole else v.hi
+
+    @staticmethod
+    def make(a, b):
+        return ArbInterval.from_floats(float(a), float(b))
+
+    @staticmethod
+    def point(a):
+        return ArbInterval(a, a) if a.is_finite() else WHOLE
+
+
+class _Checker:
+    def __init__(self, region):
+        self.region = region
+        self.L = compose.piece_layout(region.model)
+        syms = list(region.symbols[:-1])
+        self.P = region.n_pairs
+        self.q = region.model.dim
+        self.upper = [(a, b) for a in range(self.q) for b in range(a, self.q)]
+        self.fn = {a.name: (arb_lambdify(syms, list(self.L.exprs), arithmetic=a.name,
+                                         name="nav_pieces_arb"),
+                            arb_lambdify(syms, list(region.constraints), arithmetic=a.name,
+                                         name="nav_region_arb"))
+                   for a in (_Ball, _Ends)}
+
+    def _values(self, A, lo, hi, which):
+        return self.fn[A.name][which](*A.box(lo, hi))
+
+    def outside(self, A, lo, hi, k) -> bool:
+        g = self._values(A, lo, hi, 1)
+        if k >= len(g):
+            return False
+        return bool(A.hi(g[k]) <= 0) if k < self.P else bool(A.hi(g[k]) < 0)
+
+    def _onesided(self, A, V, mask):
+        tops = {}
+        for kk in range(self.P):
+            if mask >> kk & 1:
+                t = A.hi(V[self.L.beta[kk]])
+                if not t > 0:
+                    return None
+                tops[kk] = A.point(t)
+
+        def sel(k, b):
+            return 1.0
+
+        def inv(k, b):
+            return 1.0 / tops[k] if k in tops else 1.0 / b
+
+        return sel, inv
+
+    def no_critical(self, A, lo, hi, kappa, u, mask) -> bool:
+        V = self._values(A, lo, hi, 0)
+        si = self._onesided(A, V, mask)
+        if si is None:
+            return False
+        F = compose.field(self.L, V, kappa, *si)
+        s = 0.0
+        for c in range(self.q):
+            if u[c] != 0.0:
+                s = F[c] * float(u[c]) + s
+        if not A.lo(s) > 0:
+            return False
+        for kk in range(self.P):
+            if not mask >> kk & 1:
+                continue
+            d, zero = 0.0, True
+            for c in range(self.q):
+                if (kk, c) in self.L.gb and u[c] != 0.0:
+                    d = V[self.L.gb[(kk, c)]] * float(u[c]) + d
+                    zero = False
+            if not zero and not A.hi(d) < 0:
+                return False
+        return True
+
+    def radial(self, A, lo, hi, kappa, signed, mask) -> bool:
+        j, sgn = abs(int(signed)) - 1, (1.0 if signed > 0 else -1.0)
+        if not 0 <= j < self.region.n_robots:
+            return False
+        V = self._values(A, lo, hi, 0)
+        si = self._onesided(A, V, mask)
+        if si is None:
+            return False
+        R = compose.radial(self.L, V, kappa, *si, j)
+        if not A.lo(R * sgn) > 0:
+            return False
+        for kk, d in compose.radial_shell_dots(self.L, V, j).items():
+            if mask >> kk & 1 and not A.hi(d * sgn) < 0:
+                return False
+        return True
+
+    def saddle(self, A, lo, hi, kappa, eta, mask) -> bool:
+        V = self._values(A, lo, hi, 0)
+
+        def sel(k, b):
+            return b if mask >> k & 1 else 1.0
+
+        def inv(k, b):
+            return 1.0 if mask >> k & 1 else 1.0 / b
+
+        C = compose.curvature(self.L, V, kappa, sel, inv)
+        s = 0.0
+        for a, b in self.upper:
+            coef = A.make(float(eta[a]), float(eta[a])) * float(eta[b])
+            if a != b:
+                coef = coef * 2.0
+            s = C[(a, b)] * coef + s
+        return bool(A.hi(s) < 0)
+
+    def witness(self, A, w, kappa) -> str:
+        x = [float.fromhex(v) for v in w["x"]]
+        qlo = [float.fromhex(v) for v in w["q_lo"]]
+        qhi = [float.fromhex(v) for v in w["q_hi"]]
+        y = [float.fromhex(v) for v in w["y"]]
+        n = self.q
+        Y = np.frombuffer(_b64(w["Y"]), dtype="<f8").reshape(n, n)
+        P = np.frombuffer(_b64(w["P"]), dtype="<f8").reshape(n, n)
+        g = self._values(A, qlo + x, qhi + x, 1)
+        for k in range(len(g)):
+            if not (A.lo(g[k]) > 0 if k < self.P else A.lo(g[k]) >= 0):
+                return f"witness: the box is not certainly in the region (constraint {k})"
+
+        def sel(k, b):
+            return 1.0
+
+        def inv(k, b):
+            return 1.0 / b
+
+        Vy = self._values(A, y + x, y + x, 0)
+        Fy = compose.field(self.L, Vy, kappa, sel, inv)
+        V = self._values(A, qlo + x, qhi + x, 0)
+        F = compose.field(self.L, V, kappa, sel, inv)
+        Cd = compose.curvature(self.L, V, kappa, sel, inv)
+        C = [[Cd[(min(a, b), max(a, b))] for b in range(n)] for a in range(n)]
+        J = V[self.L.J]
+        jac = [[(F[a] * V[self.L.gJ[b]] + C[a][b]) / J for b in range(n)] for a in range(n)]
+        if not krawczyk_contains(Fy, jac, Y, y, qlo, qhi, A.make, A.lo, A.hi):
+            return "witness: Krawczyk's test does not prove a unique critical point in the box"
+        if not congruent_gershgorin(C, P, A.make, A.lo):
+            return "witness: the Hessian of psi is not proved positive definite on the box"
+        return ""
+
+
+def _b64(s) -> bytes:
+    import base64
+
+    try:
+        return base64.b64decode(str(s).encode("ascii"), validate=True)
+    except ValueError as err:
+        raise ArgumentError("witness: a matrix is not base64") from err
+
+
+def _prepared(obj):
+    if hasattr(obj, "model") and hasattr(obj, "workspace"):
+        return obj
+    from canav_verify.pipeline import prepare
+    from canav_verify.workspace import Workspace
+
+    if isinstance(obj, Workspace):
+        return prepare(obj)
+    raise ArgumentError(f"prepared_or_workspace: expected a Prepared or a Workspace, got "
+                        f"{type(obj).__name__}")
+
+
+def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
+    for A in (_Ball, _Ends):
+        if code == OUTSIDE:
+            ok = ch.outside(A, lo, hi, int(data))
+        elif code == NO_CRITICAL:
+            ok = ch.no_critical(A, lo, hi, kappa, data[0], int(data[1]))
+        elif code == RADIAL:
+            ok = ch.radial(A, lo, hi, kappa, int(data[0]), int(data[1]))
+        elif code == SADDLE:
+            ok = ch.saddle(A, lo, hi, kappa, data[0], int(data[1]))
+        else:
+            return False
+        if ok:
+            return True
+    return False
+
+
+def recheck_navigation(record, prepared_or_workspace) -> list[str]:
+    """Re-prove a navigation record in arb; an empty list means verified.
+
+    Parameters
+    ----------
+    record : dict
+        ``NavigationResult.record`` (or its JSON).
+    prepared_or_workspace : Prepared or Workspace
+        The deployment the record claims to certify; the region is rebuilt from it.
+
+    Returns
+    -------
+    list of str
+        One line per problem (at most a few failed leaves are listed, with their count).
+    """
+    try:
+        if record.get("format") != RECORD_FORMAT:
+            return [f"format: expected {RECORD_FORMAT!r}, got {record.get('format')!r}"]
+        kappa = float.fromhex(record["kappa"])
+        delta = float.fromhex(record["delta"])
+        verdict = record["verdict"]
+    except (AttributeError, KeyError, TypeError, ValueError) as err:
+        return [f"record: missing or malformed field ({err})"]
+    if not (math.isfinite(kappa) and kappa > 0 and math.isfinite(delta) and delta > 0):
+        return ["record: kappa and delta must be finite and > 0"]
+    try:
+        region = navigation_region(_prepared(prepared_or_workspace), delta=delta)
+    except CanavError as err:
+        return [f"workspace: {err}"]
+    problems = []
+    disc = record.get("disc", {})
+    try:
+        c = [float.fromhex(v) for v in disc["center"]]
+        r = float.fromhex(disc["radius"])
+    except (KeyError, TypeError, ValueError):
+        return ["disc: missing or malformed target disc"]
+    if c != list(region.disc_center) or r < region.disc_radius:
+        problems.append("disc: the record's target disc is not the workspace's")
+    if record.get("pair_keys") != [list(k) for k in region.model.pair_keys]:
+        problems.append("pair_keys: the record's obstacle pairs are not the workspace's")
+    if problems:
+        return problems
+    ch = _Checker(region)
+    if verdict == "fails":
+        w = record.get("witness")
+        if not isinstance(w, dict):
+            return ["witness: a 'fails' record needs a witness"]
+        try:
+            msg = ""
+            for A in (_Ball, _Ends):
+                msg = ch.witness(A, w, kappa)
+                if not msg:
+                    break
+        except (KeyError, TypeError, ValueError) as err:
+            return [f"witness: malformed ({err})"]
+        return [msg] if msg else []
+    if verdict not in ("holds", "inconclusive"):
+        return [f"verdict: must be holds, fails or inconclusive, got {verdict!r}"]
+    try:
+        tree = NavigationTree.from_dict(record["tree"])
+        lo, hi, _ = tree.boxes()
+    except (ArgumentError, KeyError, TypeError) as err:
+        return [f"tree: {err}"]
+    if tree.dim != region.dim:
+        return [f"tree: dimension {tree.dim}, the workspace needs {region.dim}"]
+    rlo, rhi = region.root
+    if np.any(tree.root_lo > rlo) or np.any(tree.root_hi < rhi):
+        problems.append("tree: the root box does not contain the region's bounding box")
+    n_und = int(np.count_nonzero(tree.claims == UNDECIDED))
+    if verdict == "holds" and n_und:
+        problems.append(f"tree: a 'holds' record has {n_und} undecided leaves")
+    iv = im = ir = io = 0
+    failed = []
+    n_failed = 0
+    for i, code in enumerate(tree.claims):
+        code = int(code)
+        if code == OUTSIDE:
+            data = tree.constraint[io]
+            io += 1
+        elif code in (NO_CRITICAL, SADDLE):
+            data = (tree.vectors[iv], tree.masks[im])
+            iv += 1
+            im += 1
+        elif code == RADIAL:
+            data = (tree.radial[ir], tree.masks[im])
+            ir += 1
+            im += 1
+        else:
+            continue
+        if not _leaf_ok(ch, lo[i], hi[i], kappa, code, data):
+            n_failed += 1
+            if len(failed) < MAX_LISTED:
+                failed.append(f"leaf {i}: claim {code} does not re-prove on box "
+                              f"{lo[i].tolist()} .. {hi[i].tolist()}")
+    problems += failed
+    if n_failed > len(failed):
+        problems.append(f"... {n_failed} leaves in all do not re-prove")
+    return problems
