@@ -1,6 +1,6 @@
 """The NF branch and bound: a worklist of boxes over ``(q, x)``, closed in vectorized batches.
 
-Boxes are taken depth first in batches of up to :data:`BATCH`; each is closed by a claim
+Boxes are taken depth first in batches of up to :data:`BATCH` (the newest open boxes); each is closed by a claim
 (:mod:`.closing`) or bisected along its widest side (the record's split rule). The run ends when
 no box is left (every leaf closed), or when ``max_boxes`` boxes were examined or ``budget_s``
 seconds passed: the boxes still open are then UNDECIDED leaves.
@@ -26,7 +26,7 @@ from canav_verify.navigation.record import (
 
 __all__ = ["SearchOutcome", "run_search"]
 
-BATCH = 4096
+BATCH = 16384
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,12 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None) -> 
         if boxes >= max_boxes or time.perf_counter() - t0 > budget_s:
             exhausted = True
             break
-        lo, hi, ids = stack.pop()
+        parts = [stack.pop()]
+        size = parts[0][0].shape[0]
+        while stack and size + stack[-1][0].shape[0] <= BATCH:
+            parts.append(stack.pop())
+            size += parts[-1][0].shape[0]
+        lo, hi, ids = (np.concatenate([p[k] for p in parts]) for k in range(3))
         if lo.shape[0] > BATCH:
             stack.append((lo[BATCH:], hi[BATCH:], ids[BATCH:]))
             lo, hi, ids = lo[:BATCH], hi[:BATCH], ids[:BATCH]
