@@ -22,6 +22,7 @@ from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, RADIAL, SADDLE,
 __all__ = ["BatchClaims", "close_batch"]
 
 TAU = 0.25
+MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
 OPEN = 255
 
 
@@ -131,6 +132,18 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         ok1 = (dot_lower(FLO[t], FHI[t], U1[t]) > 0) & _shells_ok(L, sub, U1[t], m[t], P)
         U[t[ok1]] = U1[t[ok1]]
         ok[t[ok1]] = True
+    # the mean-value form on interior boxes (mask 0), with u the field at the centre
+    U1, good = _normalise(Fc)
+    t = np.flatnonzero(~ok & good & (m == 0) & ((bhi - blo).max(axis=1) <= MV_WIDTH))
+    if t.size:
+        sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
+        vc = ev.pieces(C[t], C[t])
+        dz = [Interval(blo[t, k], bhi[t, k]) - C[t, k] for k in range(q + 2)]
+        mv = compose.mean_value_dot(L, sub, vc, kappa, U1[t].T, dz)
+        lo_mv = np.asarray(mv.lo)
+        okm = np.where(np.isnan(lo_mv), False, lo_mv > 0)
+        U[t[okm]] = U1[t[okm]]
+        ok[t[okm]] = True
     code[idx[ok]] = NO_CRITICAL
     vector[idx[ok]] = U[ok]
     for j in range(ev.region.n_robots):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 __all__ = ["PieceLayout", "curvature", "field", "piece_layout", "radial"]
@@ -47,6 +48,8 @@ class PieceLayout:
     along: tuple
     e: tuple
     hb: dict
+    dgx: dict = None
+    gxJ: tuple = ()
 
 
 def piece_layout(model) -> PieceLayout:
@@ -86,7 +89,15 @@ def piece_layout(model) -> PieceLayout:
         al = sp.expand(ux * gJe[2 * j] + uy * gJe[2 * j + 1])
         along.append(put(sp.expand(al.subs(ux**2, 1 - uy**2))))
         e.append((put(ux), put(uy)))
-    return PieceLayout(tuple(exprs), n, pairs, J, gJ, beta, gb, HJ, tuple(along), tuple(e), hb)
+    dgx = {}
+    for a in range(n):
+        for m in range(2):
+            d = sp.diff(model.grad_q_J[a], model.x[m])
+            if d != 0:
+                dgx[(a, m)] = put(d)
+    gxJ = tuple(put(g) for g in model.grad_x_J_engine)
+    return PieceLayout(tuple(exprs), n, pairs, J, gJ, beta, gb, HJ, tuple(along), tuple(e), hb,
+                       dgx, gxJ)
 
 
 class _Weights:
@@ -150,6 +161,58 @@ def radial(L: PieceLayout, v, kappa, sel, inv, robot: int):
             t = ey * v[gy] + t
         s = s + t * w.R(robot, kk)
     return kappa * w.W(robot) * v[L.along[robot]] - v[L.J] * s
+
+
+def _nonzero(c) -> bool:
+    return bool(np.any(np.asarray(c) != 0.0))
+
+
+def mean_value_dot(L: PieceLayout, v, vc, kappa, u, dz):
+    """Mean-value enclosure of ``u . F`` (mask 0, ``F = kappa grad J - J grad log beta'``).
+
+    ``u . F(c) + sum_b (u . dF/dq_b)(B) (q_b - c_b) + sum_m (u . dF/dx_m)(B) (x_m - c_m)`` with
+    ``v`` the pieces on the box B, ``vc`` at its centre c, ``dz`` the enclosures of ``z - c``
+    (q then x). ``dF/dq = (F grad J^T + C) / J`` (C the curvature of mask 0) and ``dF_a/dx_m =
+    kappa d(grad J)_a/dx_m - (dJ/dx_m) (grad log beta')_a``. F must be differentiable on B
+    (near J's cone point the derivative's enclosure is the whole line: the form gives nothing).
+    """
+    def sel(k, b):
+        return 1.0
+
+    def inv(k, b):
+        return 1.0 / b
+
+    n = L.n
+    Fc = field(L, vc, kappa, sel, inv)
+    F = field(L, v, kappa, sel, inv)
+    Cd = curvature(L, v, kappa, sel, inv)
+    J = v[L.J]
+    gl = []
+    for c in range(n):
+        s = 0.0
+        for kk in range(len(L.pairs)):
+            if (kk, c) in L.gb:
+                s = s + v[L.gb[(kk, c)]] * inv(kk, v[L.beta[kk]])
+        gl.append(s)
+    out = 0.0
+    for a in range(n):
+        if _nonzero(u[a]):
+            out = Fc[a] * u[a] + out
+    for b in range(n):
+        col = 0.0
+        for a in range(n):
+            if _nonzero(u[a]):
+                C = Cd[(min(a, b), max(a, b))]
+                col = ((F[a] * v[L.gJ[b]] + C) / J) * u[a] + col
+        out = col * dz[b] + out
+    for m in range(2):
+        col = 0.0
+        for a in range(n):
+            if _nonzero(u[a]):
+                d = kappa * v[L.dgx[(a, m)]] if (a, m) in L.dgx else 0.0
+                col = (d - v[L.gxJ[m]] * gl[a]) * u[a] + col
+        out = col * dz[n + m] + out
+    return out
 
 
 def radial_shell_dots(L: PieceLayout, v, robot: int) -> dict:

@@ -27,6 +27,7 @@ from canav_verify.navigation.record import (
     SADDLE,
     UNDECIDED,
     NavigationTree,
+    split_point,
 )
 from canav_verify.navigation.region import navigation_region
 
@@ -145,7 +146,16 @@ class _Checker:
             if u[c] != 0.0:
                 s = F[c] * float(u[c]) + s
         if not A.lo(s) > 0:
-            return False
+            if mask != 0:
+                return False
+            # the mean-value form at the box's split point (inside the box)
+            c = [float(v) for v in split_point(lo, hi)]
+            vc = self._values(A, c, c, 0)
+            dz = [A.make(float(a), float(b)) - A.make(m, m) for a, b, m in zip(lo, hi, c,
+                                                                                 strict=True)]
+            mv = compose.mean_value_dot(self.L, V, vc, kappa, [float(v) for v in u], dz)
+            if not A.lo(mv) > 0:
+                return False
         for kk in range(self.P):
             if not mask >> kk & 1:
                 continue
