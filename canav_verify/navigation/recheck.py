@@ -103,14 +103,28 @@ class _Checker:
         self.P = region.n_pairs
         self.q = region.model.dim
         self.upper = [(a, b) for a in range(self.q) for b in range(a, self.q)]
-        self.fn = {a.name: (arb_lambdify(syms, list(self.L.exprs), arithmetic=a.name,
-                                         name="nav_pieces_arb"),
-                            arb_lambdify(syms, list(region.constraints), arithmetic=a.name,
-                                         name="nav_region_arb"))
+        L = self.L
+        # pieces of the field claims first; hess J and d(grad J)/dx only for (c) and the
+        # mean-value form
+        extra = set(L.HJ.values()) | set((L.dgx or {}).values()) | set(L.gxJ)
+        self.parts = (tuple(i for i in range(len(L.exprs)) if i not in extra),
+                      tuple(sorted(extra)))
+        self.fn = {a.name: tuple(arb_lambdify(syms, [L.exprs[i] for i in part],
+                                              arithmetic=a.name, name="nav_pieces_arb")
+                                 for part in self.parts)
+                   + (arb_lambdify(syms, list(region.constraints), arithmetic=a.name,
+                                   name="nav_region_arb"),)
                    for a in (_Ball, _Ends)}
 
-    def _values(self, A, lo, hi, which):
-        return self.fn[A.name][which](*A.box(lo, hi))
+    def _values(self, A, lo, hi, which, full=False):
+        box = A.box(lo, hi)
+        if which == 1:
+            return self.fn[A.name][2](*box)
+        V = [None] * len(self.L.exprs)
+        for part, fn in zip(self.parts[:2 if full else 1], self.fn[A.name], strict=False):
+            for i, val in zip(part, fn(*box), strict=True):
+                V[i] = val
+        return V
 
     def outside(self, A, lo, hi, k) -> bool:
         g = self._values(A, lo, hi, 1)
@@ -150,7 +164,8 @@ class _Checker:
                 return False
             # the mean-value form at the box's split point (inside the box)
             c = [float(v) for v in split_point(lo, hi)]
-            vc = self._values(A, c, c, 0)
+            vc = self._values(A, c, c, 0, full=True)
+            V = self._values(A, lo, hi, 0, full=True)
             dz = [A.make(float(a), float(b)) - A.make(m, m) for a, b, m in zip(lo, hi, c,
                                                                                  strict=True)]
             mv = compose.mean_value_dot(self.L, V, vc, kappa, [float(v) for v in u], dz)
@@ -185,7 +200,7 @@ class _Checker:
         return True
 
     def saddle(self, A, lo, hi, kappa, eta, mask) -> bool:
-        V = self._values(A, lo, hi, 0)
+        V = self._values(A, lo, hi, 0, full=True)
 
         def sel(k, b):
             return b if mask >> k & 1 else 1.0
@@ -221,9 +236,9 @@ class _Checker:
         def inv(k, b):
             return 1.0 / b
 
-        Vy = self._values(A, y + x, y + x, 0)
+        Vy = self._values(A, y + x, y + x, 0, full=True)
         Fy = compose.field(self.L, Vy, kappa, sel, inv)
-        V = self._values(A, qlo + x, qhi + x, 0)
+        V = self._values(A, qlo + x, qhi + x, 0, full=True)
         F = compose.field(self.L, V, kappa, sel, inv)
         Cd = compose.curvature(self.L, V, kappa, sel, inv)
         C = [[Cd[(min(a, b), max(a, b))] for b in range(n)] for a in range(n)]
