@@ -11,6 +11,8 @@ from __future__ import annotations
 import base64
 import copy
 import json
+import subprocess
+import sys
 
 import mpmath
 import numpy as np
@@ -376,3 +378,11 @@ def test_find_kappa_brackets_fig2(fig2):
     assert b.status == "bracketed" and b.upper is not None and b.lower is not None
     assert b.lower < b.upper and b.trials[0] == (10.0, "holds")
     assert dict(b.trials)[1.0] == "fails"
+
+
+def test_recheck_does_not_load_the_bound_engine():
+    code = ("import sys, canav_verify.navigation.recheck; "
+            "print(','.join(m for m in sys.modules if m.startswith('canav_verify.bounds')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == ""

@@ -1,11 +1,13 @@
 """Closing boxes of the NF branch and bound: one batch of boxes -> a claim per box or a split.
 
-For each box, in order: (a) a constraint certainly false (outside); (b) ``u . w_S F > 0`` with
-``u`` the normalised scaled field at the box centre (or the enclosure's midpoint), ``F = kappa
-grad J - J grad log beta'``; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes around
-J's cone point ``q_j = x``; (c) ``eta^T w_S^2 kappa J^2 hess psi eta < 0`` with ``eta`` the
-eigenvector of the smallest eigenvalue at the centre. ``S`` (the shell mask) holds the pairs
-whose ``beta'_ij`` may be small on the box: ``inf beta'_ij <= TAU sup beta'_ij``.
+For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F > 0`` with
+``F = kappa grad J - J grad log beta'`` and the shells of the mask bounded one-sidedly (see
+:mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
+the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
+boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes near J's cone point
+``q_j = x``; (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta`` the eigenvector of
+the smallest eigenvalue at the centre. The mask S holds the pairs whose ``beta'_ij`` may be
+small on the box: ``inf beta'_ij <= TAU sup beta'_ij``.
 """
 
 from __future__ import annotations

@@ -9,10 +9,18 @@ stays independent of it. Leaf claims (``claims``, one ``uint8`` per leaf):
 * ``OUTSIDE`` (0): constraint ``constraint[k]`` of the region is certainly false on the box
   (index ``< P``: ``beta'_k > 0`` for pair key ``k``; ``P``: ``J >= delta``; ``P + 1``: x in the
   target disc);
-* ``NO_CRITICAL`` (1): ``u . w_S (kappa grad J - J grad log beta') > 0`` on the box, ``u`` a
-  recorded float vector, ``S`` the recorded shell mask (``w_S = prod_{ij in S} beta'_ij``);
-* ``RADIAL`` (2): ``sign * e_j . w_S (...) > 0`` with ``e_j = (q_j - x)/||q_j - x||``;
-* ``SADDLE`` (3): ``eta^T w_S^2 kappa J^2 hess psi eta < 0`` on the box;
+* ``NO_CRITICAL`` (1): ``u . F > 0`` on the box's part of the region, ``F = kappa grad J -
+  J grad log beta'``, ``u`` a recorded float vector and ``S`` a recorded shell mask: for each
+  pair k in S, ``u . grad beta'_k < 0`` on the box (or ``u`` vanishes on its support), so
+  ``-J (u . grad beta'_k) / beta'_k >= -J (u . grad beta'_k) / sup beta'_k`` and the bound
+  with ``1 / sup beta'_k`` for the shells of S is a lower bound of ``u . F`` (this positive
+  one-sided scaling replaces a product weight, which vanishes where two shells meet); the
+  natural enclosure or, for ``S`` empty, the mean-value form at the split point proves it;
+* ``RADIAL`` (2): the same with ``u = sign * e_j``, ``e_j = (q_j - x)/||q_j - x||`` (J's cone
+  point ``q_j = x``, where J is not differentiable);
+* ``SADDLE`` (3): ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` on the box, ``D_S =
+  diag(w_i I_2)``, ``w_i = prod_{k in S, i in k} beta'_k > 0`` (so ``hess psi`` has a negative
+  value of its quadratic form at ``D_S eta`` at every point of the box in the region);
 * ``UNDECIDED`` (4): not closed (only in an inconclusive record).
 """
 
