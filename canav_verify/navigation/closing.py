@@ -1,0 +1,195 @@
+"""Closing boxes of the NF branch and bound: one batch of boxes -> a claim per box or a split.
+
+For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F > 0`` with
+``F = kappa grad J - J grad log beta'`` and the shells of the mask bounded one-sidedly (see
+:mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
+the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
+boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes near J's cone point
+``q_j = x``; (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta`` the eigenvector of
+the smallest eigenvalue at the centre. The mask S holds the pairs whose ``beta'_ij`` may be
+small on the box: ``inf beta'_ij <= TAU sup beta'_ij``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from canav_verify.intervals.arith import Interval
+from canav_verify.navigation import compose
+from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
+from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, RADIAL, SADDLE, split_point
+
+__all__ = ["BatchClaims", "close_batch"]
+
+TAU = 0.25
+MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
+OPEN = 255
+
+
+@dataclass(frozen=True)
+class BatchClaims:
+    """Per box: ``code`` (a claim or OPEN), ``constraint``, ``vector``, ``mask``, ``radial``."""
+
+    code: np.ndarray
+    constraint: np.ndarray
+    vector: np.ndarray
+    mask: np.ndarray
+    radial: np.ndarray
+
+
+def _masks(LO, HI, P) -> np.ndarray:
+    small = LO[:, :P] <= TAU * HI[:, :P]
+    bits = (1 << np.arange(P, dtype=np.int64))[None, :]
+    return (small * bits).sum(axis=1)
+
+
+def _shells_ok(L, V, U, m, P) -> np.ndarray:
+    """``u . grad beta'_k < 0`` certainly (or identically 0) for every shell k in the mask."""
+    ok = np.ones(U.shape[0], dtype=bool)
+    for kk in range(P):
+        on = (m >> kk & 1).astype(bool)
+        if not on.any():
+            continue
+        d = Interval(np.zeros(U.shape[0]), np.zeros(U.shape[0]))
+        zero = np.ones(U.shape[0], dtype=bool)
+        for c in range(U.shape[1]):
+            if (kk, c) in L.gb:
+                d = d + V[L.gb[(kk, c)]] * U[:, c]
+                zero &= U[:, c] == 0
+        dh = np.asarray(d.hi)
+        ok &= ~on | zero | (dh < 0)
+    return ok
+
+
+def _normalise(V) -> tuple[np.ndarray, np.ndarray]:
+    n = np.linalg.norm(V, axis=1)
+    good = np.isfinite(n) & (n > 0)
+    U = np.zeros_like(V)
+    U[good] = V[good] / n[good, None]
+    return U, good
+
+
+def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
+    """Try every claim on the boxes ``[lo, hi]`` (arrays (n, 2N+2)).
+
+    Parameters
+    ----------
+    ev : ClaimEvaluators
+    lo, hi : ndarray
+    kappa : float
+        An exact double (the certified gain).
+    saddle_width : float
+        Claim (c) is tried only on boxes whose widest side is at most this (it costs more).
+    """
+    n, q = lo.shape[0], ev.psi.dim
+    P = ev.region.n_pairs
+    L = ev.layout
+    code = np.full(n, OPEN, dtype=np.uint8)
+    constraint = np.zeros(n, dtype=np.uint8)
+    vector = np.zeros((n, q))
+    radial = np.zeros(n, dtype=np.int8)
+    GLO, GHI = ev.constraints(lo, hi)
+    false = np.concatenate([GHI[:, :P] <= 0, GHI[:, P:] < 0], axis=1)
+    out = false.any(axis=1)
+    code[out] = OUTSIDE
+    constraint[out] = np.argmax(false[out], axis=1)
+    mask = _masks(GLO, GHI, P)
+    idx = np.flatnonzero(~out)
+    if idx.size == 0:
+        return BatchClaims(code, constraint, vector, mask, radial)
+    blo, bhi, m = lo[idx], hi[idx], mask[idx]
+    C = split_point(blo, bhi)
+    V = ev.pieces(blo, bhi)
+    sel1, inv1 = ev.onesided_selectors(m, GHI[idx, :P])
+    FLO, FHI = as_arrays(compose.field(L, V, kappa, sel1, inv1))
+    Vc = ev.pieces_at(C)
+    psel, pinv = ev.point_selectors(np.zeros(idx.size, dtype=np.int64))
+    with np.errstate(all="ignore"):
+        Fc = np.stack(compose.field(L, Vc, kappa, psel, pinv), axis=1)
+        toward = np.zeros_like(Fc)  # -sum of the unit normals of the shells in S
+        for kk in range(P):
+            on = (m >> kk & 1).astype(bool)
+            g = np.zeros_like(Fc)
+            for c in range(q):
+                if (kk, c) in L.gb:
+                    g[:, c] = Vc[L.gb[(kk, c)]]
+            nrm = np.linalg.norm(g, axis=1, keepdims=True)
+            toward -= np.where(on[:, None] & (nrm > 0), g / np.where(nrm > 0, nrm, 1.0), 0.0)
+    # candidates for u: the signs of the components with a certain sign (then u . F >= the
+    # sum of their distances from 0), the field at the centre, the shells' inward normals, the
+    # enclosure's midpoint
+    U = np.where(FLO > 0, 1.0, np.where(FHI < 0, -1.0, 0.0))
+    ok = np.any(U != 0, axis=1) & (dot_lower(FLO, FHI, U) > 0) & _shells_ok(L, V, U, m, P)
+    with np.errstate(invalid="ignore"):
+        mid = np.where(np.isfinite(FLO) & np.isfinite(FHI), FLO / 2 + FHI / 2, 0.0)
+    for cand in (Fc, toward, mid):
+        U1, good = _normalise(cand)
+        todo = ~ok & good
+        if not todo.any():
+            continue
+        t = np.flatnonzero(todo)
+        sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
+        ok1 = (dot_lower(FLO[t], FHI[t], U1[t]) > 0) & _shells_ok(L, sub, U1[t], m[t], P)
+        U[t[ok1]] = U1[t[ok1]]
+        ok[t[ok1]] = True
+    # the mean-value form on interior boxes (mask 0), with u the field at the centre
+    U1, good = _normalise(Fc)
+    t = np.flatnonzero(~ok & good & (m == 0) & ((bhi - blo).max(axis=1) <= MV_WIDTH))
+    if t.size:
+        sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
+        vc = ev.pieces(C[t], C[t])
+        dz = [Interval(blo[t, k], bhi[t, k]) - C[t, k] for k in range(q + 2)]
+        mv = compose.mean_value_dot(L, sub, vc, kappa, U1[t].T, dz)
+        lo_mv = np.asarray(mv.lo)
+        okm = np.where(np.isnan(lo_mv), False, lo_mv > 0)
+        U[t[okm]] = U1[t[okm]]
+        ok[t[okm]] = True
+    code[idx[ok]] = NO_CRITICAL
+    vector[idx[ok]] = U[ok]
+    for j in range(ev.region.n_robots):
+        a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
+        a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
+        # near J's cone point: the a-box is within its own width of a = 0
+        gap = np.maximum(np.maximum(a_lo, -a_hi), 0.0)
+        cone = np.all(gap <= a_hi - a_lo, axis=1) & (code[idx] == OPEN)
+        if not cone.any():
+            continue
+        Rv = compose.radial(L, V, kappa, sel1, inv1, j)
+        RL, RH = np.asarray(Rv.lo), np.asarray(Rv.hi)
+        for sgn in (1, -1):
+            dots = compose.radial_shell_dots(L, V, j)
+            good = cone & ((RL > 0) if sgn > 0 else (RH < 0))
+            for kk, d in dots.items():
+                on = (m >> kk & 1).astype(bool)
+                dh = np.asarray((d * float(sgn)).hi)
+                good &= ~on | (dh < 0)
+            code[idx[good]] = RADIAL
+            radial[idx[good]] = sgn * (j + 1)
+            cone &= ~good
+    width = (bhi - blo).max(axis=1)
+    try_c = (code[idx] == OPEN) & (width <= saddle_width)
+    if try_c.any():
+        with np.errstate(all="ignore"):
+            Mc = compose.curvature(L, Vc, kappa, psel, pinv)
+        M = np.empty((idx.size, q, q))
+        for a, b in ev.upper:
+            M[:, a, b] = M[:, b, a] = Mc[(a, b)]
+        fin = try_c & np.all(np.isfinite(M), axis=(1, 2))
+        E = np.zeros((idx.size, q))
+        neg = np.zeros(idx.size, dtype=bool)
+        if fin.any():
+            w, vecs = np.linalg.eigh(M[fin])
+            E[fin] = vecs[:, :, 0]
+            neg[fin] = w[:, 0] < 0
+        if neg.any():
+            r = np.flatnonzero(neg)
+            sub = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in V]
+            s2, i2 = ev.selectors(m[r])
+            Cv = compose.curvature(L, sub, kappa, s2, i2)
+            CLO, CHI = as_arrays([Cv[k] for k in ev.upper])
+            okc = quad_upper(CLO, CHI, E[r], ev.upper) < 0
+            code[idx[r[okc]]] = SADDLE
+            vector[idx[r[okc]]] = E[r[okc]]
+    return BatchClaims(code, constraint, vector, mask, radial)
