@@ -180,6 +180,8 @@ class Certification(_Frozen):
     gap: Positive = 1e-2
     max_boxes: Annotated[int, Field(gt=0)] = 200_000
     seed: Annotated[int, Field(ge=0)] = 0
+    navigation_max_boxes: Annotated[int, Field(gt=0)] = 3_000_000
+    navigation_budget_s: Positive = 900.0
 
 
 class PathLoss(_Frozen):

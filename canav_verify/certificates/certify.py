@@ -88,6 +88,7 @@ def _versions() -> dict:
 
 def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None = None,
             seed: int | None = None, max_boxes: int | None = None,
+            find_kappa: tuple[float, float] | None = None,
             progress: Callable[[str, float], None] | None = None) -> Certificate:
     """Certify (or refute) the paper's sufficient conditions for a workspace.
 
@@ -98,6 +99,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     budget_s, gap, seed, max_boxes : optional
         Override ``ws.certification``'s budgets: total seconds, relative gap per bracket, seed,
         boxes per bracket.
+    find_kappa : (float, float), optional
+        Also bracket the smallest kappa in ``[lo, hi]`` for which the navigation-function
+        certificate NF holds (bisection in log kappa, :func:`canav_verify.navigation.find_kappa`).
     progress : callable ``(stage: str, fraction: float)``, optional
         Called as the work advances.
 
@@ -174,13 +178,16 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for cond in provers:  # conditions with their own proof record (e.g. validity)
         report(cond.KEY, done_w / total_w)
         module, _, func = cond.PROVER.partition(":")
+        extra = {"find_kappa": find_kappa} if find_kappa is not None and cond.KEY == "navigation" \
+            else {}
         rec = getattr(importlib.import_module(module), func)(
             prepared, delta=delta, epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
-            seed=seed)
+            seed=seed, **extra)
         records[cond.KEY] = rec
         for name, (res, region) in rec.proofs.items():
             if res.tree is not None:
                 proofs[name] = coarsen(res.tree, region, None).to_dict()
+        proofs.update(getattr(rec, "records", {}))  # records of their own format, as they are
         done_w += cond.WEIGHT
 
     recorded = {name: BracketModel.model_validate(d) for name, d in quantities.items()}

@@ -118,6 +118,26 @@ class Lemma6Model(_Strict):
     note: str = ""
 
 
+class NavigationModel(_Strict):
+    """NF(kappa, delta): every critical point with ``J >= delta`` is a strict saddle (DESIGN 6)."""
+
+    verdict: Verdict
+    status: Literal["converged", "witness", "budget"]
+    kappa: float
+    delta: float
+    leaf_counts: dict[str, int]
+    boxes: int
+    failure_witness: dict[str, Any] | None = None
+    undecided_volume: float
+    undecided_fraction: float
+    undecided_boxes: list[dict[str, Any]] = []
+    critical_points: list[dict[str, Any]] = []
+    paper_T_eq32: float | None = None
+    kappa_bracket: dict[str, Any] | None = None
+    statement: str
+    message: str = ""
+
+
 class LawGainModel(_Strict):
     """One control law's moving-target gain: ``log10 mu_min`` and the verdict at its gain."""
 
@@ -165,6 +185,7 @@ class ConditionsModel(_Strict):
     lemma5: Lemma5Model
     lemma6: Lemma6Model
     validity: ValidityModel
+    navigation: NavigationModel
     moving_target: MovingTargetModel
 
 

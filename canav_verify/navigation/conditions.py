@@ -67,3 +67,4 @@ def navigation_conditions(result, region=None, *, kappa_bracket=None, paper_T=No
                              for k, v in paper_T.items()}
         out["kappa_bracket"] = kb
     return out
+

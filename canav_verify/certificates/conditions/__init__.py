@@ -85,6 +85,7 @@ from canav_verify.certificates.conditions import (
     lemma5,
     lemma6,
     moving_target,
+    navigation,
     validity,
 )
 from canav_verify.certificates.conditions._base import (
@@ -101,7 +102,7 @@ from canav_verify.certificates.verdicts import HOLDS, combine
 __all__ = ["CONDITIONS", "NAVIGATION_ROUTE", "PAPER_ROUTE", "overall", "QUANTITY_ORDER", "Advice", "Check", "CheckContext", "Context",
            "Derived", "Quantity", "RegionRef", "by_key", "quantities"]
 
-CONDITIONS = (lemma1, lemma4, lemma5, lemma6, validity, moving_target)
+CONDITIONS = (lemma1, lemma4, lemma5, lemma6, validity, navigation, moving_target)
 """Every condition, in the order of the certificate and the report (Lemma 6 uses Lemma 4)."""
 
 PAPER_ROUTE = ("lemma1", "lemma4", "lemma5", "lemma6", "validity")
@@ -111,7 +112,7 @@ NAVIGATION_ROUTE = ("navigation", "moving_target")
 """The repaired route (DESIGN 6): phi is a navigation function, and psi decreases on F3 when the
 target moves (trivially for a static target)."""
 
-QUANTITY_ORDER = (lemma1, lemma4, lemma6, lemma5, validity, moving_target)
+QUANTITY_ORDER = (lemma1, lemma4, lemma6, lemma5, validity, navigation, moving_target)
 """The order the quantities are bounded and recorded in (Lemma 5's ``eps_ij`` last)."""
 
 

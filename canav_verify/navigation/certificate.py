@@ -1,0 +1,52 @@
+"""The prover hook of ``certificates.conditions.navigation`` (engine side: imports the search)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from canav_verify.navigation.kappa import find_kappa as find_kappa_bracket
+from canav_verify.navigation.prover import prove_navigation
+
+__all__ = ["CertificateRecord", "prove_for_certificate"]
+
+
+@dataclass(frozen=True)
+class CertificateRecord:
+    """What :func:`prove_for_certificate` gives ``certify``: the result and its proof record.
+
+    Attributes
+    ----------
+    result : NavigationResult
+    kappa_bracket : KappaBracket or None
+    proofs : dict
+        Bisection trees for the generic replay (none: NF has its own record).
+    records : dict
+        ``{"navigation": result.record}``, written to ``certificate["proof"]`` as is.
+    """
+
+    result: object
+    kappa_bracket: object = None
+    proofs: dict = field(default_factory=dict)
+    records: dict = field(default_factory=dict)
+
+
+def prove_for_certificate(prepared, *, delta, epsilon, budget_s, seed, find_kappa=None,
+                          progress=None) -> CertificateRecord:
+    """NF at the workspace's kappa, with ``certification.navigation_*`` budgets.
+
+    ``budget_s`` (certify's share) is ignored in favour of ``navigation_budget_s``, a safety cap:
+    the box budget ``navigation_max_boxes`` decides. ``find_kappa = (lo, hi)`` also brackets the
+    smallest certified kappa in that range.
+    """
+    ws = prepared.workspace
+    c = ws.certification
+    result = prove_navigation(prepared, kappa=ws.navigation.kappa, delta=delta,
+                              max_boxes=c.navigation_max_boxes,
+                              budget_s=c.navigation_budget_s, seed=seed, progress=progress)
+    kb = None
+    if find_kappa is not None:
+        lo, hi = find_kappa
+        kb = find_kappa_bracket(prepared, delta=delta, kappa_lo=lo, kappa_hi=hi,
+                                max_boxes=c.navigation_max_boxes,
+                                budget_s=c.navigation_budget_s, seed=seed)
+    return CertificateRecord(result, kb, {}, {"navigation": result.record})
