@@ -21,8 +21,8 @@ import jsonschema
 import pytest
 
 from canav_verify.certificates.certify import certify
-from canav_verify.certificates.checker import check_certificate
 from canav_verify.certificates.schema import certificate_json_schema
+from canav_verify.checker import check_certificate
 from canav_verify.scenarios import load_scenario
 
 
@@ -132,14 +132,15 @@ def test_certificate_json_round_trip(one_robot):
 
 
 def _witness_items(data):
-    from canav_verify.certificates.checker import _Tools
-    from canav_verify.certificates.schema import ValidityModel
+    from canav_verify.certificates.schema import CertificateModel
+    from canav_verify.checker.check import _Tools
     from canav_verify.pipeline import prepare
     from canav_verify.workspace import Workspace
 
     prepared = prepare(Workspace.from_dict(data["workspace"]))
-    tools = _Tools(data, prepared, 64)
-    val = ValidityModel.model_validate(data["conditions"]["validity"])
+    cm = CertificateModel.model_validate(data)
+    tools = _Tools(cm, prepared, 64)
+    val = cm.conditions.validity
     return [(c.name, c.ok, c.message) for c in
             (tools.witness_in(f"validity:{n}:witness", e.witness_region, e.witness)
              for n, e in val.entries.items() if e.witness is not None)]

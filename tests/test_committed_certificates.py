@@ -16,7 +16,7 @@ from canav_verify.certificates.bundled import (
     SKIPPED,
     bundled_names,
 )
-from canav_verify.certificates.checker import check_certificate
+from canav_verify.checker import check_certificate
 from canav_verify.scenarios import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "certificates"

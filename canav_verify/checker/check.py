@@ -1,0 +1,356 @@
+"""``check_certificate``: re-verify a certificate with the checker's own machinery.
+
+A certificate is accepted only when
+
+1. it validates against the certificate schema;
+2. the echoed workspace validates and the channel step reproduces the recorded effective
+   workspace exactly;
+3. every sound side of every bracket is re-proved: the checker builds the region from the name
+   the bracket records (:mod:`.regions`), reads the recorded bisection tree (:mod:`.tree`) and
+   replays it leaf by leaf in arb (:mod:`.replay`, code from :mod:`.printer`); a finite sound
+   side without a tree is rejected, and a leaf that does not re-prove within
+   :data:`REFINE_DEPTH` extra bisections fails the item at once;
+4. every witness lies in its region and attains its witness side, re-evaluated in arb;
+5. every condition (:mod:`canav_verify.certificates.conditions`) re-checks its derived numbers
+   in arb or exactly and re-decides its verdict by the rule that derived it; its findings are
+   re-derived, and a missing or made-up finding fails;
+6. the overall verdict follows from the conditions.
+
+Nothing here (nor anything it imports) uses the bound engine, its regions, its interval
+arithmetic or its code generation (``tests/test_checker_imports.py``). What is not re-checked
+(names, description, provenance, timings, box counts, statuses, messages) is listed in
+:data:`UNCHECKED`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from flint import arb, ctx
+from pydantic import ValidationError
+
+from canav_verify.certificates import conditions as C
+from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext, Context
+from canav_verify.certificates.conditions._base import unnum
+from canav_verify.certificates.schema import CertificateModel
+from canav_verify.certificates.verdicts import HOLDS, combine
+from canav_verify.checker.collinear import verify_exact_witness
+from canav_verify.checker.printer import arb_code
+from canav_verify.checker.regions import quantity_region, validity_region
+from canav_verify.checker.replay import replay_tree
+from canav_verify.checker.tree import TreeError, read_tree
+from canav_verify.errors import CanavError
+from canav_verify.pipeline import prepare
+from canav_verify.symbolic.spec import exact
+from canav_verify.workspace import Workspace
+
+__all__ = ["REFINE_DEPTH", "UNCHECKED", "CheckItem", "CheckReport", "check_certificate",
+           "load_certificate"]
+
+REFINE_DEPTH = 4
+"""Levels of extra bisection the replay may spend on a leaf whose arb enclosure is looser than
+the engine's (ball and interval enclosures differ); a leaf that needs more fails at once, so a
+false claim is rejected quickly. It never lets a false claim pass."""
+
+UNCHECKED = ("workspace.name", "workspace.description", "provenance",
+             "quantities.*.seconds", "quantities.*.boxes", "quantities.*.status",
+             "quantities.*.message", "quantities.*.method", "quantities.*.expression",
+             "conditions.*.note", "conditions.*.*.formula",
+             "conditions.validity.entries.*.statement/method/detail")
+"""Fields the checker does not vouch for: metadata, shown by the report as such."""
+
+EXACT_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq32": math.inf}
+"""The witness sides an exact critical point of J settles."""
+
+
+@dataclass(frozen=True)
+class CheckItem:
+    """One check: what was checked, whether it passed, and why."""
+
+    name: str
+    ok: bool
+    message: str = ""
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """Outcome of :func:`check_certificate`.
+
+    Attributes
+    ----------
+    items : tuple of CheckItem
+    seconds : float
+    ok : bool
+        True when every item passed.
+    """
+
+    items: tuple
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return all(i.ok for i in self.items)
+
+    @property
+    def failures(self) -> tuple:
+        return tuple(i for i in self.items if not i.ok)
+
+
+def load_certificate(path) -> dict:
+    """Read a ``certificate.json``; bad JSON raises :class:`CanavError` (exit 2 at the CLI)."""
+    p = Path(path)
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise CanavError(f"certificate: cannot read {str(p)!r}: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise CanavError(f"certificate: {str(p)!r} is not valid JSON: {exc}") from None
+
+
+def check_certificate(data: dict, *, prec: int = 64,
+                      progress: Callable[[str, float], None] | None = None) -> CheckReport:
+    """Re-verify a certificate (a parsed ``certificate.json``).
+
+    Parameters
+    ----------
+    data : dict
+    prec : int
+        arb working precision (bits) of the tree replays.
+    progress : callable ``(stage, fraction)``, optional
+    """
+    t0 = time.perf_counter()
+    items: list[CheckItem] = []
+    report = progress or (lambda s, f: None)
+
+    def add(name, ok, message="", seconds=0.0):
+        items.append(CheckItem(name, bool(ok), message, seconds))
+
+    try:
+        cm = CertificateModel.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors(include_url=False)[0]
+        loc = ".".join(str(p) for p in err["loc"])
+        add("schema", False, f"{loc}: {err['msg']}")
+        return CheckReport(tuple(items), time.perf_counter() - t0)
+    add("schema", True)
+    try:
+        prepared = prepare(Workspace.from_dict(dict(cm.workspace)))
+    except CanavError as exc:
+        add("workspace", False, str(exc))
+        return CheckReport(tuple(items), time.perf_counter() - t0)
+    eff = json.loads(json.dumps(prepared.effective.to_dict()))
+    same = eff == cm.effective_workspace
+    add("effective_workspace", same, "" if same else "the channel step does not reproduce the "
+        "recorded effective workspace")
+    _check_quantities(cm, prepared, prec, add, report)
+    _check_conditions(cm, prepared, add, _Tools(cm, prepared, prec))
+    return CheckReport(tuple(items), time.perf_counter() - t0)
+
+
+def _forms(expr) -> list:
+    return list(expr) if isinstance(expr, list | tuple) else [expr]
+
+
+def _check_quantities(cm, prepared, prec, add, report):
+    c = cm.workspace["certification"]
+    defs = {q.name: q for q in C.quantities(prepared, delta=exact(c["delta"], "delta"),
+                                            epsilon=exact(c["epsilon"], "epsilon"))}
+    Q = cm.quantities
+    missing, extra = sorted(set(defs) - set(Q)), sorted(set(Q) - set(defs))
+    add("quantities:names", not missing and not extra,
+        f"missing {missing}, unexpected {extra}" if missing or extra else "")
+    eps_s_hi = unnum(cm.conditions.lemma5.eps_s.upper)
+    for k, (name, b) in enumerate(Q.items()):
+        if name not in defs:
+            continue
+        report(name, k / max(len(Q), 1))
+        q = defs[name]
+        if b.kind != q.kind:
+            add(f"{name}:kind", False, f"recorded {b.kind!r}, expected {q.kind!r}")
+            continue
+        if b.region != q.region.name:
+            add(f"{name}:region", False, f"recorded {b.region!r}, the condition bounds it over "
+                f"{q.region.name!r}")
+            continue
+        region = quantity_region(prepared, b.region, delta=c["delta"], epsilon=c["epsilon"],
+                                 eps_s_upper=eps_s_hi)
+        if region is None:
+            add(f"{name}:region", False, f"no region named {b.region!r}")
+            continue
+        floor = b.grad_floor
+        if callable(q.expr) and floor is not None:
+            g = Q.get("inf_grad_J")
+            ok = g is not None and unnum(g.lower) >= floor and "inf_grad_J" in cm.proof
+            add(f"{name}:grad_floor", ok, "" if ok else
+                "the floor of ||grad J|| is not backed by a proved inf_grad_J")
+        elif floor is not None:
+            add(f"{name}:grad_floor", False, "a floor on a quantity that takes none")
+            continue
+        expr = q.expr(floor) if callable(q.expr) else q.expr
+        _check_sound_side(name, q.kind, expr, b, region, cm.proof, prec, add)
+        _check_witness(name, q.kind, expr, b, region, prepared, add)
+
+
+def _check_sound_side(name, kind, expr, b, region, proof, prec, add):
+    t = time.perf_counter()
+    sound = unnum(b.upper) if kind == "sup" else unnum(b.lower)
+    if unnum(b.lower) > unnum(b.upper):
+        add(f"{name}:bracket", False, f"lower {b.lower!r} > upper {b.upper!r}")
+        return
+    if math.isinf(sound):
+        add(f"{name}:sound-side", True, "infinite (nothing to prove)")
+        return
+    if name not in proof:
+        add(f"{name}:sound-side", False, "a finite sound side without a proof tree")
+        return
+    try:
+        tree = read_tree(proof[name])
+    except TreeError as exc:
+        add(f"{name}:sound-side", False, f"unreadable proof tree: {exc}")
+        return
+    if tree.kind not in (kind, "empty"):
+        add(f"{name}:sound-side", False, f"tree of kind {tree.kind!r}")
+        return
+    res = replay_tree(tree, _forms(expr), region, sound, prec=prec, refine_depth=REFINE_DEPTH)
+    add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved in arb "
+        f"({res.n_refined} refined)", time.perf_counter() - t)
+
+
+def _arb_point(prepared, witness, names):
+    """The model-frame point of a file-frame witness, as exact arb balls (w - centre)."""
+    c = prepared.center
+    vals = {}
+    for i, (px, py) in enumerate(witness["q"]):
+        vals[f"q{i}x"] = arb(px) - arb(float(c[0]))
+        vals[f"q{i}y"] = arb(py) - arb(float(c[1]))
+    if witness.get("x") is not None:
+        vals["xx"] = arb(witness["x"][0]) - arb(float(c[0]))
+        vals["xy"] = arb(witness["x"][1]) - arb(float(c[1]))
+    return [vals.get(n) for n in names]
+
+
+def _le(x: float, b) -> bool:
+    return bool(arb(x) <= b.lower())
+
+
+def _ge(x: float, b) -> bool:
+    return bool(arb(x) >= b.upper())
+
+
+def _check_witness(name, kind, expr, b, region, prepared, add):
+    side = unnum(b.lower) if kind == "sup" else unnum(b.upper)
+    if b.exact_witness is not None:
+        if name not in EXACT_SIDES:
+            add(f"{name}:witness", False, "an exact witness on a quantity it cannot settle")
+            return
+        ok, msg = verify_exact_witness(prepared, region, b.exact_witness)
+        weaker = side >= EXACT_SIDES[name] if kind == "inf" else side <= EXACT_SIDES[name]
+        add(f"{name}:witness", ok and weaker, msg)
+        return
+    if b.witness is None:
+        ok = math.isinf(side)
+        add(f"{name}:witness", ok, "no witness" + ("" if ok else " for a finite witness side"))
+        return
+    pt = _arb_point(prepared, b.witness.model_dump(), region.names)
+    if any(v is None for v in pt):
+        add(f"{name}:witness", False, "the witness does not give every coordinate")
+        return
+    old = ctx.prec
+    ctx.prec = 128
+    try:
+        truth = arb_code(region.symbols, [region.constraint]).ball(*pt)[0]
+        val = arb_code(region.symbols, _forms(expr)[:1]).ball(*pt)[0]
+    finally:
+        ctx.prec = old
+    attains = _le(side, val) if kind == "sup" else _ge(side, val)
+    add(f"{name}:witness", truth.yes and attains, "" if truth.yes and attains else
+        ("the witness is not certainly in the region" if not truth.yes else
+         f"the witness value {val} does not attain the recorded side {side!r}"))
+
+
+class _Tools:
+    """The checker's machinery for conditions with their own proof record (validity)."""
+
+    def __init__(self, cm, prepared, prec):
+        c = cm.workspace["certification"]
+        self.prepared, self.prec = prepared, prec
+        self.delta, self.epsilon = c["delta"], c["epsilon"]
+
+    def _region(self, name):
+        return validity_region(self.prepared, name, delta=self.delta, epsilon=self.epsilon)
+
+    def replay_empty(self, name, tree_d) -> Check:
+        """Re-prove an emptiness tree over the region the checker builds from ``name``."""
+        t = time.perf_counter()
+        region = self._region(name)
+        if region is None:
+            return Check(name, False, "no such emptiness region")
+        try:
+            tree = read_tree(tree_d)
+        except TreeError as exc:
+            return Check(name, False, f"unreadable proof tree: {exc}")
+        if tree.kind != "empty":
+            return Check(name, False, f"tree of kind {tree.kind!r}, expected 'empty'")
+        res = replay_tree(tree, [], region, math.nan, prec=self.prec, refine_depth=REFINE_DEPTH)
+        return Check(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside",
+                     time.perf_counter() - t)
+
+    def witness_in(self, label, where, w) -> Check:
+        """A file-frame witness is certainly in the region named ``where`` (arb, exact point):
+        in the region's root box, with its constraint certainly true."""
+        region = None if where is None else self._region(where)
+        if region is None:
+            return Check(label, False, f"no region to re-check the witness in ({where!r})")
+        old = ctx.prec
+        ctx.prec = 128
+        try:
+            pt = _arb_point(self.prepared, w.model_dump(), region.names)
+            if any(v is None for v in pt):
+                return Check(label, False, "the witness does not give every coordinate of its "
+                             "region")
+            in_box = all(bool(arb(float(a)) <= v) and bool(v <= arb(float(b)))
+                         for v, a, b in zip(pt, region.lo, region.hi, strict=True))
+            truth = arb_code(region.symbols, [region.constraint]).ball(*pt)[0]
+        finally:
+            ctx.prec = old
+        inside = in_box and truth.yes
+        return Check(label, inside, f"certainly in {region.name}" if inside else
+                     f"the witness is not certainly in {region.name}")
+
+
+def _check_conditions(cm, prepared, add, tools=None):
+    """Every condition re-checked by its own module, its findings re-derived, the verdict."""
+    recorded = {c.KEY: getattr(cm.conditions, c.KEY) for c in CONDITIONS}
+    ctx_ = CheckContext(prepared, cm.quantities, recorded, cm.proof, tools)
+    findings = []
+    for cond in CONDITIONS:
+        model = recorded[cond.KEY]
+        for item in cond.recheck(ctx_, model):
+            add(item.name, item.ok, item.message, item.seconds)
+        findings += cond.findings(Context(prepared, cm.quantities, recorded), model)
+    _check_findings(cm.findings, findings, add)
+    overall = combine(m.verdict for m in recorded.values())
+    add("verdict", overall == cm.verdict and cm.certified == (overall == HOLDS),
+        f"recorded {cm.verdict} (certified={cm.certified}), re-derived {overall}")
+
+
+def _check_findings(recorded, derived, add):
+    """The recorded findings are exactly the re-derived ones (none missing, none made up)."""
+    want = [f.model_dump(mode="json") for f in derived]
+    got = [f.model_dump(mode="json") for f in recorded]
+    missing = [f for f in want if f not in got]
+    extra = [f for f in got if f not in want]
+    for f in missing:
+        add(f"findings:{f['kind']}", False, f"missing: {f['text'][:80]!r}")
+    for f in extra:
+        add(f"findings:{f['kind']}", False, f"not re-derived from the certificate: "
+            f"{f['text'][:80]!r}")
+    if not missing and not extra:
+        add("findings", want == got, f"{len(want)} finding(s) re-derived" if want == got else
+            "the findings are re-derived in a different order")

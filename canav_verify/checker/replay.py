@@ -1,0 +1,237 @@
+"""The checker's own replay of a recorded bisection tree, leaf by leaf, in arb.
+
+For every leaf of the tree (:mod:`.tree`) over a region of :mod:`.regions`:
+
+* ``OUTSIDE``: the region's constraint must be certainly false on the leaf box;
+* ``BOUNDED``: ``f <= claim`` (sup) or ``f >= claim`` (inf) on the box, or the box certainly
+  outside the region, or a one-sided relaxed form ``outer(inner + s sum lambda_k g_k)`` built
+  from the tree's multipliers proves it on the box's part of the region (``g_k <= 0`` are the
+  constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
+  enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``.
+
+Each test runs in arb balls and in intervals with exact arb end points (:mod:`.printer`). A leaf
+that does not re-prove at once is bisected by the replay up to ``refine_depth`` levels (the
+pieces cover the leaf, so this cannot make a false claim pass); the replay stops at the first
+leaf that still does not re-prove (fail fast), naming it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import sympy as sp
+from flint import arb, ctx
+
+from canav_verify.checker.intervals import ArbInterval
+from canav_verify.checker.printer import arb_code
+from canav_verify.checker.tree import OUTSIDE
+from canav_verify.symbolic.functions import UnitX, UnitY
+
+__all__ = ["Replay", "replay_tree"]
+
+_SMOOTH = (sp.Max, sp.Min, sp.Abs, sp.exp, sp.log, UnitX, UnitY)
+"""Heads the mean-value form is sound for (no jump a bounded derivative hides)."""
+
+
+@dataclass(frozen=True)
+class Replay:
+    """Outcome of :func:`replay_tree`: ok, leaves, refined leaves, the first failure."""
+
+    ok: bool
+    n_leaves: int
+    n_refined: int
+    seconds: float
+    message: str = ""
+
+
+def _ball(lo: float, hi: float):
+    return arb(lo).union(arb(hi))
+
+
+_SIDES = {"ball": _ball, "interval": ArbInterval.from_floats}
+
+
+def _split(form):
+    """``(outer, inner)``: ``("sqrt", u)`` for ``sqrt(u)``, else ``(None, form)``."""
+    form = sp.sympify(form)
+    if isinstance(form, sp.Pow) and form.exp == sp.Rational(1, 2):
+        return "sqrt", form.base
+    return None, form
+
+
+def _conjuncts(constraint) -> tuple:
+    """The top-level ``a <= b`` (``<``, ``>=``, ``>``) of the constraint as ``g <= 0``, in
+    SymPy's canonical order (the numbering of the recorded multipliers)."""
+    parts = constraint.args if isinstance(constraint, sp.And) else (constraint,)
+    out = []
+    for r in parts:
+        if isinstance(r, sp.LessThan | sp.StrictLessThan):
+            out.append(r.lhs - r.rhs)
+        elif isinstance(r, sp.GreaterThan | sp.StrictGreaterThan):
+            out.append(r.rhs - r.lhs)
+    return tuple(sorted(out, key=sp.default_sort_key))
+
+
+def _relaxed(forms, constraint, kind, multipliers) -> list:
+    if not multipliers:
+        return []
+    g = _conjuncts(constraint)
+    if any(k >= len(g) for k, _ in multipliers):
+        return []  # a multiplier of no conjunct: nothing to relax with (never unsound)
+    s = 1 if kind == "inf" else -1
+    term = sp.Add(*(sp.Rational(float(lam)) * g[k] for k, lam in multipliers))
+    out = []
+    for f in forms:
+        outer, inner = _split(f)
+        out.append(sp.sqrt(inner + s * term) if outer == "sqrt" else inner + s * term)
+    return out
+
+
+class _Leaves:
+    def __init__(self, kind, forms, region, claim, multipliers, refine_depth):
+        self.kind, self.claim, self.depth = kind, claim, refine_depth
+        self.syms = list(region.symbols)
+        self.scale = [(b - a) if b > a else 1.0 for a, b in zip(region.lo, region.hi,
+                                                                  strict=True)]
+        c = region.constraint
+        self.T = None if c is sp.true else arb_code(self.syms, [c], name="constraint")
+        self.trivial = kind == "empty" or claim == (math.inf if kind == "sup" else -math.inf)
+        self.F = self.R = None
+        self.mv = None  # mean-value code, compiled on first need
+        if not self.trivial:
+            self.F = arb_code(self.syms, forms, name="objective")
+            self.relaxed = _relaxed(forms, c, kind, multipliers)
+            self.R = arb_code(self.syms, self.relaxed, name="relaxed") if self.relaxed else None
+            self.forms = list(forms)
+
+    def _mean_value_parts(self, f):
+        outer, inner = _split(f)
+        if not all(isinstance(h, _SMOOTH) for h in inner.atoms(sp.Function)):
+            return []
+        grads = [(k, sp.diff(inner, z)) for k, z in enumerate(self.syms)]
+        live = [(k, g) for k, g in grads if g != 0]
+        try:
+            box = arb_code(self.syms, [inner] + [g for _, g in live], name="mean_value")
+            point = arb_code(self.syms, [inner], name="at_centre")
+        except NotImplementedError:
+            return []  # a derivative arb cannot enclose: the natural enclosure only
+        return [(outer, [k for k, _ in live], box, point)]
+
+    def _proves(self, arith, vals) -> bool:
+        c = self.claim
+        if arith == "ball":  # a NaN ball compares False both ways
+            return any(bool(v <= c) if self.kind == "sup" else bool(v >= c) for v in vals)
+        return any(not v.whole and (bool(v.hi <= c) if self.kind == "sup" else bool(v.lo >= c))
+                   for v in vals)
+
+    def _outside(self, arith, args) -> bool:
+        return self.T is not None and bool(getattr(self.T, arith)(*args)[0].no)
+
+    def _mean_value(self, arith, lo, hi) -> bool:
+        if self.mv is None:
+            self.mv = [p for f in self.forms + self.relaxed for p in self._mean_value_parts(f)]
+        side = _SIDES[arith]
+        mid = [min(max(a + (b - a) / 2.0, a), b) for a, b in zip(lo, hi, strict=True)]
+        X = [side(a, b) for a, b in zip(lo, hi, strict=True)]
+        C = [side(v, v) for v in mid]
+        for outer, live, box, point in self.mv:
+            vals = getattr(box, arith)(*X)
+            u = getattr(point, arith)(*C)[0]
+            for n, k in enumerate(live):
+                u = u + vals[1 + n] * (X[k] - C[k])
+            if outer == "sqrt":
+                if self.kind == "inf" and self.claim <= 0:
+                    return True  # a square root is >= 0
+                if self.kind == "sup" and self.claim < 0:
+                    continue
+                t = arb(self.claim) * arb(self.claim)
+                if arith == "ball":
+                    ok = bool(u >= t) if self.kind == "inf" else bool(u <= t)
+                else:
+                    ok = not u.whole and (bool(u.lo >= t) if self.kind == "inf"
+                                          else bool(u.hi <= t))
+            else:
+                ok = self._proves(arith, [u])
+            if ok:
+                return True
+        return False
+
+    def once(self, lo, hi, code) -> bool:
+        for arith, side in _SIDES.items():
+            args = [side(a, b) for a, b in zip(lo, hi, strict=True)]
+            if self._outside(arith, args):
+                return True
+            if code != OUTSIDE and (self.trivial or self._proves(arith, self.F_of(arith, args))):
+                return True
+        return code != OUTSIDE and any(self._mean_value(a, lo, hi) for a in _SIDES)
+
+    def F_of(self, arith, args):
+        vals = list(getattr(self.F, arith)(*args))
+        if self.R is not None:
+            vals += list(getattr(self.R, arith)(*args))
+        return vals
+
+    def prove(self, lo, hi, code, depth) -> bool:
+        if self.once(lo, hi, code):
+            return True
+        if depth >= self.depth:
+            return False
+        j = max(range(len(lo)), key=lambda k: (hi[k] - lo[k]) / self.scale[k])
+        m = lo[j] + (hi[j] - lo[j]) / 2.0
+        if not lo[j] < m < hi[j]:
+            return False
+        hi1, lo2 = list(hi), list(lo)
+        hi1[j] = lo2[j] = m
+        return self.prove(lo, hi1, code, depth + 1) and self.prove(lo2, hi, code, depth + 1)
+
+
+def replay_tree(tree, forms, region, claim: float, *, prec: int = 64,
+                refine_depth: int = 4) -> Replay:
+    """Re-prove every leaf of a recorded tree over ``region`` in arb.
+
+    Parameters
+    ----------
+    tree : RecordedTree
+    forms : list of sympy.Expr
+        The objective (its equivalent forms); ignored for an emptiness tree.
+    region : CheckRegion
+    claim : float
+        The certificate's sound side (``sup f <= claim``, ``inf f >= claim``).
+    prec : int
+        arb working precision in bits.
+    refine_depth : int
+        Levels of extra bisection below a recorded leaf before it fails.
+    """
+    t0 = time.perf_counter()
+
+    def done(ok, msg="", refined=0):
+        return Replay(ok, len(tree.leaves), refined, time.perf_counter() - t0, msg)
+
+    if tree.symbols != region.names:
+        return done(False, f"tree dimensions {tree.symbols} are not the region's {region.names}")
+    if any(a > b for a, b in zip(tree.root_lo, region.lo, strict=True)) or any(
+            a < b for a, b in zip(tree.root_hi, region.hi, strict=True)):
+        return done(False, "the tree's root box does not contain the region's root box")
+    if tree.kind == "empty" and any(leaf.code != OUTSIDE for leaf in tree.leaves):
+        return done(False, "an emptiness tree with a leaf not claimed outside")
+    if tree.kind != "empty" and math.isnan(claim):
+        return done(False, "no claim to prove")
+    leaves = _Leaves(tree.kind, forms, region, claim, tree.multipliers, refine_depth)
+    refined = 0
+    old = ctx.prec
+    ctx.prec = prec
+    try:
+        for n, leaf in enumerate(tree.leaves):
+            if leaves.prove(leaf.lo, leaf.hi, leaf.code, refine_depth):  # no refinement first
+                continue
+            if refine_depth and leaves.prove(leaf.lo, leaf.hi, leaf.code, 0):
+                refined += 1
+                continue
+            what = "outside the region" if leaf.code == OUTSIDE else "bounded by the claim"
+            return done(False, f"leaf {n} (box {leaf.box_id}) does not re-prove {what} within "
+                        f"{refine_depth} bisection levels", refined)
+    finally:
+        ctx.prec = old
+    return done(True, "", refined)
