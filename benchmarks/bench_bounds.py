@@ -41,7 +41,7 @@ from canav_verify.bounds.engine import bound_inf  # noqa: E402
 from canav_verify.bounds.frames import reduce_rotation, relative_to_target  # noqa: E402
 from canav_verify.bounds.region import Region  # noqa: E402
 from canav_verify.bounds.replay import replay  # noqa: E402
-from canav_verify.certificates import regions as pr  # noqa: E402
+from canav_verify.certificates import paper_regions as pr  # noqa: E402
 from canav_verify.symbolic.model import build_model  # noqa: E402
 from canav_verify.symbolic.spec import ModelSpec  # noqa: E402
 

@@ -27,7 +27,7 @@ def test_checking_a_certificate_loads_none_of_the_engine():
     out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True,
                          check=True, cwd=ROOT).stdout
     loaded = set(eval(out.strip().splitlines()[-1]))  # noqa: S307 - our own JSON list
-    assert "canav_verify.checker.replay" in loaded  # the probe did check
+    assert "canav_verify.checker.leaf_replay" in loaded  # the probe did check
     assert not loaded & set(FORBIDDEN), sorted(loaded & set(FORBIDDEN))
     # no engine-side package is imported at all (their __init__ pulls the engine in)
     assert not [m for m in loaded if m.startswith(("canav_verify.bounds",

@@ -11,7 +11,7 @@ import sympy as sp
 from canav_verify.bounds.engine import bound_inf
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.replay import replay
-from canav_verify.certificates import regions as pr
+from canav_verify.certificates import paper_regions as pr
 from canav_verify.errors import ArgumentError
 from canav_verify.symbolic.codegen import numpy_evaluator
 from canav_verify.symbolic.model import build_model

@@ -12,7 +12,7 @@ from test_report_support import base_certificate, variant
 from canav_verify.errors import ArgumentError
 from canav_verify.report import build_report, sweep_table
 from canav_verify.report.advice import verdict_rows
-from canav_verify.report.model import kappa_comparison
+from canav_verify.report.contents import kappa_comparison
 from canav_verify.report.simulation import simulation_view
 
 

@@ -1,7 +1,7 @@
 """Sound bounds: regions, witness search, interval branch and bound, proof trees and replay.
 
 * :class:`Region` (``region``): a root box and a SymPy Boolean constraint; the paper's regions
-  are built in :mod:`canav_verify.certificates.regions`.
+  are built in :mod:`canav_verify.certificates.paper_regions`.
 * :func:`bound_sup` / :func:`bound_inf` (``engine``): a :class:`Bracket` whose sound side comes
   from outward-rounded interval branch and bound and whose witness side from a certainly
   feasible point; :func:`prove_empty` (also ``Region.is_empty_proof``). With ``centered=True``

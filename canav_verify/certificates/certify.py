@@ -31,8 +31,8 @@ from canav_verify.bounds import _compile
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.witness import WitnessSearch
+from canav_verify.certificates.collinear_family import find_collinear_critical_point
 from canav_verify.certificates.conditions import CONDITIONS, Context
-from canav_verify.certificates.critical import find_collinear_critical_point
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS, combine
@@ -264,7 +264,7 @@ def _snap_witness(b, spec, prepared, floor):
 
 
 EXACT_WITNESS_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq32": math.inf}
-"""Witness sides that an exact critical point of J in F3 settles (see certificates.critical)."""
+"""Witness sides that an exact critical point of J in F3 settles (certificates.collinear_family)."""
 
 
 def _exact_critical_point(prepared, specs, brackets):

@@ -5,7 +5,7 @@ Canonical names (DESIGN 3.4): ``inf_h_printed``, ``inf_h_active``, ``sup_A_norm2
 ``sup_beta``, ``sup_beta_grad_x_J_norm_x`` and ``inf_eps_ij:robot<i>-obstacle<o>``. Each is
 defined in its condition's module (:mod:`canav_verify.certificates.conditions`); every
 expression comes from the SymPy model and the regions are the paper's, exactly as printed
-(:mod:`canav_verify.certificates.regions`), with ``x`` over the target-region disc.
+(:mod:`canav_verify.certificates.paper_regions`), with ``x`` over the target-region disc.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from canav_verify.certificates import conditions
 from canav_verify.certificates.conditions import lemma1, lemma4, lemma5
 from canav_verify.certificates.conditions.lemma5 import eps_s_of
-from canav_verify.certificates.regions import region_of
+from canav_verify.certificates.paper_regions import region_of
 
 __all__ = ["QuantitySpec", "e_region", "eps_s_of", "f3_region", "lemma1_region",
            "lemma5_quantities", "paper_quantities"]

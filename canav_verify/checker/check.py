@@ -6,10 +6,10 @@ A certificate is accepted only when
 2. the echoed workspace validates and the channel step reproduces the recorded effective
    workspace exactly;
 3. every sound side of every bracket is re-proved: the checker builds the region from the name
-   the bracket records (:mod:`.regions`), reads the recorded bisection tree (:mod:`.tree`) and
-   replays it leaf by leaf in arb (:mod:`.replay`, code from :mod:`.printer`); a finite sound
-   side without a tree is rejected, and a leaf that does not re-prove within
-   :data:`REFINE_DEPTH` extra bisections fails the item at once;
+   the bracket records (:mod:`.rebuilt_regions`), reads the recorded bisection tree
+   (:mod:`.tree_reader`) and replays it leaf by leaf in arb (:mod:`.leaf_replay`, code from
+   :mod:`.arb_code`); a finite sound side without a tree is rejected, and a leaf that does
+   not re-prove within :data:`REFINE_DEPTH` extra bisections fails the item at once;
 4. every witness lies in its region and attains its witness side, re-evaluated in arb;
 5. every condition (:mod:`canav_verify.certificates.conditions`) re-checks its derived numbers
    in arb or exactly and re-decides its verdict by the rule that derived it; its findings are
@@ -39,11 +39,11 @@ from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext
 from canav_verify.certificates.conditions._base import unnum
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.certificates.verdicts import HOLDS, combine
-from canav_verify.checker.collinear import verify_exact_witness
-from canav_verify.checker.printer import arb_code
-from canav_verify.checker.regions import quantity_region, validity_region
-from canav_verify.checker.replay import replay_tree
-from canav_verify.checker.tree import TreeError, read_tree
+from canav_verify.checker.arb_code import arb_code
+from canav_verify.checker.exact_witness import verify_exact_witness
+from canav_verify.checker.leaf_replay import replay_tree
+from canav_verify.checker.rebuilt_regions import quantity_region, validity_region
+from canav_verify.checker.tree_reader import TreeError, read_tree
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.spec import exact

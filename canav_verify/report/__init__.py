@@ -11,9 +11,9 @@ from the certificate; :func:`render_figures` draws its figures (SVG and PNG);
 :func:`report_html` and :func:`report_pdf` lay it out.
 """
 
+from canav_verify.report.contents import Report, build_report, load_certificate
 from canav_verify.report.figureset import RenderedFigure, render_figures
 from canav_verify.report.html import report_html
-from canav_verify.report.model import Report, build_report, load_certificate
 from canav_verify.report.pdf import report_pdf
 from canav_verify.report.render import FILE_NAMES, FORMATS, render_report
 from canav_verify.report.simulation import load_simulation

@@ -17,6 +17,7 @@ import matplotlib
 import numpy as np
 
 from canav_verify.errors import CanavError
+from canav_verify.report.contents import Report, needed_log10_S
 from canav_verify.report.figures import (
     label_workspace,
     plot_snr,
@@ -25,7 +26,6 @@ from canav_verify.report.figures import (
     plot_workspace,
 )
 from canav_verify.report.landscape import phi_slice, plot_phi_slice
-from canav_verify.report.model import Report, needed_log10_S
 from canav_verify.report.sweeps import plot_sweep_S, plot_sweep_T
 
 __all__ = ["RenderedFigure", "figure_specs", "render_figures"]

@@ -14,7 +14,7 @@ from markupsafe import Markup
 
 from canav_verify.report._format import fmt_bracket, fmt_point, fmt_seconds
 from canav_verify.report._template import CSS, TEMPLATE
-from canav_verify.report.model import Report, kappa_comparison
+from canav_verify.report.contents import Report, kappa_comparison
 
 __all__ = ["report_html"]
 

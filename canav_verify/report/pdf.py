@@ -17,7 +17,7 @@ from fpdf import FPDF
 from fpdf.fonts import FontFace
 
 from canav_verify.report._format import fmt_bracket, fmt_point, fmt_seconds
-from canav_verify.report.model import Report, kappa_comparison
+from canav_verify.report.contents import Report, kappa_comparison
 
 __all__ = ["report_pdf"]
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from canav_verify._io import atomic_write_bytes, atomic_write_text
 from canav_verify.errors import ArgumentError
+from canav_verify.report.contents import build_report
 from canav_verify.report.figureset import render_figures
 from canav_verify.report.html import report_html
-from canav_verify.report.model import build_report
 from canav_verify.report.pdf import report_pdf
 
 __all__ = ["render_report", "FORMATS", "FILE_NAMES"]

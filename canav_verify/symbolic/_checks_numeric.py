@@ -16,8 +16,8 @@ import sympy as sp
 from canav_verify.errors import CanavError
 from canav_verify.symbolic import _points
 from canav_verify.symbolic._bench import Bench, eta
+from canav_verify.symbolic._identity_verdicts import TOLERANCE, compare
 from canav_verify.symbolic._statements import NOTES, STATEMENTS
-from canav_verify.symbolic._verdicts import TOLERANCE, compare
 from canav_verify.symbolic.codegen import mpmath_function
 from canav_verify.symbolic.model import build_model
 from canav_verify.symbolic.spec import ModelSpec

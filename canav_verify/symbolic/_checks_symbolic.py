@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from canav_verify.symbolic._identity_verdicts import IdentityCheck, symbolic_verdict
 from canav_verify.symbolic._statements import NOTES, STATEMENTS
-from canav_verify.symbolic._verdicts import IdentityCheck, symbolic_verdict
 from canav_verify.symbolic.model import build_model
 from canav_verify.symbolic.spec import ModelSpec
 

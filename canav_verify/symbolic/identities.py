@@ -20,7 +20,7 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 from canav_verify.symbolic import _checks_numeric, _checks_symbolic
-from canav_verify.symbolic._verdicts import DIGITS, Counterexample, IdentityCheck
+from canav_verify.symbolic._identity_verdicts import DIGITS, Counterexample, IdentityCheck
 
 __all__ = ["Counterexample", "IdentityCheck", "check_identities"]
 

@@ -16,7 +16,7 @@ A condition is a module (or any object) with:
     Its pydantic schema model (in :mod:`canav_verify.certificates.schema`).
 ``quantities(prepared, *, delta, epsilon) -> list[Quantity]``
     The sups and infs it needs, each over a :class:`RegionRef` (the engine builds the region
-    in :mod:`canav_verify.certificates.regions`, the checker builds its own from the name).
+    in :mod:`canav_verify.certificates.paper_regions`, the checker builds its own from the name).
 ``derive(ctx: Context) -> Derived``
     Its typed model (verdict and numbers) and its findings, from the recorded brackets
     ``ctx.quantities`` (file frame), the conditions before it ``ctx.conditions`` and, for a

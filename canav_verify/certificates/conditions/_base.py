@@ -15,8 +15,8 @@ from pydantic import BaseModel
 from canav_verify.certificates.schema import BracketModel, DerivedModel, FindingModel
 from canav_verify.errors import ArgumentError
 
-__all__ = ["Advice", "Check", "CheckContext", "Context", "Derived", "Quantity", "RegionRef", "derived",
-           "num", "pair", "unnum"]
+__all__ = ["Advice", "Check", "CheckContext", "Context", "Derived", "Quantity", "RegionRef",
+           "derived", "num", "pair", "unnum"]
 
 
 @dataclass(frozen=True)
@@ -24,7 +24,7 @@ class RegionRef:
     """The description of a paper region a quantity is bounded over.
 
     ``name`` is what the certificate records as the bracket's ``region``; the engine side builds
-    the region from it in :mod:`canav_verify.certificates.regions`, the checker builds its own
+    the region from it in :mod:`canav_verify.certificates.paper_regions`, the checker builds its own
     from the recorded name alone.
 
     Attributes

@@ -1,6 +1,6 @@
 """The valid-workspace assumptions (Section III-A) and Lemma 5's workspace assumptions.
 
-A condition with its own proof record: :func:`canav_verify.certificates.validity.check_validity`
+A condition with its own proof record: :func:`canav_verify.certificates.assumptions.check_validity`
 (engine side, named by :data:`PROVER`) decides every assumption, by a closed form, an emptiness
 proof with its tree (``proof["validity:..."]``) or a witness with the name of its region; the
 checker replays the trees and re-checks the witnesses with its own machinery.
@@ -15,7 +15,7 @@ from canav_verify.certificates.verdicts import FAILS, combine
 KEY = "validity"
 TITLE = "Valid workspace (Sec. III-A)"
 MODEL = ValidityModel
-PROVER = "canav_verify.certificates.validity:check_validity"
+PROVER = "canav_verify.certificates.assumptions:check_validity"
 """``module:function`` of the engine-side prover, ``f(prepared, *, delta, epsilon, budget_s,
 seed) -> record`` with ``record.proofs`` (name -> (result, region)) for the certificate."""
 WEIGHT = 2.0

@@ -1,10 +1,11 @@
 """The checker's re-check of an exact critical point of J (``exact_witness``).
 
-The record names a member of the collinear family of :mod:`canav_verify.certificates.critical`
-(two robots on a ray from the target at ``r_s -+ s/2``, the others on the sweet-spot ring); the
-checker verifies the sign change of ``f(s) = s - 3 nu (d - s)^2`` exactly, and, with its own arb
-interval code, that the family's hull is certainly in the region and every other robot pair
-certainly farther apart than ``d_kl``.
+The record names a member of the collinear family of
+:mod:`canav_verify.certificates.collinear_family` (two robots on a ray from the target at
+``r_s -+ s/2``, the others on the sweet-spot ring); the checker verifies the sign change of
+``f(s) = s - 3 nu (d - s)^2`` exactly, and, with its own arb interval code, that the family's
+hull is certainly in the region and every other robot pair certainly farther apart than
+``d_kl``.
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from fractions import Fraction
 
 import sympy as sp
 
-from canav_verify.certificates.critical import _f_sign_ok, _family
-from canav_verify.checker.intervals import ArbInterval
-from canav_verify.checker.printer import arb_code
+from canav_verify.certificates.collinear_family import _f_sign_ok, _family
+from canav_verify.checker.arb_code import arb_code
+from canav_verify.checker.arb_endpoints import ArbInterval
 
 __all__ = ["verify_exact_witness"]
 

@@ -4,14 +4,14 @@ Integer powers are taken at the two exact ends of the monotone piece (``arb ** 2
 balls containing 0 and ``x * x`` of a ball is not even non-negative); ``sqrt`` after
 ``nonnegative_part()``; Max/Min are arb's own; Heaviside, Piecewise, sign and the unit vectors
 are enclosed with ``arb.union``; ``log`` needs a certainly positive ball. A NaN ball means
-unknown (the whole line). The checker's own code (see :mod:`.printer`), not the engine's.
+unknown (the whole line). The checker's own code (see :mod:`.arb_code`), not the engine's.
 """
 
 from __future__ import annotations
 
 from flint import arb
 
-from canav_verify.checker.truth import FALSE, TRUE, ArbTruth
+from canav_verify.checker.arb_truth import FALSE, TRUE, ArbTruth
 
 __all__ = ["NAMESPACE"]
 

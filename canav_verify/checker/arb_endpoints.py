@@ -26,7 +26,7 @@ import numbers
 
 from flint import arb
 
-from canav_verify.checker.truth import FALSE, TRUE, ArbTruth
+from canav_verify.checker.arb_truth import FALSE, TRUE, ArbTruth
 
 __all__ = ["ArbInterval", "WHOLE", "as_ai", "namespace"]
 
@@ -352,7 +352,7 @@ def _ne(a, b):
 
 
 def namespace() -> dict:
-    """The runtime names of generated code in interval mode (:mod:`.printer`)."""
+    """The runtime names of generated code in interval mode (:mod:`.arb_code`)."""
     return {
         "_log": _log, "_erfc": _erfc,
         "_arb": as_ai, "_rat": _rat, "_sqr": _sqr, "_sqrt": _sqrt, "_pow": _pow, "_max": _max,

@@ -3,9 +3,9 @@
 The checker's own printer, independent of the engine's interval printer and of
 ``canav_verify.intervals`` (tested: nothing under ``checker/`` imports them). One generated
 source serves two arithmetics, chosen by the namespace it is compiled in: arb balls
-(:mod:`.balls`) or intervals with exact arb end points (:mod:`.intervals`, tighter on wide
-non-negative ranges). Nodes: numbers (an integer exactly; a rational as ``p / q``; a Float as the
-union of its binary value and of its decimal reading, so either meaning is enclosed), ``+``,
+(:mod:`.arb_balls`) or intervals with exact arb end points (:mod:`.arb_endpoints`, tighter on
+wide non-negative ranges). Nodes: numbers (an integer exactly; a rational as ``p / q``; a Float
+as the union of its binary value and of its decimal reading, so either meaning is enclosed), ``+``,
 ``*``, integer and ``p/2**k`` powers, Abs, Max, Min, Heaviside, sign, Piecewise, ``UnitX``,
 ``UnitY``, ``log``, ``erfc``, relations and And/Or/Not (ITE, Implies, Xor, Equivalent
 rewritten). Anything else raises :class:`NotImplementedError` naming the SymPy class.
@@ -21,7 +21,7 @@ import sympy as sp
 from sympy.logic.boolalg import Boolean
 from sympy.printing.codeprinter import CodePrinter
 
-from canav_verify.checker import balls, intervals
+from canav_verify.checker import arb_balls, arb_endpoints
 
 __all__ = ["ArbCodePrinter", "ArbCode", "arb_code"]
 
@@ -237,7 +237,7 @@ class ArbCode:
     args : tuple of Symbol
     source : str
     ball, interval : callable
-        ``f(*values) -> tuple`` over arb balls / :class:`~.intervals.ArbInterval` values.
+        ``f(*values) -> tuple`` over arb balls / :class:`~.arb_endpoints.ArbInterval` values.
     """
 
     args: tuple
@@ -290,5 +290,5 @@ def _generate(args, items, name) -> ArbCode:
     lines += [f"    {b}" for b in body]
     lines.append(f"    return ({', '.join(outs)},)")
     source = "\n".join(lines) + "\n"
-    return ArbCode(args, source, _compile(source, name, dict(balls.NAMESPACE)),
-                   _compile(source, name, intervals.namespace()))
+    return ArbCode(args, source, _compile(source, name, dict(arb_balls.NAMESPACE)),
+                   _compile(source, name, arb_endpoints.namespace()))

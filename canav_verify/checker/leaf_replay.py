@@ -1,6 +1,6 @@
 """The checker's own replay of a recorded bisection tree, leaf by leaf, in arb.
 
-For every leaf of the tree (:mod:`.tree`) over a region of :mod:`.regions`:
+For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt_regions`:
 
 * ``OUTSIDE``: the region's constraint must be certainly false on the leaf box;
 * ``BOUNDED``: ``f <= claim`` (sup) or ``f >= claim`` (inf) on the box, or the box certainly
@@ -9,7 +9,7 @@ For every leaf of the tree (:mod:`.tree`) over a region of :mod:`.regions`:
   constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``.
 
-Each test runs in arb balls and in intervals with exact arb end points (:mod:`.printer`). A leaf
+Each test runs in arb balls and in intervals with exact arb end points (:mod:`.arb_code`). A leaf
 that does not re-prove at once is bisected by the replay up to ``refine_depth`` levels (the
 pieces cover the leaf, so this cannot make a false claim pass); the replay stops at the first
 leaf that still does not re-prove (fail fast), naming it.
@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import sympy as sp
 from flint import arb, ctx
 
-from canav_verify.checker.intervals import ArbInterval
-from canav_verify.checker.printer import arb_code
-from canav_verify.checker.tree import OUTSIDE
+from canav_verify.checker.arb_code import arb_code
+from canav_verify.checker.arb_endpoints import ArbInterval
+from canav_verify.checker.tree_reader import OUTSIDE
 from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["Replay", "replay_tree"]

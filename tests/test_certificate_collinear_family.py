@@ -1,4 +1,4 @@
-"""The exact critical point of J in F3 (certificates.critical): checked against the SymPy model at
+"""The exact critical point of J in F3 (certificates.collinear_family): checked against the SymPy model at
 50 digits, for random gains, and its verification rejects altered records."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from canav_verify.certificates.critical import (
+from canav_verify.certificates.collinear_family import (
     _f_sign_ok,
     _root_bracket,
     find_collinear_critical_point,
