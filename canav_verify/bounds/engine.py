@@ -40,6 +40,7 @@ import sympy as sp
 from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
+from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.witness import WitnessSearch
@@ -537,6 +538,8 @@ _DOC_PARAMS = """
         Also enclose the objective with its mean-value form (second-order tight; costs the
         objective's gradient) and intersect it with the natural enclosure. The replay re-proves
         such leaves with the same construction in arb.
+    options : SearchOptions, optional
+        All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 
     Returns
     -------
@@ -549,7 +552,9 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
-              centered: bool = False) -> Bracket:
+              centered: bool = False, options: SearchOptions | None = None) -> Bracket:
+    if options is not None:  # the options object replaces the keywords (bounds.options)
+        return _bound("sup", f, region, **options.keywords())
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered)
@@ -559,7 +564,9 @@ def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
-              centered: bool = False) -> Bracket:
+              centered: bool = False, options: SearchOptions | None = None) -> Bracket:
+    if options is not None:  # the options object replaces the keywords (bounds.options)
+        return _bound("inf", f, region, **options.keywords())
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered)

@@ -30,6 +30,7 @@ from canav_verify import __version__
 from canav_verify.bounds import _compile
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
+from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
 from canav_verify.certificates.conditions import CONDITIONS, Context
@@ -134,17 +135,17 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         run = bound_sup if spec.kind == "sup" else bound_inf
         floor = grad_floor if spec.uses_floor else None
         # every box dimension is a coordinate in metres: bisect the widest side as it is
+        options = SearchOptions(budget_s=share, max_boxes=max_boxes, gap=gap, seed=seed,
+                                split="absolute")
         b = None
         if spec.name.startswith("inf_eps_ij:"):
             # Lemma 5 only asks whether eps_ij > epsilon: a witness at or below epsilon settles
             # that no budget can prove it, so the branch and bound is skipped (one box)
-            probe = run(spec.expression(floor), spec.region, budget_s=share, max_boxes=1,
-                        gap=gap, seed=seed, split="absolute")
+            probe = run(spec.expression(floor), spec.region, options=options.replace(max_boxes=1))
             if probe.upper <= eps:
                 b = probe
         if b is None:
-            b = run(spec.expression(floor), spec.region, budget_s=share, max_boxes=max_boxes,
-                    gap=gap, seed=seed, split="absolute")
+            b = run(spec.expression(floor), spec.region, options=options)
         b = _widen_sound_side(b)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
