@@ -20,10 +20,40 @@ from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
 
 from flint import arb
 
-__all__ = ["ArbInterval", "WHOLE", "as_ai"]
+__all__ = ["ArbInterval", "ArbTruth", "WHOLE", "as_ai"]
+
+
+@dataclass(frozen=True)
+class ArbTruth:
+    """Three-valued truth of a condition on balls: certainly true, certainly false, unknown."""
+
+    yes: bool
+    no: bool
+
+    @property
+    def unknown(self) -> bool:
+        """Neither certainly true nor certainly false."""
+        return not (self.yes or self.no)
+
+    def __and__(self, other: ArbTruth) -> ArbTruth:
+        return ArbTruth(self.yes and other.yes, self.no or other.no)
+
+    def __or__(self, other: ArbTruth) -> ArbTruth:
+        return ArbTruth(self.yes or other.yes, self.no and other.no)
+
+    def __invert__(self) -> ArbTruth:
+        return ArbTruth(self.no, self.yes)
+
+    def __bool__(self):
+        raise TypeError("an ArbTruth is three-valued: use .yes, .no or .unknown")
+
+
+_TRUE = ArbTruth(True, False)
+_FALSE = ArbTruth(False, True)
 
 
 def _pt(v) -> arb:
@@ -293,8 +323,6 @@ def _unit_y(ax, ay):
 
 
 def _truth(yes: bool, no: bool):
-    from canav_verify.intervals.arb_printer import ArbTruth
-
     return ArbTruth(yes, no)
 
 
@@ -334,8 +362,6 @@ def _ne(a, b):
 
 def namespace() -> dict:
     """The runtime names of generated code in interval mode."""
-    from canav_verify.intervals.arb_printer import _FALSE, _TRUE
-
     return {
         "_arb": as_ai, "_rat": _rat, "_sqr": _sqr, "_sqrt": _sqrt, "_pow": _pow, "_max": _max,
         "_min": _min, "_heaviside": _heaviside, "_sign": _sign, "_piecewise": _piecewise,

@@ -28,6 +28,7 @@ from flint import arb, ctx
 
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals import _codegen
+from canav_verify.intervals.arb_interval import _FALSE, _TRUE, ArbInterval, ArbTruth, namespace
 from canav_verify.intervals.constants import exact_values
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -42,33 +43,6 @@ __all__ = [
 
 
 # -- runtime helpers (the generated code's namespace) ------------------------------------------
-@dataclass(frozen=True)
-class ArbTruth:
-    """Three-valued truth of a condition on balls: certainly true, certainly false, unknown."""
-
-    yes: bool
-    no: bool
-
-    @property
-    def unknown(self) -> bool:
-        """Neither certainly true nor certainly false."""
-        return not (self.yes or self.no)
-
-    def __and__(self, other: ArbTruth) -> ArbTruth:
-        return ArbTruth(self.yes and other.yes, self.no or other.no)
-
-    def __or__(self, other: ArbTruth) -> ArbTruth:
-        return ArbTruth(self.yes or other.yes, self.no and other.no)
-
-    def __invert__(self) -> ArbTruth:
-        return ArbTruth(self.no, self.yes)
-
-    def __bool__(self):
-        raise TypeError("an ArbTruth is three-valued: use .yes, .no or .unknown")
-
-
-_TRUE = ArbTruth(True, False)
-_FALSE = ArbTruth(False, True)
 _UNIT = arb(0, 1)  # [-1, 1], exact
 
 
@@ -350,8 +324,6 @@ def _namespace(arithmetic: str) -> dict:
     if arithmetic == "ball":
         return dict(_NAMESPACE)
     if arithmetic == "interval":
-        from canav_verify.intervals.arb_interval import namespace
-
         return namespace()
     raise ArgumentError(f"arithmetic: must be 'ball' or 'interval', got {arithmetic!r}")
 
@@ -384,8 +356,6 @@ def _check_prec(prec):
 def _balls(args, values) -> list[arb]:
     if len(values) != len(args):
         raise ArgumentError(f"arbs: expected {len(args)} balls (one per symbol), got {len(values)}")
-    from canav_verify.intervals.arb_interval import ArbInterval
-
     out = []
     for k, v in enumerate(values):
         if isinstance(v, arb | ArbInterval):
