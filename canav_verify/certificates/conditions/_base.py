@@ -16,7 +16,7 @@ from canav_verify.certificates.schema import BracketModel, DerivedModel, Finding
 from canav_verify.errors import ArgumentError
 
 __all__ = ["Advice", "Check", "CheckContext", "Context", "Derived", "Quantity", "RegionRef",
-           "derived", "num", "pair", "unnum"]
+           "derived", "echo", "num", "pair", "unnum"]
 
 
 @dataclass(frozen=True)
@@ -164,6 +164,13 @@ class Advice:
     gain_label: str
     gain: float
     hint: str
+
+
+def echo(key: str, field: str, recorded, workspace_value) -> Check:
+    """The gain a condition records is the workspace's (``<key>:<field>``)."""
+    ok = float(recorded) == float(workspace_value)
+    return Check(f"{key}:{field}", ok, "" if ok else
+                 f"recorded {recorded!r}, the workspace has {workspace_value!r}")
 
 
 def num(v: float):

@@ -18,6 +18,7 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     RegionRef,
     derived,
+    echo,
     pair,
 )
 from canav_verify.certificates.schema import FindingModel, Lemma1Model
@@ -122,7 +123,7 @@ def findings(ctx: Context, model: Lemma1Model) -> tuple[FindingModel, ...]:
 def recheck(ctx, model: Lemma1Model) -> list[Check]:
     """L re-derived in arb from the recorded ``inf h`` brackets; the verdicts re-decided."""
     N, R, r_s = _spec(ctx.prepared)
-    out = []
+    out = [echo(KEY, "nu", model.nu, ctx.prepared.workspace.objective.nu)]
     if N >= 2:
         for key, qname in (("L", "inf_h_printed"), ("L_active", "inf_h_active")):
             lo, hi = A.arb_L(*ctx.bracket(qname), n_robots=N, R=R, r_s=r_s)

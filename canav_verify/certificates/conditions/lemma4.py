@@ -20,6 +20,7 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     RegionRef,
     derived,
+    echo,
     pair,
 )
 from canav_verify.certificates.schema import FindingModel, Lemma4Model
@@ -159,6 +160,7 @@ def recheck(ctx, model: Lemma4Model) -> list[Check]:
     hi32 = min(r32[1], T33[1], T36[1])
     v = verdict(model)
     return [
+        echo(KEY, "kappa", model.kappa, ctx.prepared.workspace.navigation.kappa),
         Check("lemma4:T_eq33", A.lo_ok(T33[0], lo33 if lo33 is not None else 0.0)
               and A.hi_ok(T33[1], hi33), f"recorded {T33}"),
         Check("lemma4:T_eq36", A.lo_ok(T36[0], lo36 if lo36 is not None else 0.0)

@@ -21,6 +21,7 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     RegionRef,
     derived,
+    echo,
     num,
     pair,
     unnum,
@@ -170,7 +171,7 @@ def recheck(ctx, model: Lemma5Model) -> list[Check]:
     """eps_s re-derived in arb; eps_1's sound side and the verdict re-derived."""
     es = A.arb_eps_s(**_geometry(ctx.prepared))
     got = pair(model.eps_s)
-    out = []
+    out = [echo(KEY, "epsilon", model.epsilon, ctx.prepared.workspace.certification.epsilon)]
     if es is None:
         out.append(Check("lemma5:eps_s", got == (math.inf, math.inf), f"recorded {got}"))
     else:

@@ -21,6 +21,7 @@ from canav_verify.certificates.conditions._base import (
     Derived,
     Quantity,
     derived,
+    echo,
     pair,
 )
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
@@ -130,7 +131,8 @@ def recheck(ctx, model: Lemma6Model) -> list[Check]:
     ws = ctx.prepared.workspace
     kappa = ws.navigation.kappa
     got_sig = pair(model.sigma_max_Phi)
-    out = [Check("lemma6:sigma_max_Phi", _sigma_bracket_ok(ws.target.Phi, got_sig),
+    out = [echo(KEY, "log10_mu", model.log10_mu, ws.navigation.log10_mu_value),
+           Check("lemma6:sigma_max_Phi", _sigma_bracket_ok(ws.target.Phi, got_sig),
                  f"recorded {got_sig}")]
     T32 = _T32(ctx)
     ib, sJ = ctx.bracket("inf_beta_grad_J"), ctx.bracket("sup_J")
