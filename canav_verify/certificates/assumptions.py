@@ -21,8 +21,12 @@ from fractions import Fraction
 
 import numpy as np
 import sympy as sp
+from mpmath import iv
 
+from canav_verify.bounds.region import Region
+from canav_verify.certificates.formulas import _workprec, down, enclose, up
 from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, combine
+from canav_verify.symbolic.spec import exact
 
 __all__ = ["ValidityResult", "check_validity", "emptiness_regions", "witness_region"]
 
@@ -133,9 +137,6 @@ def emptiness_regions(prepared, *, delta: float, epsilon: float) -> dict:
 
     The checker rebuilds them from here to replay the emptiness trees.
     """
-    from canav_verify.bounds.region import Region
-    from canav_verify.symbolic.spec import exact
-
     model = prepared.model
     eps_sym, delta_sym = exact(epsilon, "epsilon"), exact(delta, "delta")
     out = {}
@@ -245,9 +246,6 @@ def check_validity(prepared, *, delta: float, epsilon: float, budget_s: float, s
         Time for all emptiness proofs together.
     seed : int
     """
-    from canav_verify.bounds.region import Region
-    from canav_verify.symbolic.spec import exact
-
     model = prepared.model
     spec = model.spec
     eps_sym = exact(epsilon, "epsilon")
@@ -274,10 +272,6 @@ def check_validity(prepared, *, delta: float, epsilon: float, budget_s: float, s
     # Lemma 5: ||q_j - x|| > r_s + max_i (r_i + r_j) for every obstacle j and every x.
     slack = None
     if obstacles:
-        from mpmath import iv
-
-        from canav_verify.certificates.formulas import _workprec, down, enclose, up
-
         with _workprec():
             vals = []
             for ox, oy, ro in obstacles:
@@ -379,9 +373,6 @@ def witness_region(prepared, name: str, *, delta: float, epsilon: float):
     The names are the ``witness_region`` of the entries: ``validity:disjoint:<shells>``,
     ``validity:Fd:<shell>`` and ``validity:lemma5-d-close:i,j,o``.
     """
-    from canav_verify.bounds.region import Region
-    from canav_verify.symbolic.spec import exact
-
     model = prepared.model
     eps_sym = exact(epsilon, "epsilon")
     if name.startswith("validity:lemma5-d-close:"):

@@ -26,6 +26,12 @@ import math
 from fractions import Fraction
 
 import numpy as np
+import sympy as sp
+
+from canav_verify.intervals.arb_interval import ArbInterval
+from canav_verify.intervals.arb_printer import arb_truth_lambdify
+from canav_verify.intervals.arith import Interval
+from canav_verify.intervals.printer import truth_lambdify
 
 __all__ = ["find_collinear_critical_point", "verify_collinear"]
 
@@ -77,8 +83,6 @@ def _family(model, x, i, j, t_pair, others, s_lo, s_hi):
 def _isolated(model, lo, hi, i, j, *, arithmetic: str = "float") -> bool:
     """Every robot pair other than (i, j) is certainly farther apart than d_kl on the box
     (``arithmetic``: the engine's float intervals, or the checker's arb end-point intervals)."""
-    import sympy as sp
-
     conds = []
     for k, l in model.robot_pairs:
         if {k, l} == {i, j}:
@@ -88,14 +92,8 @@ def _isolated(model, lo, hi, i, j, *, arithmetic: str = "float") -> bool:
     if not conds:
         return True
     if arithmetic == "arb":
-        from canav_verify.intervals.arb_interval import ArbInterval
-        from canav_verify.intervals.arb_printer import arb_truth_lambdify
-
         T = arb_truth_lambdify(list(model.q), [sp.And(*conds)], arithmetic="interval")
         return bool(T(*[ArbInterval.from_floats(lo[c], hi[c]) for c in range(2 * model.N)])[0].yes)
-    from canav_verify.intervals.arith import Interval
-    from canav_verify.intervals.printer import truth_lambdify
-
     T = truth_lambdify(list(model.q), [sp.And(*conds)])
     box = [Interval(lo[c], hi[c]) for c in range(2 * model.N)]
     return bool(np.all(T(*box)[0].yes))
@@ -144,9 +142,6 @@ def find_collinear_critical_point(prepared, region) -> dict | None:
 def verify_collinear(prepared, region, record: dict) -> tuple[bool, str]:
     """Re-check a recorded witness: exact sign change of f, and the family's hull certainly in
     the region (arb end-point intervals) with every other pair isolated."""
-    from canav_verify.intervals.arb_interval import ArbInterval
-    from canav_verify.intervals.arb_printer import arb_truth_lambdify
-
     model = prepared.model
     try:
         i, j = (int(v) for v in record["pair"])

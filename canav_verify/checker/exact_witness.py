@@ -1,8 +1,8 @@
 """The checker's re-check of an exact critical point of J (``exact_witness``).
 
 The record names a member of the collinear family of
-:mod:`canav_verify.certificates.collinear_family` (two robots on a ray from the target at
-``r_s -+ s/2``, the others on the sweet-spot ring); the checker verifies the sign change of
+:mod:`canav_verify.certificates.collinear_family` (written again here; two robots on a ray from
+the target at ``r_s -+ s/2``, the others on the sweet-spot ring); the checker verifies the sign change of
 ``f(s) = s - 3 nu (d - s)^2`` exactly, and, with its own arb interval code, that the family's
 hull is certainly in the region and every other robot pair certainly farther apart than
 ``d_kl``.
@@ -10,15 +10,44 @@ hull is certainly in the region and every other robot pair certainly farther apa
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import sympy as sp
 
-from canav_verify.certificates.collinear_family import _f_sign_ok, _family
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
 
 __all__ = ["verify_exact_witness"]
+
+
+def _ray(t: Fraction) -> tuple[Fraction, Fraction]:
+    """The rational unit vector ((1 - t^2), 2t) / (1 + t^2)."""
+    return (1 - t * t) / (1 + t * t), 2 * t / (1 + t * t)
+
+
+def _sign_change(nu: Fraction, d: Fraction, s_lo: float, s_hi: float) -> bool:
+    """f(s_lo) < 0 < f(s_hi) exactly, f(s) = s - 3 nu (d - s)^2."""
+    def f(s):
+        return Fraction(s) - 3 * nu * (d - Fraction(s)) ** 2
+    return f(s_lo) < 0 < f(s_hi)
+
+
+def _hull(model, x, i, j, t, others, s_lo, s_hi) -> list[tuple[float, float]]:
+    """Per coordinate of (q, x), float bounds (one ulp out) of the family over [s_lo, s_hi]:
+    robots i, j at r_s -+ s/2 along the ray of t from x, the others at r_s along theirs."""
+    r_s = Fraction(int(model.spec.r_s.p), int(model.spec.r_s.q))
+    points = {k: [(r_s, _ray(tk))] for k, tk in others.items()}
+    e = _ray(t)
+    points[i] = [(r_s - Fraction(s) / 2, e) for s in (s_lo, s_hi)]
+    points[j] = [(r_s + Fraction(s) / 2, e) for s in (s_lo, s_hi)]
+    out = []
+    for k in range(model.N):
+        for c in range(2):
+            vals = [x[c] + r * u[c] for r, u in points[k]]
+            out.append((math.nextafter(float(min(vals)), -math.inf),
+                        math.nextafter(float(max(vals)), math.inf)))
+    return out + [(float(x[0]), float(x[0])), (float(x[1]), float(x[1]))]
 
 
 def _isolated(model, box, i, j) -> bool:
@@ -51,10 +80,9 @@ def verify_exact_witness(prepared, region, record: dict) -> tuple[bool, str]:
     c = prepared.to_centred(reg.center)
     if x != (Fraction(float(c[0])), Fraction(float(c[1]))):
         return False, "the exact witness's target is not the target region's centre"
-    if not _f_sign_ok(nu, d, s_lo, s_hi):
+    if not _sign_change(nu, d, s_lo, s_hi):
         return False, "f(s) = s - 3 nu (d - s)^2 does not change sign on the recorded interval"
-    lo, hi = _family(model, x, i, j, t, others, s_lo, s_hi)
-    box = [ArbInterval.from_floats(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
+    box = [ArbInterval.from_floats(a, b) for a, b in _hull(model, x, i, j, t, others, s_lo, s_hi)]
     if not arb_code(list(region.symbols), [region.constraint]).interval(*box)[0].yes:
         return False, "the family is not certainly inside the region"
     if not _isolated(model, box, i, j):
