@@ -290,12 +290,16 @@ def channel_cmd(workspace, out):
                    "adversarial (near obstacles and other robots) or mixed.")
 @click.option("--integrator", type=click.Choice(["rk4", "adaptive"]), default="rk4",
               show_default=True, help="Vectorized fixed-step RK4 or solve_ivp with events.")
+@click.option("--law", type=click.Choice(["paper", "scheduled", "psi"]), default=None,
+              help="Control law: the paper's u = -mu grad phi, footnote 3's gain-scheduled mu, "
+                   "or u = -mu grad psi (same directions, no plateau). Default: the file's "
+                   "[simulation] law.")
 @click.option("--certificate", "certificate", type=click.Path(dir_okay=False), default=None,
               help="Cross-check the gains and claims of this certificate.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def simulate_cmd(workspace, runs, seed, out, starts, integrator, certificate, as_json):
+def simulate_cmd(workspace, runs, seed, out, starts, integrator, law, certificate, as_json):
     """Run the reference simulator (eqs 2-5, u = -mu grad phi) on WORKSPACE."""
-    from canav_verify.simulate import cross_check, run_simulation
+    from canav_verify.simulate import cross_check
 
     ws = _load(workspace)
     if certificate:
@@ -311,17 +315,26 @@ def simulate_cmd(workspace, runs, seed, out, starts, integrator, certificate, as
 
             atomic_write_text(Path(out) / "simulation.json",
                               json.dumps(summary, indent=1, default=str) + "\n")
+        if as_json:
+            click.echo(json.dumps(summary, indent=1, default=str))
+        else:
+            _print_simulation(summary)
+            if out:
+                click.echo(f"wrote {out}/simulation.json")
     else:
-        res = run_simulation(ws, runs=runs, seed=seed, out_dir=out, starts=starts,
-                             integrator=integrator)
-        summary = res.to_dict()
+        from canav_verify.simulate.run import simulate_and_write, summary_lines
+
+        res, written = simulate_and_write(
+            ws, runs=runs, seed=seed, out_dir=out, starts=starts, integrator=integrator,
+            **({} if law is None else {"law": law}))
         ok = True
-    if as_json:
-        click.echo(json.dumps(summary, indent=1, default=str))
-    else:
-        _print_simulation(summary)
-        if out:
-            click.echo(f"wrote {out}/simulation.json and figures")
+        if as_json:
+            click.echo(json.dumps(res.to_dict(), indent=1, default=str))
+        else:
+            for line in summary_lines(res.to_dict()):
+                click.echo(line)
+            for path in written.values():
+                click.echo(f"wrote {path}")
     sys.exit(EXIT_OK if ok else EXIT_NOT_CERTIFIED)
 
 

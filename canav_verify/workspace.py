@@ -230,12 +230,23 @@ class Channel(_Frozen):
 
 
 class Simulation(_Frozen):
-    """Reference simulation settings."""
+    """Reference simulation settings.
+
+    ``law`` picks the control law (:mod:`canav_verify.simulate.control`): ``"paper"``
+    (``u = -mu grad phi``), ``"scheduled"`` (footnote 3's gain, ``-mu grad phi / (1 - w)``) or
+    ``"psi"`` (``-mu grad psi``, ``psi = ln J - ln(beta')/kappa``). ``log10_mu`` (default
+    ``navigation``'s) and ``v_max`` (an optional speed cap, m/s: it rescales the speed only, so
+    a static target's paths are unchanged) are the gain and cap of the ``"scheduled"`` and
+    ``"psi"`` laws; the paper's law always runs with ``navigation``'s certified gain, uncapped.
+    """
 
     t_final: Positive = 200.0
     dt: Positive = 0.05
     estimate: Literal["perfect", "fused"] = "perfect"
     seed: Annotated[int, Field(ge=0)] = 0
+    law: Literal["paper", "scheduled", "psi"] = "paper"
+    log10_mu: Finite | None = None
+    v_max: Positive | None = None
 
 
 class Workspace(_Frozen):

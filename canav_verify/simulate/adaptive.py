@@ -22,7 +22,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from canav_verify.simulate.control import velocity
+from canav_verify.simulate.control import law_velocity
 from canav_verify.simulate.estimate import fuse
 from canav_verify.simulate.fixed_step import speed_messages
 from canav_verify.simulate.metrics import (
@@ -55,8 +55,7 @@ class _Run:
 
     def rhs(self, t, y):
         res = self.system.log_phi(y[None, :], self.x_control(t)[None, :])
-        u, _, under, over = velocity(self.opts.law, res.log_grad_q_norm, res.grad_q_dir,
-                                  res.log_beta - self.system.kappa * res.log_J)
+        u, _, under, over = law_velocity(self.opts.law, res, self.system.kappa)
         self.under |= bool(under[0])
         self.over |= bool(over[0])
         return u[0]
@@ -194,7 +193,7 @@ def simulate_adaptive(system, q0, opts: SimOptions, *, seed: int = 0, indices=No
         x_end = path.at(t_end)
         fin = final_assessment(system, q_end[None, :], x_end[None, :], acc.last_J[r:r + 1],
                                np.array([outcome == "completed"]), delta=opts.delta,
-                               stuck_tol=opts.stuck_tol)
+                               stuck_tol=opts.stuck_tol, law=opts.law)
         runs.append(acc.run_result(
             r, index=indices[r], outcome=outcome, integrator="adaptive", law=opts.law.label,
             q0=points_q(system, q0[r]), x0=point_x(system, path.at(0.0)), t_end=t_end,

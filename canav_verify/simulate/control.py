@@ -1,4 +1,4 @@
-"""Control laws: the paper's ``u = -mu grad_q phi`` and two clearly different variants.
+"""Control laws: the paper's ``u = -mu grad_q phi``, its footnote-3 gain schedule, ``-mu grad psi``.
 
 The paper's law (the control signals after eq 27, used by Lemma 6) has ``mu`` given as
 ``log10_mu``, which certified gains may push to 300 or beyond, while ``||grad_q phi||`` can be
@@ -13,7 +13,24 @@ A speed that is not representable in double precision is never silently turned i
 move although ``grad phi != 0``) or overflowed (the speed is clipped to the largest double and
 flagged); the simulators carry these flags into the run's result.
 
-NOT the paper's law (offered for comparison, labelled as such in every result):
+The three laws a workspace file chooses (``[simulation] law``) and how they relate to the paper.
+With ``t = ln beta' - kappa ln J``, ``psi = ln J - (ln beta') / kappa = -t / kappa`` and
+``w = J^kappa / (J^kappa + beta') = sigmoid(-t)``, eq 27 gives ``phi^kappa = sigmoid(kappa psi)``
+and hence ``grad phi = phi (1 - w) grad psi``: the three velocities are positive multiples of one
+another at every configuration,
+
+* ``"paper"``: ``u = -mu grad phi`` (the law after eq 27, the one Lemmas 3-6 are about);
+* ``"scheduled"``: ``u = -mu grad phi / (1 - w) = -mu phi grad psi`` (footnote 3 allows a
+  time-varying ``mu``; this one cancels phi's saturation, see below);
+* ``"psi"``: ``u = -mu grad psi = -mu (grad J / J - grad beta' / (kappa beta'))``, computed in
+  log space (``ln ||grad psi|| = ln ||grad phi|| - ln phi + softplus(-t)``), finite at any kappa.
+
+Because the directions agree, for a static target the three laws trace the same paths (at
+different speeds along them) and have the same critical points; only the paper's law stalls on
+phi's plateau (``J^kappa >> beta'``, phi = 1 to double precision), where its speed underflows.
+With a moving target the paths differ (the robots lag the target by a different amount).
+
+Offered for comparison (API only, labelled as not the paper's law in every result):
 
 * ``"normalized"``: ``u = -v_max grad phi / ||grad phi||`` (constant speed ``v_max``, the direction
   of the paper's law);
@@ -40,7 +57,10 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["ControlLaw", "velocity", "LOG_MAX_SPEED", "LOG_MIN_SPEED"]
+__all__ = ["ControlLaw", "LAWS", "velocity", "law_velocity", "LOG_MAX_SPEED", "LOG_MIN_SPEED"]
+
+LAWS = ("paper", "scheduled", "psi")
+"""The laws a workspace file and ``canav simulate --law`` choose from."""
 
 LOG_MAX_SPEED = math.log(np.finfo(float).max) - 1.0
 """Largest ``ln ||u||`` that is computed without overflow (a larger one is clipped and flagged)."""
@@ -56,22 +76,23 @@ class ControlLaw:
 
     Parameters
     ----------
-    kind : {"paper", "normalized", "scheduled"}
-        ``"paper"`` is ``u = -mu grad_q phi``; the other two are different laws (see the module).
+    kind : {"paper", "scheduled", "psi", "normalized"}
+        ``"paper"`` is ``u = -mu grad_q phi``; the others are different laws (see the module).
     log10_mu : float
         ``log10`` of the paper's gain ``mu`` (used by ``"paper"`` and ``"scheduled"``).
     v_max : float or None
         Speed (m/s) of ``"normalized"`` (required) and optional cap of ``"scheduled"``.
     """
 
-    kind: Literal["paper", "normalized", "scheduled"] = "paper"
+    kind: Literal["paper", "scheduled", "psi", "normalized"] = "paper"
     log10_mu: float = 0.0
     v_max: float | None = None
 
     def __post_init__(self):
-        if self.kind not in ("paper", "normalized", "scheduled"):
+        if self.kind not in LAWS + ("normalized",):
             raise ArgumentError(
-                f"law.kind: must be 'paper', 'normalized' or 'scheduled', got {self.kind!r}")
+                f"law.kind: must be 'paper', 'scheduled', 'psi' or 'normalized', got "
+                f"{self.kind!r}")
         if not (isinstance(self.log10_mu, (int, float)) and math.isfinite(self.log10_mu)):
             raise ArgumentError(f"law.log10_mu: must be finite, got {self.log10_mu!r}")
         if self.kind == "normalized" and self.v_max is None:
@@ -94,6 +115,9 @@ class ControlLaw:
             return (f"NOT the paper's law: normalized gradient, u = -{self.v_max:g} "
                     "grad phi / ||grad phi||")
         cap = "" if self.v_max is None else f", speed capped at {self.v_max:g} m/s"
+        if self.kind == "psi":
+            return (f"NOT the paper's law: u = -mu grad psi, psi = ln J - ln(beta')/kappa "
+                    f"(the paper's direction), log10 mu = {self.log10_mu:g}{cap}")
         return (f"NOT the paper's law: gain-scheduled mu = 10^{self.log10_mu:g} "
                 f"(J^kappa + beta') / beta'{cap}")
 
@@ -103,8 +127,14 @@ class ControlLaw:
                 "label": self.label, "is_paper": self.is_paper}
 
 
+def law_velocity(law: ControlLaw, res, kappa: float):
+    """:func:`velocity` from a :class:`~canav_verify.symbolic.logphi.LogPhiResult` at ``kappa``."""
+    return velocity(law, res.log_grad_q_norm, res.grad_q_dir,
+                    res.log_beta - kappa * res.log_J, log_phi=res.log_phi)
+
+
 def velocity(law: ControlLaw, log_grad_norm: np.ndarray, direction: np.ndarray,
-             t: np.ndarray | None = None):
+             t: np.ndarray | None = None, log_phi: np.ndarray | None = None):
     """Robot velocities from ``grad_q phi`` given as log-magnitude and unit direction.
 
     Parameters
@@ -115,7 +145,9 @@ def velocity(law: ControlLaw, log_grad_norm: np.ndarray, direction: np.ndarray,
     direction : ndarray (batch, 2N)
         Unit direction of ``grad_q phi``.
     t : ndarray (batch,), optional
-        ``ln beta' - kappa ln J`` (required by ``"scheduled"``).
+        ``ln beta' - kappa ln J`` (required by ``"scheduled"`` and ``"psi"``).
+    log_phi : ndarray (batch,), optional
+        ``ln phi`` (required by ``"psi"``).
 
     Returns
     -------
@@ -134,9 +166,14 @@ def velocity(law: ControlLaw, log_grad_norm: np.ndarray, direction: np.ndarray,
         ls = np.where(np.isneginf(lg), -np.inf, math.log(law.v_max) + 0.0 * lg)
     else:
         if t is None:
-            raise ArgumentError("t: the 'scheduled' law needs t = ln beta' - kappa ln J")
+            raise ArgumentError(f"t: the {law.kind!r} law needs t = ln beta' - kappa ln J")
         with np.errstate(invalid="ignore"):
+            # 1 / (1 - w) = 1 + e^(-t): ln ||grad phi / (1 - w)|| = ln ||grad phi|| + softplus(-t)
             ls = law.log10_mu * _LN10 + np.logaddexp(0.0, -np.asarray(t, dtype=float)) + lg
+            if law.kind == "psi":
+                if log_phi is None:
+                    raise ArgumentError("log_phi: the 'psi' law needs ln phi")
+                ls = ls - np.asarray(log_phi, dtype=float)  # grad psi = grad phi / (phi (1 - w))
         if law.v_max is not None:
             ls = np.minimum(ls, math.log(law.v_max))
     with np.errstate(invalid="ignore"):

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from canav_verify.simulate.control import velocity
+from canav_verify.simulate.control import law_velocity
 from canav_verify.simulate.estimate import fuse
 from canav_verify.simulate.metrics import (
     MetricAccumulator,
@@ -76,8 +76,7 @@ def _step(system, law, q, xa, xb, xh, dt, n_sub):
 
 def _rhs(system, law, q, x):
     res = system.log_phi(q, x)
-    u, _, under, over = velocity(law, res.log_grad_q_norm, res.grad_q_dir,
-                               res.log_beta - system.kappa * res.log_J)
+    u, _, under, over = law_velocity(law, res, system.kappa)
     return u, under, over
 
 
@@ -199,7 +198,7 @@ def simulate_rk4(system, q0, opts: SimOptions, *, seed: int = 0, indices=None,
     k_end = np.minimum(np.rint(t_end / dt).astype(int), n)
     x_end = X[rows_all, k_end]
     fin = final_assessment(system, q, x_end, acc.last_J, outcome == "completed",
-                           delta=opts.delta, stuck_tol=opts.stuck_tol)
+                           delta=opts.delta, stuck_tol=opts.stuck_tol, law=opts.law)
     runs = []
     for r in range(B):
         runs.append(acc.run_result(

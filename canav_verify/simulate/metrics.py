@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from canav_verify.errors import ArgumentError
+from canav_verify.simulate.control import law_velocity
 
 __all__ = ["MetricAccumulator", "RunResult", "MonteCarloResult", "check_start", "points_q",
            "point_x", "final_assessment"]
@@ -65,17 +66,21 @@ def check_start(system, beta: np.ndarray, indices) -> None:
 
 
 def final_assessment(system, q: np.ndarray, x: np.ndarray, J_end: np.ndarray, ok: np.ndarray,
-                     *, delta: float, stuck_tol: float, critical_tol: float = 1e-6) -> dict:
+                     *, delta: float, stuck_tol: float, critical_tol: float = 1e-6,
+                     law=None) -> dict:
     """``log10 ||grad_q phi||`` at the final states and the "stuck" verdicts.
 
     phi is a decreasing function of ``t = ln beta' - kappa ln J`` (eq 27:
     ``phi = (1 + e^t)^(-1/kappa)``), so ``grad phi = -(phi sigmoid(t) / kappa) grad t`` and
     ``ln ||grad t|| = ln kappa + ln ||grad phi|| - ln phi + softplus(-t)`` from the evaluator's
-    log-space outputs. A stuck state (``||grad phi|| < stuck_tol``, ``J >= delta``) is a
-    ``"critical-point"`` candidate when also ``||grad t|| < critical_tol`` (1/m), and a
-    ``"plateau"`` otherwise: phi is flat there (saturated near 1 where ``J^kappa >> beta'``, or
-    near 0 where ``beta' >> J^kappa``) and its gradient is negligible although the configuration
-    is not critical.
+    log-space outputs. A run is stuck when ``J >= delta`` and the law's gradient (``grad phi``
+    for the paper's law, ``grad phi / (1 - w)`` or ``grad psi`` for the others: the speed over
+    ``mu``) is below ``stuck_tol``. A stuck state is a ``"critical-point"`` candidate when also
+    ``||grad t|| < critical_tol`` (1/m), and a ``"plateau"`` otherwise: phi is flat there
+    (saturated near 1 where ``J^kappa >> beta'``, or near 0 where ``beta' >> J^kappa``) and its
+    gradient is negligible although the configuration is not critical. Only the paper's law has
+    a plateau: the other two laws cancel the saturation, so a stuck state under them is a
+    ``"critical-point"`` candidate.
     """
     k = system.kappa
     res = system.log_phi(q, x)
@@ -83,9 +88,15 @@ def final_assessment(system, q: np.ndarray, x: np.ndarray, J_end: np.ndarray, ok
     t = res.log_beta - k * res.log_J
     with np.errstate(invalid="ignore", over="ignore"):
         lt = math.log(k) + lg - res.log_phi + np.logaddexp(0.0, -t)
-    stuck = ok & (J_end >= delta) & (lg < math.log(stuck_tol))
-    kind = np.where(~stuck, None, np.where(lt < math.log(critical_tol), "critical-point",
-                                            "plateau"))
+    paper = law is None or law.kind == "paper"
+    if paper:
+        lu = lg
+    else:
+        _, ls, _, _ = law_velocity(law, res, k)
+        lu = ls - law.log10_mu * math.log(10.0)
+    stuck = ok & (J_end >= delta) & (lu < math.log(stuck_tol))
+    critical = (lt < math.log(critical_tol)) | (not paper)
+    kind = np.where(~stuck, None, np.where(critical, "critical-point", "plateau"))
     return {"log10_grad_phi": lg * _LOG10E, "log10_grad_t": lt * _LOG10E, "stuck": stuck,
             "kind": kind}
 
@@ -377,9 +388,39 @@ class MonteCarloResult:
             "min_clearance": _num(min(clear)) if clear else None,
             "min_snr_db": _num(min(snr)) if snr else None,
             "final_J_median": _num(np.median([r.final_J for r in runs])) if runs else None,
+            "ended_in_J_below_delta": sum(r.final_J < self._delta for r in runs),
         }
+
+    @property
+    def _delta(self) -> float:
+        return float((self.settings.get("options") or {}).get("delta", math.nan))
+
+    def advice(self) -> tuple:
+        """Why runs ended stuck, failed or outside F_d, and what to change (plain sentences)."""
+        runs, out = self.runs, []
+        plateau = [r for r in runs if r.stuck_kind == "plateau"]
+        if plateau:
+            lg = max(r.final_log10_grad_phi for r in plateau)
+            out.append(
+                f"{len(plateau)} of {len(runs)} run(s) ended on phi's plateau: J^kappa >> beta' "
+                f"there, phi = 1 to double precision and ||grad phi|| <= 10^{lg:.3g}, so the "
+                "paper's speed mu ||grad phi|| is negligible although the configuration is not "
+                "critical. Use law = \"psi\" or \"scheduled\" ([simulation] law, or --law): "
+                "they follow the same directions without the plateau; or raise mu "
+                "([simulation] log10_mu).")
+        crit = [r for r in runs if r.stuck_kind == "critical-point"]
+        if crit:
+            out.append(f"{len(crit)} run(s) ended at a critical point of phi outside F_d "
+                       "(a local-minimum candidate): see final_q of those runs.")
+        failed = [r for r in runs if r.outcome == "integration-failed"]
+        if failed:
+            out.append(f"{len(failed)} run(s) were stopped as integration failures (a step would "
+                       "have left the free space F' even when shortened): reduce dt, cap the "
+                       "speed ([simulation] v_max) or use --integrator adaptive.")
+        return tuple(out)
 
     def to_dict(self) -> dict[str, Any]:
         """Settings, summary and every run (JSON types)."""
         return {"settings": self.settings, "summary": self.summary(),
+                "advice": list(self.advice()),
                 "seconds": self.seconds, "runs": [r.to_dict() for r in self.runs]}

@@ -36,6 +36,7 @@ class SimOptions:
         The base station's target estimate: the true target, or the fusion of eqs 4-5 updated
         every ``dt`` and held in between.
     law : ControlLaw
+        (:meth:`from_workspace` also takes a law's name, with the workspace's gain.)
     delta : float
         ``delta`` of F_d (eq 22).
     stuck_tol : float
@@ -89,8 +90,14 @@ class SimOptions:
     def from_workspace(cls, ws, **overrides) -> SimOptions:
         """Defaults from ``ws.simulation``, ``ws.navigation`` and ``ws.certification``."""
         law = overrides.pop("law", None)
-        if law is None:
-            law = ControlLaw("paper", log10_mu=ws.navigation.log10_mu_value)
+        if law is None or isinstance(law, str):
+            sim = ws.simulation
+            mu = ws.navigation.log10_mu_value if sim.log10_mu is None else sim.log10_mu
+            kind = sim.law if law is None else law
+            if kind == "paper":  # the certified gain, uncapped: the law the lemmas are about
+                law = ControlLaw("paper", log10_mu=ws.navigation.log10_mu_value)
+            else:
+                law = ControlLaw(kind, log10_mu=mu, v_max=sim.v_max)
         base = cls(t_final=float(ws.simulation.t_final), dt=float(ws.simulation.dt),
                    estimate=ws.simulation.estimate, law=law,
                    delta=float(ws.certification.delta))

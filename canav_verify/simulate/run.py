@@ -22,7 +22,7 @@ from canav_verify.simulate.metrics import MonteCarloResult
 from canav_verify.simulate.montecarlo import monte_carlo
 from canav_verify.simulate.system import build_system
 
-__all__ = ["run_simulation", "write_outputs"]
+__all__ = ["run_simulation", "simulate_and_write", "summary_lines", "write_outputs"]
 
 
 def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
@@ -51,12 +51,19 @@ def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
     -------
     MonteCarloResult
     """
+    return simulate_and_write(ws, runs=runs, seed=seed, out_dir=out_dir, starts=starts,
+                              integrator=integrator, **overrides)[0]
+
+
+def simulate_and_write(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
+                       starts="workspace", integrator: str = "rk4", **overrides):
+    """:func:`run_simulation` that also returns the files written (name -> path; empty
+    without ``out_dir``)."""
     system = build_system(ws)
     result = monte_carlo(system, runs=runs, seed=seed, starts=starts, integrator=integrator,
                          store=True, **overrides)
-    if out_dir is not None:
-        write_outputs(result, system, out_dir)
-    return result
+    paths = write_outputs(result, system, out_dir) if out_dir is not None else {}
+    return result, paths
 
 
 def _png(fig) -> bytes:
@@ -85,3 +92,49 @@ def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
     paths["phi_landscape.png"] = atomic_write_bytes(
         out / "phi_landscape.png", _png(plot_phi_landscape(system)))
     return paths
+
+
+def _g(v, unit: str = "", digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    return f"{v:.{digits}g}{unit}"
+
+
+def summary_lines(data: dict) -> list[str]:
+    """A compact table of a :meth:`MonteCarloResult.to_dict` for the command line.
+
+    One header line (workspace, runs, integrator, law, seed, starts, time), one line per
+    outcome count, the times and margins with 3 significant digits, then the advice.
+    """
+    st, sm = data.get("settings", {}), data.get("summary", {})
+    opts = st.get("options", {})
+    law = (opts.get("law") or {}).get("kind", "?")
+    n = sm.get("runs", 0)
+    rows = [
+        ("ended with J < delta", f"{sm.get('ended_in_J_below_delta', '-')} / {n}"
+         f"   (delta = {_g(opts.get('delta'))})"),
+        ("entered F_d", f"{sm.get('reached_Fd', '-')} / {n}"),
+        ("collisions", f"{sm.get('collisions', '-')}"),
+        ("integration failed", f"{sm.get('integration_failed', '-')}"),
+        ("stuck (J >= delta, grad ~ 0)", f"{sm.get('stuck', '-')}"),
+        ("connectivity lost", f"{sm.get('connectivity_lost', '-')}"),
+        ("time to F_d", f"median {_g(sm.get('time_to_Fd_median'), ' s')}, "
+                        f"max {_g(sm.get('time_to_Fd_max'), ' s')}"),
+        ("final J", f"median {_g(sm.get('final_J_median'))}"),
+        ("min clearance", _g(sm.get("min_clearance"), " m")),
+    ]
+    if sm.get("min_snr_db") is not None:
+        rows.append(("min SNR", _g(sm.get("min_snr_db"), " dB")))
+    if sm.get("speed_underflow") or sm.get("speed_overflow"):
+        rows.append(("speed under/overflow", f"{sm.get('speed_underflow')} / "
+                                              f"{sm.get('speed_overflow')}"))
+    head = (f"{st.get('workspace') or 'workspace'}: {n} run(s), {st.get('integrator')}, law "
+            f"{law} (log10 mu = {_g((opts.get('law') or {}).get('log10_mu'))}), kappa "
+            f"{_g(st.get('kappa'))}, starts {st.get('starts')}, seed {st.get('seed')}, "
+            f"t_final {_g(opts.get('t_final'), ' s')}, {_g(data.get('seconds'), ' s', 2)} "
+            "wall")
+    w = max(len(k) for k, _ in rows)
+    return [head] + [f"  {k:<{w}}  {v}" for k, v in rows] + [
+        f"note: {a}" for a in data.get("advice", [])]
