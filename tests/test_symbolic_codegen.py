@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
 from canav_verify.errors import ArgumentError
+from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
 from canav_verify.symbolic.codegen import (
     EXPRESSION_NAMES,
     LogPhiEvaluator,
     _Printer,
+    mpmath_function,
     numpy_evaluator,
     unit_x,
     unit_y,
@@ -111,3 +115,21 @@ def test_units_and_printer():
     assert p.doprint((a + b) ** -2) == "1/((a + b)*(a + b))"
     assert p.doprint(sp.Heaviside(a, 1)) == "numpy.heaviside(a, 1.0)"
     assert p.doprint(sp.Max(0, a)) == "numpy.maximum(0, a)"
+
+
+def test_erfc_of_the_communication_noise_receiver_is_vectorized():
+    # paper-fig4's J contains erfc (eq 12's BER): the generated code must take arrays and
+    # agree with a 50-digit mpmath evaluation of the same SymPy expression, row by row.
+    model = prepare(load_scenario("paper-fig4")).model
+    assert model.J.has(sp.erfc)
+    ev = numpy_evaluator(model, ("J",))
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-30.0, 30.0, size=(7, 2 * model.N))
+    x = np.array([10.0, -5.0])
+    with np.errstate(invalid="ignore"):  # unused Piecewise branches may be NaN
+        J = ev(q, x)["J"]
+    assert J.shape == (7,) and np.all(np.isfinite(J))
+    mpJ = mpmath_function((*model.q, *model.x), model.J)
+    with mpmath.workdps(50):
+        ref = [float(mpJ(*row, *x)) for row in q]
+    assert np.allclose(J, ref, rtol=1e-10)

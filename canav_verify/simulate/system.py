@@ -107,8 +107,13 @@ class System:
         return self._logphi(q, x, kappa=self.kappa if kappa is None else kappa)
 
     def aux(self, q, x) -> dict:
-        """``J`` (batch,) and ``beta_terms`` (batch, P) from the generated evaluator."""
-        return self._aux(q, x)
+        """``J`` (batch,) and ``beta_terms`` (batch, P) from the generated evaluator.
+
+        Branches of a ``Piecewise`` (e.g. the chord of a ray through an obstacle, eq 12's
+        shadowing) are all evaluated by numpy and the unused ones may be NaN: not an error.
+        """
+        with np.errstate(invalid="ignore"):
+            return self._aux(q, x)
 
     def clearance(self, beta_terms: np.ndarray) -> np.ndarray:
         """Clearances in metres (distance between the discs' edges) from ``beta'_ij``.

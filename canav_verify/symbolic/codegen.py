@@ -3,7 +3,8 @@
 Nothing downstream retypes a formula: the simulator and the bound engine call what is generated
 here from :class:`~canav_verify.symbolic.model.Model`. The numpy code is produced by
 ``sympy.lambdify`` with common-subexpression elimination and a printer that writes ``Max`` as
-``numpy.maximum``, small integer powers as products and ``Heaviside`` as ``numpy.heaviside``;
+``numpy.maximum``, small integer powers as products, ``Heaviside`` as ``numpy.heaviside`` and
+``erfc`` as ``scipy.special.erfc`` (vectorized);
 ``UnitX(a, b)`` is inlined as ``a / max(||(a, b)||, |a|, |b|, tiny)`` (one division; the value
 of :func:`unit_x` unless ``a^2 + b^2`` underflows, and in [-1, 1] always) so that CSE shares the
 norm with J's; the module functions remain the fallback. The generated source is kept on the evaluator
@@ -18,6 +19,7 @@ from dataclasses import dataclass, field
 
 import mpmath
 import numpy as np
+import scipy.special
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
@@ -44,7 +46,9 @@ def _mp_unit(component):
     return f
 
 
-NUMPY_UNITS = {"UnitX": unit_x, "UnitY": unit_y}
+NUMPY_UNITS = {"UnitX": unit_x, "UnitY": unit_y, "erfc": scipy.special.erfc}
+"""Module functions of the generated numpy code; ``erfc`` (the communication-noise receiver's
+BER, eq 12) is SciPy's ufunc: lambdify's default binds it to the scalar ``math.erfc``."""
 MPMATH_UNITS = {"UnitX": _mp_unit(0), "UnitY": _mp_unit(1)}
 
 
