@@ -2,9 +2,12 @@
 
 The right-hand side is the same as the fixed-step integrator's (the control law applied to the
 generated ``grad_q phi`` at the target input of :mod:`.target`), so the two agree up to their
-truncation errors. Events, located by the solver on its dense output:
+truncation errors. No step leaves F': a step ending outside F is rejected by the solver (the
+right-hand side is NaN there), and one whose chord crosses a thin obstacle or a teammate is
+refused and the span restarted with a shorter ``max_step`` (:func:`_span`); a run that cannot
+continue is an ``integration-failed`` run, never a collision. Samples at the grid times come from
+the solver's dense output. Events, located by the solver on its dense output:
 
-* collision: ``min_ij beta'_ij`` crosses 0 (terminal);
 * entry into F_d(delta): ``g = min(delta - J, min_ij ||q_i - q_j|| - d_ij)`` crosses 0 upwards;
 * connectivity loss (packet-dropping receivers): ``min_j SNR(q_j) - threshold`` crosses 0
   downwards (the SNR is the channel's bilinear map).
@@ -60,10 +63,6 @@ class _Run:
         self.over |= bool(over[0])
         return u[0]
 
-    def collision(self, t, y):
-        return float(np.min(self.system.aux(y[None, :], self.path.at(t)[None, :])
-                            ["beta_terms"][0]))
-
     def fd(self, t, y):
         out = self.system.aux(y[None, :], self.path.at(t)[None, :])
         return float(self.acc.fd_margin(out["J"], out["beta_terms"])[0])
@@ -73,8 +72,7 @@ class _Run:
         return float(np.min(snr) - self.system.threshold_db)
 
     def events(self):
-        ev = [_event(self.collision, terminal=True, direction=-1.0),
-              _event(self.fd, terminal=False, direction=1.0)]
+        ev = [_event(self.fd, terminal=False, direction=1.0)]
         if self.system.packet_dropping:
             ev.append(_event(self.link, terminal=False, direction=-1.0))
         return ev
@@ -86,6 +84,43 @@ def _event(fn, *, terminal: bool, direction: float):
 
     f.terminal, f.direction = terminal, direction
     return f
+
+
+_MAX_RETRIES = 24  # halvings of max_step tried when a solver step's chord leaves F'
+
+
+def _span(run, t0, t1, y0, method, opts, first_step):
+    """Integrate ``[t0, t1]`` with ``solve_ivp``, refusing steps whose chord leaves F'.
+
+    A solver step ending outside F is rejected by the solver itself (the right-hand side is
+    NaN there, so is its error estimate); a step whose chord between two accepted states
+    crosses a thin obstacle or a teammate is refused here: the span is restarted from the last
+    good state with ``max_step`` a quarter of the refused step. Returns ``(pieces, ok, why)``,
+    ``pieces`` a list of ``(solution, ta, tb, y(tb))``, dense outputs valid on ``[ta, tb]``.
+    """
+    system = run.system
+    pieces, t, y, max_step = [], t0, np.asarray(y0, dtype=float), np.inf
+    for _ in range(_MAX_RETRIES):
+        extra = {} if first_step is None else {"first_step": min(first_step, max_step)}
+        sol = solve_ivp(run.rhs, (t, t1), y, method=method, events=run.events(),
+                        dense_output=True, rtol=opts.rtol, atol=opts.atol, max_step=max_step,
+                        **extra)
+        ys = sol.y.T
+        good = system.chord_clear(ys[:-1], ys[1:]) if len(ys) > 1 else np.ones(0, bool)
+        if good.all():
+            pieces.append((sol, t, float(sol.t[-1]), ys[-1]))
+            if sol.status < 0:
+                return pieces, False, (f"solve_ivp ({method}) failed at t = {sol.t[-1]:g} s: "
+                                       f"{sol.message}")
+            return pieces, True, ""
+        b = int(np.argmin(good))  # first refused step: ys[b] -> ys[b + 1]
+        if b > 0:
+            pieces.append((sol, t, float(sol.t[b]), ys[b]))
+        max_step = (sol.t[b + 1] - sol.t[b]) / 4.0
+        t, y = float(sol.t[b]), ys[b]
+    return pieces, False, (f"a solver step would have left the free space F' near t = {t:g} s "
+                           f"even with max_step = {max_step:.3g} s (an integration failure, not "
+                           "a collision): reduce rtol/atol or use the fixed-step integrator")
 
 
 def _one(system, opts, q0, path, meas_rng, acc, r, noisy):
@@ -110,36 +145,31 @@ def _one(system, opts, q0, path, meas_rng, acc, r, noisy):
     y = states[0]
     method = opts.method or ("RK45" if len(spans) > 1 else "DOP853")
     for t0, t1, k in spans:
-        if k is not None:
-            if fused:
-                run.x_hold = fuse(y[None, :], path.at(t0)[None, :], noise[k][None],
-                                  alpha=alpha, r_s=r_s)[0]
-            t_eval = np.array([t1])
-        else:
-            t_eval = grid[1:]
-        extra = {"first_step": t1 - t0} if k is not None else {}
-        sol = solve_ivp(run.rhs, (t0, t1), y, method=method, t_eval=t_eval,
-                        events=run.events(), rtol=opts.rtol, atol=opts.atol, **extra)
-        fd_times += list(sol.t_events[1])
-        if len(sol.t_events) > 2:
-            link_times += list(sol.t_events[2])
-        if sol.t.size:
-            states += list(sol.y.T)
-            times += list(sol.t)
-        if sol.status == 1:  # terminal event: collision
-            outcome = "collision"
-            t_coll = float(sol.t_events[0][0])
-            y = sol.y_events[0][0]
-            beta = system.aux(y[None, :], path.at(t_coll)[None, :])["beta_terms"][0]
-            pair = int(np.argmin(beta))
-            states.append(y)
-            times.append(t_coll)
-            break
-        if sol.status < 0:
+        if k is not None and fused:
+            run.x_hold = fuse(y[None, :], path.at(t0)[None, :], noise[k][None],
+                              alpha=alpha, r_s=r_s)[0]
+        grid_k = np.array([t1]) if k is not None else grid[1:]
+        first = t1 - t0 if k is not None else None
+        pieces, ok, why = _span(run, t0, t1, y, method, opts, first)
+        for sol, ta, tb, yb in pieces:
+            fd_times += [te for te in sol.t_events[0] if ta <= te <= tb]
+            if len(sol.t_events) > 1:
+                link_times += [te for te in sol.t_events[1] if ta <= te <= tb]
+            tg = grid_k[(grid_k > ta + 1e-12 * dt) & (grid_k <= tb + 1e-12 * dt)]
+            if tg.size:
+                inner = list(sol.sol(tg[:-1]).T) if tg.size > 1 else []
+                states += inner + [yb if abs(tg[-1] - tb) <= 1e-12 * dt else sol.sol(tg[-1])]
+                times += list(tg)
+            y = yb
+        if not ok:
             outcome = "integration-failed"
-            msgs.append(f"solve_ivp ({method}) failed: {sol.message}")
+            msgs.append(why)
+            tb = pieces[-1][2] if pieces else t0
+            y = pieces[-1][3] if pieces else y
+            if times[-1] < tb:
+                states.append(y)
+                times.append(tb)
             break
-        y = sol.y[:, -1] if sol.t.size else y
     t_arr = np.array(times)
     q_arr = np.array(states)
     x_arr = np.array([path.at(t) for t in t_arr])

@@ -6,11 +6,14 @@ midpoint of the two nodes, the same piecewise-linear function the adaptive integ
 with the fused estimate, the base station's estimate is computed at the start of each step from
 the measurements of eqs 4-5 and held over the step.
 
-Events are checked at the end of every step: a collision (some ``beta'_ij <= 0``) ends the run,
-its time interpolated linearly in ``beta'_ij`` over the step. When an RK4 stage leaves the free
-space (the step is too large for the dynamics there), that step is redone for the runs concerned
-in 2, 4, ... up to 256 substeps (reported in the run's messages); if even that fails the run ends
-as ``integration-failed`` (use a smaller ``dt`` or the adaptive integrator).
+No step ever leaves F': a step is refused when an RK4 stage leaves the free space or when its
+straight chord does (an end point with some ``beta'_ij <= 0``, or a jump across a thin obstacle,
+a virtual disc or a teammate with both end points in F', :meth:`System.chord_clear`; near the
+boundary of F' the paper's law with a large ``mu`` has huge speeds). A refused step is redone
+for the runs concerned in 2, 4, ... up to 256 substeps (reported in the run's messages); if even
+that fails the run ends as ``integration-failed`` (use a smaller ``dt``, a speed cap or the
+adaptive integrator), never as a collision: the laws keep F' invariant, so leaving it is a
+numerical failure. (The collision branch below is a guard that no step should reach.)
 """
 
 from __future__ import annotations
@@ -47,8 +50,8 @@ _MAX_SUB = 256  # substeps tried when an RK4 stage leaves the free space
 def _refined_message(n_sub: int, dt: float) -> tuple:
     if n_sub <= 1:
         return ()
-    return (f"some steps were split into up to {n_sub} substeps (an RK4 stage of dt = {dt:g} s "
-            "left the free space there)",)
+    return (f"some steps were split into up to {n_sub} substeps (a step of dt = {dt:g} s or "
+            "one of its RK4 stages would have left the free space F' there)",)
 
 
 def _step(system, law, q, xa, xb, xh, dt, n_sub):
@@ -70,7 +73,10 @@ def _step(system, law, q, xa, xb, xh, dt, n_sub):
         k4, u4, o4 = _rhs(system, law, q + h * k3, x4)
         under |= u1 | u2 | u3 | u4
         over |= o1 | o2 | o3 | o4
-        q = q + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        qn = q + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        # refuse a substep whose straight chord leaves F' (an end point outside it, or a jump
+        # across a thin obstacle or a teammate): NaN marks it for shortening
+        q = np.where(system.chord_clear(q, qn)[:, None], qn, np.nan)
     return q, under, over
 
 
@@ -170,9 +176,9 @@ def simulate_rk4(system, q0, opts: SimOptions, *, seed: int = 0, indices=None,
                 outcome[r] = "integration-failed"
                 t_end[r] = k * dt
                 messages[r].append(
-                    f"an RK4 stage left the free space at t = {k * dt:g} s even with "
-                    f"{_MAX_SUB} substeps of dt = {dt:g} s: reduce dt or use the adaptive "
-                    "integrator")
+                    f"a step would have left the free space F' at t = {k * dt:g} s even "
+                    f"split into {_MAX_SUB} substeps of dt = {dt:g} s (an integration failure, "
+                    "not a collision): reduce dt, cap the speed or use the adaptive integrator")
             active[A[bad]] = False
         if ok.size:
             qo = qn[~bad]

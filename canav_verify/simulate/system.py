@@ -51,6 +51,9 @@ class System:
     _aux: Any = field(repr=False, compare=False, default=None)
     _clear_s: np.ndarray = field(repr=False, compare=False, default=None)
     _clear_sign: np.ndarray = field(repr=False, compare=False, default=None)
+    _obstacle_discs: tuple = field(repr=False, compare=False, default=(np.zeros((0, 2)),
+                                                                       np.zeros(0)))
+    _robot_radii: np.ndarray = field(repr=False, compare=False, default=None)
 
     # ---- sizes and frames -------------------------------------------------------------------
     @property
@@ -127,6 +130,35 @@ class System:
             root = np.sqrt(np.maximum(s * s + sg * beta_terms, 0.0))
         return beta_terms / (s + root)
 
+    def chord_clear(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Whether the straight step ``q0 -> q1`` (batch, 2N) stays in the interior of F'.
+
+        The end point must have every generated ``beta'_ij > 0`` (eqs 8-13), and the segment
+        itself must keep every robot's disc off every obstacle disc (real and virtual, ``M'``)
+        and off every teammate: for a robot moving from ``p0`` to ``p1`` the closest point of
+        the segment to an obstacle centre, and for a pair the closest point of the segment of
+        relative positions to 0, must be farther than the radii's sum. (The boundary disc
+        ``R'`` is convex: the end points suffice.) A step that jumps across a thin obstacle or a
+        teammate, with both end points in F', is thereby refused.
+        """
+        q0 = np.asarray(q0, dtype=float)
+        q1 = np.asarray(q1, dtype=float)
+        B = q0.shape[0]
+        if B == 0:
+            return np.ones(0, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            ok = np.all(self.aux(q1, np.zeros((B, 2)))["beta_terms"] > 0, axis=1)
+        p0, p1 = q0.reshape(B, -1, 2), q1.reshape(B, -1, 2)
+        C, rho = self._obstacle_discs
+        r = self._robot_radii
+        if C.shape[0]:
+            ok &= np.all(_segment_distance(p0[:, :, None], p1[:, :, None], C[None, None])
+                         > r[None, :, None] + rho[None, None, :], axis=(1, 2))
+        for i, j in self.robot_pairs:
+            d = _segment_distance(p0[:, i] - p0[:, j], p1[:, i] - p1[:, j], np.zeros(2))
+            ok &= d > r[i] + r[j]
+        return ok & np.all(np.isfinite(q1), axis=1)
+
     def robot_distances(self, beta_terms: np.ndarray) -> np.ndarray:
         """``||q_i - q_j||`` for :attr:`robot_pairs` from their ``beta'_ij`` (eq 7)."""
         idx = [self.pair_keys.index(k) for k in self.robot_pairs]
@@ -150,6 +182,16 @@ class System:
     def threshold_db(self) -> float:
         """The SNR threshold of eq 10 (dB)."""
         return float(self.workspace.channel.threshold_db)
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from ``c`` to the segment ``[a, b]`` (broadcast over leading axes, last = 2)."""
+    d = b - a
+    w = c - a
+    dd = np.sum(d * d, axis=-1)
+    s = np.clip(np.sum(w * d, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    e = a + s[..., None] * d - c
+    return np.sqrt(np.sum(e * e, axis=-1))
 
 
 def _obstacle_name(effective, m: int) -> str:
@@ -226,6 +268,11 @@ def build_system(ws: Workspace, *, kappa: float | None = None, prepared=None) ->
         snr_map = getattr(prep, "snr_map", None)
         if snr_map is None:
             snr_map = _compute_snr_map(ws)
+    ec = np.asarray(prep.effective.center, dtype=float)
+    discs = (np.array([[o.center[0] - ec[0], o.center[1] - ec[1]]
+                       for o in prep.effective.obstacles], dtype=float).reshape(-1, 2),
+             np.array(obst, dtype=float))
     return System(workspace=ws, prepared=prep, kappa=k, pair_keys=keys, snr_map=snr_map,
                   _logphi=LogPhiEvaluator(model), _aux=aux, _clear_s=np.array(s),
-                  _clear_sign=np.array(sign))
+                  _clear_sign=np.array(sign), _obstacle_discs=discs,
+                  _robot_radii=np.array(radii, dtype=float))
