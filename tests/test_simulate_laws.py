@@ -69,8 +69,9 @@ def test_the_three_laws_share_directions_with_the_paper_identity(two):
 def test_law_from_the_workspace_file_and_its_validation():
     ws = load_scenario("paper-fig3")
     opts = SimOptions.from_workspace(ws)
-    assert opts.law.kind == ws.simulation.law == "psi"
-    assert opts.law.log10_mu == ws.simulation.log10_mu and opts.law.v_max == ws.simulation.v_max
+    assert opts.law.kind == ws.simulation.law == "scheduled"
+    assert opts.law.log10_mu == ws.navigation.log10_mu_value == 3.0
+    assert opts.law.v_max == ws.simulation.v_max == 2.0
     paper = SimOptions.from_workspace(ws, law="paper").law
     assert paper.kind == "paper" and paper.log10_mu == ws.navigation.log10_mu_value
     assert paper.v_max is None

@@ -29,6 +29,12 @@ Because the directions agree, for a static target the three laws trace the same 
 different speeds along them) and have the same critical points; only the paper's law stalls on
 phi's plateau (``J^kappa >> beta'``, phi = 1 to double precision), where its speed underflows.
 With a moving target the paths differ (the robots lag the target by a different amount).
+The speeds differ where it matters numerically: at the ring of minima ``J = 0``, ``psi = -inf``
+and ``||grad psi|| ~ 2 / dist`` is unbounded, so ``"psi"`` needs the speed cap ``v_max`` and
+then chatters across the ring (amplitude ``v_max dt`` with RK4; the adaptive integrator crawls
+there), while ``"scheduled"`` is ``-mu phi grad psi ~ -mu beta'^(-1/kappa) grad J`` near
+``J = 0``: smooth, zero at the minima. The bundled paper scenarios therefore use
+``"scheduled"``.
 
 Offered for comparison (API only, labelled as not the paper's law in every result):
 
