@@ -24,9 +24,15 @@ from canav_verify.report.figures import (
     plot_witness,
     plot_workspace,
 )
-from canav_verify.report.landscape import phi_slice, plot_phi_slice
+from canav_verify.report.landscape import plot_phi_slice
 from canav_verify.report.model import Report, needed_log10_S
 from canav_verify.report.sweeps import plot_sweep_S, plot_sweep_T
+from canav_verify.report.trajectories import (
+    landscape_caption,
+    plot_report_trajectories,
+    ring_phi_slice,
+    ring_workspace,
+)
 
 __all__ = ["RenderedFigure", "figure_specs", "render_figures"]
 
@@ -100,11 +106,9 @@ def figure_specs(report: Report, *, landscape_resolution: int = 161) -> list[Fig
                                 lambda: plot_snr(ws, report.effective)))
     specs.append(FigureSpec(
         "landscape", "phi landscape",
-        f"φ (eq 27) for robot 0 over the plane, the other robots fixed at their starts, the "
-        f"target at its start, κ = {ws.navigation.kappa:g}; grey: outside the free space; "
-        "dashed ring: ||q_0 − x|| = r_s",
-        lambda: plot_phi_slice(phi_slice(ws, report.effective, resolution=landscape_resolution),
-                               sc)))
+        landscape_caption(ws, ring_workspace(ws, report.effective)[1]),
+        lambda: plot_phi_slice(ring_phi_slice(ws, report.effective,
+                                              resolution=landscape_resolution)[0], sc)))
     for f in report.findings:
         if f.witness is not None:
             specs.append(FigureSpec(
@@ -112,7 +116,13 @@ def figure_specs(report: Report, *, landscape_resolution: int = 161) -> list[Fig
                 f"witness configuration of finding {f.index} ({f.kind})",
                 lambda f=f: plot_witness(sc, f.witness, title=f"finding {f.index}: {f.kind}")))
     s = report.simulation
-    if s is not None and s.trajectories is not None:
+    if (s is None or s.trajectories is None) and ws.simulation.law != "paper":
+        specs.append(FigureSpec("trajectories", "trajectories",
+                                "6 simulated runs from mixed starts with the workspace's "
+                                f"[simulation] law ({ws.simulation.law}): empty squares at the "
+                                "starts, filled ones at the ends (as in the paper's Figs. 3-5)",
+                                lambda: plot_report_trajectories(label_workspace(ws))))
+    elif s is not None and s.trajectories is not None:
         specs.append(FigureSpec("trajectories", "trajectories",
                                 "robot and target paths: empty squares at the starts, filled ones "
                                 "at the ends (as in the paper's Figs. 3-5)",

@@ -48,6 +48,7 @@ class PhiSlice:
     kappa: float
     target: tuple[float, float]
     fixed: tuple
+    fixed_label: str = "other robots (fixed at start)"
 
 
 def _effective(effective: dict):
@@ -137,8 +138,7 @@ def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(10.0, 4.6)) -> Figure
         r = scene.robots[i]
         ax.add_patch(Circle(p, r.radius, facecolor=robot_color(i), edgecolor="white", lw=0.8))
     if sl.fixed:
-        h.append(Line2D([], [], marker="o", color="0.3", ls="none",
-                        label="other robots (fixed at start)"))
+        h.append(Line2D([], [], marker="o", color="0.3", ls="none", label=sl.fixed_label))
     finish_axes(ax, scene)
     ax.set_facecolor("0.85")
     ax.set_title(f"top view: κ = {sl.kappa:g}, target at ({sl.target[0]:g}, {sl.target[1]:g})",

@@ -124,7 +124,7 @@ class ControlLaw:
         if self.kind == "psi":
             return (f"NOT the paper's law: u = -mu grad psi, psi = ln J - ln(beta')/kappa "
                     f"(the paper's direction), log10 mu = {self.log10_mu:g}{cap}")
-        return (f"NOT the paper's law: gain-scheduled mu = 10^{self.log10_mu:g} "
+        return (f"footnote 3's gain schedule, not the certified law: mu = 10^{self.log10_mu:g} "
                 f"(J^kappa + beta') / beta'{cap}")
 
     def to_dict(self) -> dict:

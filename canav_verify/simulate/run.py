@@ -6,7 +6,9 @@ Simulates a Monte Carlo batch and, with ``out_dir``, writes (atomically, DESIGN 
 * ``trajectories.npz``: ``t`` (T,), ``q`` (runs, T, N, 2), ``x`` (runs, T, 2) in the file's
   frame (NaN after a run ended), ``robot_names``;
 * ``trajectories.png``: the paper's Figs. 3-5 style figure;
-* ``phi_landscape.png``: the paper's Fig. 2 for robot 0 and the target's start.
+* ``phi_landscape.png``: the paper's Fig. 2: phi for robot 0 and the target's start, the other
+  robots on the sweet-spot ring (the slice the report shows too,
+  :func:`canav_verify.report.trajectories.ring_phi_slice`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from canav_verify._io import atomic_write_bytes, atomic_write_text
+from canav_verify._mpltext import plain
 from canav_verify.simulate.metrics import MonteCarloResult
 from canav_verify.simulate.montecarlo import monte_carlo
 from canav_verify.simulate.system import build_system
@@ -74,7 +77,11 @@ def _png(fig) -> bytes:
 
 def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
     """Write the files of :func:`run_simulation` into ``out_dir``; returns name -> path."""
-    from canav_verify.simulate.plots import plot_phi_landscape, plot_trajectories
+    # the report's modules import the simulator: imported here, not at the top (a cycle)
+    from canav_verify.report.landscape import plot_phi_slice
+    from canav_verify.report.scene import Scene
+    from canav_verify.report.trajectories import ring_phi_slice
+    from canav_verify.simulate.plots import plot_trajectories
 
     out = Path(out_dir)
     paths = {}
@@ -89,8 +96,11 @@ def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
         paths["trajectories.npz"] = atomic_write_bytes(out / "trajectories.npz", buf.getvalue())
         paths["trajectories.png"] = atomic_write_bytes(
             out / "trajectories.png", _png(plot_trajectories(result, system)))
-    paths["phi_landscape.png"] = atomic_write_bytes(
-        out / "phi_landscape.png", _png(plot_phi_landscape(system)))
+    ws, eff = system.workspace, system.prepared.effective.to_dict()
+    sl, where = ring_phi_slice(ws, eff)
+    fig = plot_phi_slice(sl, Scene.from_certificate(ws, eff))
+    fig.suptitle(f"{plain(ws.name or 'workspace')}: φ for robot 0, {where}", fontsize=10)
+    paths["phi_landscape.png"] = atomic_write_bytes(out / "phi_landscape.png", _png(fig))
     return paths
 
 
