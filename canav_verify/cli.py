@@ -285,9 +285,10 @@ def channel_cmd(workspace, out):
 @click.option("--out", "out", type=click.Path(file_okay=False), default=None,
               help="Folder for simulation.json, trajectories.npz and the figures.")
 @click.option("--starts", type=click.Choice(["workspace", "uniform", "adversarial", "mixed"]),
-              default="workspace", show_default=True,
-              help="Initial conditions: the file's starts, uniform over the free space, "
-                   "adversarial (near obstacles and other robots) or mixed.")
+              default=None,
+              help="Initial conditions: the file's starts (default), uniform over the free "
+                   "space, adversarial (near obstacles and other robots) or mixed (default "
+                   "with --certificate, which needs starts spread through F').")
 @click.option("--integrator", type=click.Choice(["rk4", "adaptive"]), default="rk4",
               show_default=True, help="Vectorized fixed-step RK4 or solve_ivp with events.")
 @click.option("--law", type=click.Choice(["paper", "scheduled", "psi"]), default=None,
@@ -296,36 +297,38 @@ def channel_cmd(workspace, out):
                    "[simulation] law.")
 @click.option("--certificate", "certificate", type=click.Path(dir_okay=False), default=None,
               help="Cross-check the gains and claims of this certificate.")
+@click.option("--kappa-scan", "kappa_scan", default=None, metavar="K1,K2,...",
+              help="With --certificate holding conditions.navigation: repeat the check at "
+                   "these kappas and report the empirical threshold.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def simulate_cmd(workspace, runs, seed, out, starts, integrator, law, certificate, as_json):
+def simulate_cmd(workspace, runs, seed, out, starts, integrator, law, certificate, kappa_scan,
+                 as_json):
     """Run the reference simulator (eqs 2-5, u = -mu grad phi) on WORKSPACE."""
-    from canav_verify.simulate import cross_check
-
     ws = _load(workspace)
     if certificate:
         from canav_verify.certificates.checker import load_certificate
+        from canav_verify.simulate.run import certificate_check
 
         cert = load_certificate(certificate)
-        res = cross_check(ws, certificate=cert, runs=runs,
-                          seed=ws.simulation.seed if seed is None else seed)
-        summary = res.to_dict()
-        ok = bool(summary.get("consistent", res.consistent))
-        if out:
-            from canav_verify._io import atomic_write_text
-
-            atomic_write_text(Path(out) / "simulation.json",
-                              json.dumps(summary, indent=1, default=str) + "\n")
+        summary, lines, written, ok = certificate_check(
+            ws, cert, runs=runs, seed=ws.simulation.seed if seed is None else seed,
+            starts=starts or "mixed", integrator=integrator, law=law, kappa_scan=kappa_scan,
+            out_dir=out, workspace_label=workspace)
         if as_json:
             click.echo(json.dumps(summary, indent=1, default=str))
         else:
-            _print_simulation(summary)
-            if out:
-                click.echo(f"wrote {out}/simulation.json")
+            for line in lines:
+                click.echo(line)
+            for path in written.values():
+                click.echo(f"wrote {path}")
     else:
         from canav_verify.simulate.run import simulate_and_write, summary_lines
 
+        if kappa_scan is not None:
+            raise click.UsageError("--kappa-scan: needs --certificate")
         res, written = simulate_and_write(
-            ws, runs=runs, seed=seed, out_dir=out, starts=starts, integrator=integrator,
+            ws, runs=runs, seed=seed, out_dir=out, starts=starts or "workspace",
+            integrator=integrator,
             **({} if law is None else {"law": law}))
         ok = True
         if as_json:
@@ -336,20 +339,6 @@ def simulate_cmd(workspace, runs, seed, out, starts, integrator, law, certificat
             for path in written.values():
                 click.echo(f"wrote {path}")
     sys.exit(EXIT_OK if ok else EXIT_NOT_CERTIFIED)
-
-
-def _print_simulation(summary: dict):
-    """The scalar figures of a simulation or cross-check summary, one per line."""
-    flat = {}
-    for key, value in summary.items():
-        if isinstance(value, dict):
-            for k, v in value.items():
-                if isinstance(v, int | float | str | bool) or v is None:
-                    flat[f"{key}.{k}"] = v
-        elif isinstance(value, int | float | str | bool):
-            flat[key] = value
-    for k, v in flat.items():
-        click.echo(f"{k:40s} {v}")
 
 
 @cli.command("report")

@@ -178,7 +178,7 @@ def cross_check(ws: Workspace, *, kappa: float | None = None, log10_mu: float | 
                 adversarial_fraction: float = 0.5, t_final: float | None = None,
                 estimate: str = "perfect", noise_free: bool = True,
                 search_kappa: bool = False, kappa_range=(0.5, 1e3),
-                search_starts: int = 64, starts=None) -> CrossCheck:
+                search_starts: int = 64, starts=None, integrator: str = "rk4") -> CrossCheck:
     """Simulate the paper's law with the given gains and report runs that contradict a claim.
 
     Parameters
@@ -208,6 +208,7 @@ def cross_check(ws: Workspace, *, kappa: float | None = None, log10_mu: float | 
         Starts of each minima search.
     starts : array_like (n, N, 2), optional
         Extra initial conditions to check (file frame), appended to the sampled ones.
+    integrator : {"rk4", "adaptive"}
 
     Returns
     -------
@@ -241,7 +242,7 @@ def cross_check(ws: Workspace, *, kappa: float | None = None, log10_mu: float | 
     if t_final is not None:
         over["t_final"] = float(t_final)
     mc = monte_carlo(system, runs=runs, seed=seed, starts=system.from_model(
-        q0.reshape(runs, -1, 2)), store=False, **over)
+        q0.reshape(runs, -1, 2)), store=False, integrator=integrator, **over)
     found = []
     for r, res in enumerate(mc.runs):
         base = dict(run=r, start_label=labels[r], start_region=regions[r], q0=res.q0,

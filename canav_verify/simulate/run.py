@@ -15,17 +15,22 @@ from __future__ import annotations
 
 import io
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
 from canav_verify._io import atomic_write_bytes, atomic_write_text
 from canav_verify._mpltext import plain
+from canav_verify.errors import ArgumentError
+from canav_verify.simulate.crosscheck import cross_check
 from canav_verify.simulate.metrics import MonteCarloResult
 from canav_verify.simulate.montecarlo import monte_carlo
+from canav_verify.simulate.navcheck import navigation_check, plot_kappa_scan, workspace_differences
 from canav_verify.simulate.system import build_system
 
-__all__ = ["run_simulation", "simulate_and_write", "summary_lines", "write_outputs"]
+__all__ = ["certificate_check", "run_simulation", "simulate_and_write", "summary_lines",
+           "write_outputs"]
 
 
 def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
@@ -148,3 +153,62 @@ def summary_lines(data: dict) -> list[str]:
     w = max(len(k) for k, _ in rows)
     return [head] + [f"  {k:<{w}}  {v}" for k, v in rows] + [
         f"note: {a}" for a in data.get("advice", [])]
+
+
+def _parse_kappas(text: str | None) -> list[float]:
+    if text is None:
+        return []
+    try:
+        ks = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise ArgumentError(f"--kappa-scan: expected numbers K1,K2,..., got {text!r}") from None
+    if not ks or not all(math.isfinite(k) and k > 0 for k in ks):
+        raise ArgumentError(f"--kappa-scan: expected finite kappas > 0, got {text!r}")
+    return sorted(set(ks))
+
+
+def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: str,
+                      integrator: str, law: str | None, kappa_scan: str | None, out_dir=None,
+                      workspace_label: str = "the workspace"):
+    """``canav simulate --certificate``: ``(summary, lines, written, ok)``.
+
+    Refuses (:class:`ArgumentError`, exit 2) a certificate whose embedded workspace differs
+    from ``ws`` (naming the fields) and starts that are not spread through F'. A certificate
+    with ``conditions.navigation`` gets :func:`~.navcheck.navigation_check` (``ok`` is False on
+    a contradiction); an older one the claims cross-check of :mod:`.crosscheck`.
+    """
+    diffs = workspace_differences(ws, certificate)
+    if diffs:
+        more = f" and {len(diffs) - 8} more" if len(diffs) > 8 else ""
+        raise ArgumentError(f"--certificate: its embedded workspace differs from "
+                            f"{workspace_label} in {', '.join(diffs[:8])}{more}")
+    if starts == "workspace":
+        raise ArgumentError("--starts: the certificate check needs starts spread through F' "
+                            "(uniform, adversarial or mixed), not the file's starts")
+    kappas = _parse_kappas(kappa_scan)
+    written: dict[str, Path] = {}
+    out = None if out_dir is None else Path(out_dir)
+    if "navigation" in (certificate.get("conditions") or {}):
+        nc = navigation_check(ws, certificate, runs=runs, seed=seed, starts=starts,
+                              integrator=integrator, law=law, kappa_scan=kappas)
+        summary, lines, ok = nc.to_dict(), nc.lines(), not nc.contradicts
+        if out is not None and nc.scan:
+            written["kappa_scan.png"] = atomic_write_bytes(out / "kappa_scan.png",
+                                                           _png(plot_kappa_scan(nc)))
+    else:
+        if kappas:
+            raise ArgumentError("--kappa-scan: the certificate has no conditions.navigation")
+        frac = {"uniform": 0.0, "adversarial": 1.0, "mixed": 0.5}[starts]
+        cc = cross_check(ws, certificate=certificate, runs=runs, seed=seed,
+                         adversarial_fraction=frac, integrator=integrator)
+        summary, ok = cc.to_dict(), cc.consistent
+        lines = summary_lines(cc.monte_carlo.to_dict()) + [
+            f"  claims: {', '.join(f'{k} {v}' for k, v in cc.claims.items())}",
+            f"  consistent with the certificate: {'yes' if ok else 'NO'}"]
+        lines += [f"  {c.kind} (run {c.run}, {c.start_region}): {c.detail}"
+                  for c in cc.contradictions[:10]]
+    if out is not None:
+        written = {"simulation.json": atomic_write_text(
+            out / "simulation.json", json.dumps(summary, indent=1, default=str) + "\n"),
+            **written}
+    return summary, lines, written, ok
