@@ -6,23 +6,31 @@ Simulates a Monte Carlo batch and, with ``out_dir``, writes (atomically, DESIGN 
 * ``trajectories.npz``: ``t`` (T,), ``q`` (runs, T, N, 2), ``x`` (runs, T, 2) in the file's
   frame (NaN after a run ended), ``robot_names``;
 * ``trajectories.png``: the paper's Figs. 3-5 style figure;
-* ``phi_landscape.png``: the paper's Fig. 2 for robot 0 and the target's start.
+* ``phi_landscape.png``: the paper's Fig. 2: phi for robot 0 and the target's start, the other
+  robots on the sweet-spot ring (the slice the report shows too,
+  :func:`canav_verify.report.trajectories.ring_phi_slice`).
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
 from canav_verify._io import atomic_write_bytes, atomic_write_text
+from canav_verify._mpltext import plain
+from canav_verify.errors import ArgumentError
+from canav_verify.simulate.crosscheck import cross_check
 from canav_verify.simulate.metrics import MonteCarloResult
 from canav_verify.simulate.montecarlo import monte_carlo
+from canav_verify.simulate.navcheck import navigation_check, plot_kappa_scan, workspace_differences
 from canav_verify.simulate.system import build_system
 
-__all__ = ["run_simulation", "write_outputs"]
+__all__ = ["certificate_check", "run_simulation", "simulate_and_write", "summary_lines",
+           "write_outputs"]
 
 
 def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
@@ -51,12 +59,19 @@ def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
     -------
     MonteCarloResult
     """
+    return simulate_and_write(ws, runs=runs, seed=seed, out_dir=out_dir, starts=starts,
+                              integrator=integrator, **overrides)[0]
+
+
+def simulate_and_write(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
+                       starts="workspace", integrator: str = "rk4", **overrides):
+    """:func:`run_simulation` that also returns the files written (name -> path; empty
+    without ``out_dir``)."""
     system = build_system(ws)
     result = monte_carlo(system, runs=runs, seed=seed, starts=starts, integrator=integrator,
                          store=True, **overrides)
-    if out_dir is not None:
-        write_outputs(result, system, out_dir)
-    return result
+    paths = write_outputs(result, system, out_dir) if out_dir is not None else {}
+    return result, paths
 
 
 def _png(fig) -> bytes:
@@ -67,7 +82,11 @@ def _png(fig) -> bytes:
 
 def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
     """Write the files of :func:`run_simulation` into ``out_dir``; returns name -> path."""
-    from canav_verify.simulate.plots import plot_phi_landscape, plot_trajectories
+    # the report's modules import the simulator: imported here, not at the top (a cycle)
+    from canav_verify.report.landscape import plot_phi_slice
+    from canav_verify.report.scene import Scene
+    from canav_verify.report.trajectories import ring_phi_slice
+    from canav_verify.simulate.plots import plot_trajectories
 
     out = Path(out_dir)
     paths = {}
@@ -82,6 +101,114 @@ def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
         paths["trajectories.npz"] = atomic_write_bytes(out / "trajectories.npz", buf.getvalue())
         paths["trajectories.png"] = atomic_write_bytes(
             out / "trajectories.png", _png(plot_trajectories(result, system)))
-    paths["phi_landscape.png"] = atomic_write_bytes(
-        out / "phi_landscape.png", _png(plot_phi_landscape(system)))
+    ws, eff = system.workspace, system.prepared.effective.to_dict()
+    sl, where = ring_phi_slice(ws, eff)
+    fig = plot_phi_slice(sl, Scene.from_certificate(ws, eff))
+    fig.suptitle(f"{plain(ws.name or 'workspace')}: φ for robot 0, {where}", fontsize=10)
+    paths["phi_landscape.png"] = atomic_write_bytes(out / "phi_landscape.png", _png(fig))
     return paths
+
+
+def _g(v, unit: str = "", digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    return f"{v:.{digits}g}{unit}"
+
+
+def summary_lines(data: dict) -> list[str]:
+    """A compact table of a :meth:`MonteCarloResult.to_dict` for the command line.
+
+    One header line (workspace, runs, integrator, law, seed, starts, time), one line per
+    outcome count, the times and margins with 3 significant digits, then the advice.
+    """
+    st, sm = data.get("settings", {}), data.get("summary", {})
+    opts = st.get("options", {})
+    law = (opts.get("law") or {}).get("kind", "?")
+    n = sm.get("runs", 0)
+    rows = [
+        ("ended with J < delta", f"{sm.get('ended_in_J_below_delta', '-')} / {n}"
+         f"   (delta = {_g(opts.get('delta'))})"),
+        ("entered F_d", f"{sm.get('reached_Fd', '-')} / {n}"),
+        ("collisions", f"{sm.get('collisions', '-')}"),
+        ("integration failed", f"{sm.get('integration_failed', '-')}"),
+        ("stuck (J >= delta, grad ~ 0)", f"{sm.get('stuck', '-')}"),
+        ("connectivity lost", f"{sm.get('connectivity_lost', '-')}"),
+        ("time to F_d", f"median {_g(sm.get('time_to_Fd_median'), ' s')}, "
+                        f"max {_g(sm.get('time_to_Fd_max'), ' s')}"),
+        ("final J", f"median {_g(sm.get('final_J_median'))}"),
+        ("min clearance", _g(sm.get("min_clearance"), " m")),
+    ]
+    if sm.get("min_snr_db") is not None:
+        rows.append(("min SNR", _g(sm.get("min_snr_db"), " dB")))
+    if sm.get("speed_underflow") or sm.get("speed_overflow"):
+        rows.append(("speed under/overflow", f"{sm.get('speed_underflow')} / "
+                                              f"{sm.get('speed_overflow')}"))
+    head = (f"{st.get('workspace') or 'workspace'}: {n} run(s), {st.get('integrator')}, law "
+            f"{law} (log10 mu = {_g((opts.get('law') or {}).get('log10_mu'))}), kappa "
+            f"{_g(st.get('kappa'))}, starts {st.get('starts')}, seed {st.get('seed')}, "
+            f"t_final {_g(opts.get('t_final'), ' s')}, {_g(data.get('seconds'), ' s', 2)} "
+            "wall")
+    w = max(len(k) for k, _ in rows)
+    return [head] + [f"  {k:<{w}}  {v}" for k, v in rows] + [
+        f"note: {a}" for a in data.get("advice", [])]
+
+
+def _parse_kappas(text: str | None) -> list[float]:
+    if text is None:
+        return []
+    try:
+        ks = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise ArgumentError(f"--kappa-scan: expected numbers K1,K2,..., got {text!r}") from None
+    if not ks or not all(math.isfinite(k) and k > 0 for k in ks):
+        raise ArgumentError(f"--kappa-scan: expected finite kappas > 0, got {text!r}")
+    return sorted(set(ks))
+
+
+def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: str,
+                      integrator: str, law: str | None, kappa_scan: str | None, out_dir=None,
+                      workspace_label: str = "the workspace"):
+    """``canav simulate --certificate``: ``(summary, lines, written, ok)``.
+
+    Refuses (:class:`ArgumentError`, exit 2) a certificate whose embedded workspace differs
+    from ``ws`` (naming the fields) and starts that are not spread through F'. A certificate
+    with ``conditions.navigation`` gets :func:`~.navcheck.navigation_check` (``ok`` is False on
+    a contradiction); an older one the claims cross-check of :mod:`.crosscheck`.
+    """
+    diffs = workspace_differences(ws, certificate)
+    if diffs:
+        more = f" and {len(diffs) - 8} more" if len(diffs) > 8 else ""
+        raise ArgumentError(f"--certificate: its embedded workspace differs from "
+                            f"{workspace_label} in {', '.join(diffs[:8])}{more}")
+    if starts == "workspace":
+        raise ArgumentError("--starts: the certificate check needs starts spread through F' "
+                            "(uniform, adversarial or mixed), not the file's starts")
+    kappas = _parse_kappas(kappa_scan)
+    written: dict[str, Path] = {}
+    out = None if out_dir is None else Path(out_dir)
+    if "navigation" in (certificate.get("conditions") or {}):
+        nc = navigation_check(ws, certificate, runs=runs, seed=seed, starts=starts,
+                              integrator=integrator, law=law, kappa_scan=kappas)
+        summary, lines, ok = nc.to_dict(), nc.lines(), not nc.contradicts
+        if out is not None and nc.scan:
+            written["kappa_scan.png"] = atomic_write_bytes(out / "kappa_scan.png",
+                                                           _png(plot_kappa_scan(nc)))
+    else:
+        if kappas:
+            raise ArgumentError("--kappa-scan: the certificate has no conditions.navigation")
+        frac = {"uniform": 0.0, "adversarial": 1.0, "mixed": 0.5}[starts]
+        cc = cross_check(ws, certificate=certificate, runs=runs, seed=seed,
+                         adversarial_fraction=frac, integrator=integrator)
+        summary, ok = cc.to_dict(), cc.consistent
+        lines = summary_lines(cc.monte_carlo.to_dict()) + [
+            f"  claims: {', '.join(f'{k} {v}' for k, v in cc.claims.items())}",
+            f"  consistent with the certificate: {'yes' if ok else 'NO'}"]
+        lines += [f"  {c.kind} (run {c.run}, {c.start_region}): {c.detail}"
+                  for c in cc.contradictions[:10]]
+    if out is not None:
+        written = {"simulation.json": atomic_write_text(
+            out / "simulation.json", json.dumps(summary, indent=1, default=str) + "\n"),
+            **written}
+    return summary, lines, written, ok
