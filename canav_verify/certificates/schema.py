@@ -154,6 +154,7 @@ class MovingTargetModel(_Strict):
     static: bool
     law: Literal["psi", "scheduled", "paper"]
     laws: dict[str, LawGainModel]
+    sup_R: DerivedModel | None = None
     verdict: Verdict
     note: str = ""
 

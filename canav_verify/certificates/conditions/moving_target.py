@@ -19,9 +19,13 @@ Hence ``d psi/dt < 0`` on F3 for every target position of the region when
 * ``paper`` (``u = -mu grad phi``): ``c = phi (1 - w)`` with ``1 - w = beta'/(J^kappa + beta')
   >= epsilon^P / ((sup J)^kappa + sup beta')`` on F3 (``P`` factors ``beta'_ij >= epsilon``).
 
-``sup R`` is one bracket over F3 (the exact ``Phi``, no ``sigma_max`` relaxation). Each law's
-``log10 mu_min`` has the sound upper side ``log10 sup R - log10 inf c`` and the witness lower
-side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R``. This is a statement about
+``sup R`` is bounded through the bracket of ``R0 = J (grad_x J)^T Phi x / ||grad_q J||^2`` over F3
+(the exact ``Phi``, no ``sigma_max`` relaxation, ``||grad_q J||`` floored by the proved
+``inf_grad_J``) and Lemma 4's sound T of eq 32: ``||grad_q J - (J/kappa) grad beta'/beta'|| >=
+||grad_q J|| (1 - T/kappa)`` on F3, so ``sup R <= max(0, sup R0) / (1 - T/kappa)^2`` when
+``kappa > T``. Each law's ``log10 mu_min`` has the sound upper side ``log10 sup R - log10 inf c``
+and the witness lower side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R0``
+(evaluated at 60 digits). This is a statement about
 where the Lyapunov function decreases while the target is in the region, not a convergence
 theorem; the speed cap ``simulation.v_max`` is not covered (it lowers the effective gain).
 The paper's Lemma 6 stays as printed, in :mod:`.lemma6`.
@@ -46,7 +50,7 @@ from canav_verify.certificates.conditions._base import (
     num,
     pair,
 )
-from canav_verify.certificates.conditions.lemma4 import F3, on_F3
+from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
 from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
 from canav_verify.certificates.schema import MovingTargetModel as MODEL
 from canav_verify.certificates.verdicts import FAILS, HOLDS, decide
@@ -57,7 +61,7 @@ TITLE = "Moving target (psi decreases on F3)"
 LAWS = ("psi", "scheduled", "paper")
 LAW_C = {"psi": "c = 1", "scheduled": "c = phi (footnote 3)",
          "paper": "c = phi (1 - w), w = J^kappa / (J^kappa + beta') (u = -mu grad phi)"}
-RATIO = "sup_psi_law_ratio"
+RATIO = "sup_moving_target_R0"
 UNREALISTIC_LOG10_MU = 12.0
 """A gain above ``10^12`` is reported as one no robot has."""
 
@@ -70,30 +74,72 @@ def static(ws) -> bool:
     return all(float(v) == 0.0 for row in ws.target.Phi for v in row)
 
 
-def ratio_expression(prepared, *, epsilon):
-    """``R = J (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||^2`` on F3."""
+def _phi_x(prepared):
     m, ws = prepared.model, prepared.workspace
-    clamp = on_F3(m, epsilon)
-    kappa = exact(ws.navigation.kappa, "navigation.kappa")
     off = prepared.dynamics_offset
     xt = [m.x[k] + sp.Rational(repr(float(off[k]))) for k in range(2)]
     Phi = [[sp.Rational(repr(float(v))) for v in row] for row in ws.target.Phi]
-    Phix = [Phi[r][0] * xt[0] + Phi[r][1] * xt[1] for r in range(2)]
-    gx = m.grad_x_J_engine
-    num_ = gx[0] * Phix[0] + gx[1] * Phix[1]
+    return [Phi[r][0] * xt[0] + Phi[r][1] * xt[1] for r in range(2)]
+
+
+def _numerator(prepared):
+    """``(grad_x J)^T Phi x`` (x in the frame of eq 3)."""
+    gx, Phix = prepared.model.grad_x_J_engine, _phi_x(prepared)
+    return gx[0] * Phix[0] + gx[1] * Phix[1]
+
+
+def ratio_expression(prepared, *, epsilon):
+    """``R = J (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||^2`` on F3."""
+    m, ws = prepared.model, prepared.workspace
+    kappa = exact(ws.navigation.kappa, "navigation.kappa")
     D = [g - m.J / kappa * b for g, b in zip(m.grad_q_J_engine, m.grad_beta_over_beta,
                                              strict=True)]
-    den = sp.Add(*(d**2 for d in D))
-    return clamp(m.J * num_ / den)
+    return on_F3(m, epsilon)(m.J * _numerator(prepared) / sp.Add(*(d**2 for d in D)))
 
 
 def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
-    """``sup_psi_law_ratio`` over F3; nothing for a static target."""
+    """``sup_moving_target_R0`` over F3; nothing for a static target."""
     if static(prepared.workspace):
         return []
-    return [Quantity(RATIO, "sup", F3, ratio_expression(prepared, epsilon=epsilon), 2.0,
-                     "moving target: sup over F3 of J (grad_x J)^T Phi x / ||grad_q J - (J/kappa)"
-                     " grad beta'/beta'||^2, the gain the psi law needs")]
+    m = prepared.model
+    num_ = _numerator(prepared)
+    return [Quantity(RATIO, "sup", F3, lambda fl: m.J * num_ / floored(m, fl) ** 2, 2.0,
+                     "moving target: sup over F3 of R0 = J (grad_x J)^T Phi x / ||grad_q J||^2 "
+                     "(x in the frame of eq 3)")]
+
+
+def ratio_bracket(prepared, R0, T, witness, *, epsilon) -> tuple[float, float]:
+    """``(witness side, sound side)`` of ``sup_F3 R``, from ``sup R0`` and Lemma 4's T."""
+    kappa = prepared.workspace.navigation.kappa
+    if R0[1] <= 0:
+        hi = 0.0 if R0[1] == 0 else R0[1]
+    elif not (T < kappa):
+        hi = math.inf
+    else:
+        with mpmath.workprec(113):
+            iv = mpmath.iv
+            v = iv.mpf(R0[1]) / (1 - iv.mpf(T) / iv.mpf(kappa)) ** 2
+            hi = math.nextafter(float(mpmath.mpf(v.b)), math.inf)
+    lo = -math.inf if witness is None else _R_at(prepared, witness, epsilon=epsilon)
+    return (min(lo, hi), hi)
+
+
+def _subs(prepared, witness) -> dict:
+    m, c = prepared.model, prepared.center
+    subs = {}
+    for i, (qx, qy) in enumerate(witness.q):
+        subs[m.q[2 * i]] = sp.Rational(Fraction(qx) - Fraction(float(c[0])))
+        subs[m.q[2 * i + 1]] = sp.Rational(Fraction(qy) - Fraction(float(c[1])))
+    subs[m.x[0]] = sp.Rational(Fraction(witness.x[0]) - Fraction(float(c[0])))
+    subs[m.x[1]] = sp.Rational(Fraction(witness.x[1]) - Fraction(float(c[1])))
+    return subs
+
+
+def _R_at(prepared, witness, *, epsilon) -> float:
+    """``R`` at a witness, at 60 digits, rounded down by a relative 1e-30."""
+    v = ratio_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
+    v = mpmath.mpf(str(v))
+    return float(v - mpmath.mpf("1e-30") * (1 + abs(v)))
 
 
 # ---- log-space bounds of c (mpmath intervals for derive, arb for the re-check) ----------------
@@ -125,13 +171,7 @@ def _log10_c_at(prepared, law, witness) -> float:
     if law == "psi":
         return 0.0
     m, ws = prepared.model, prepared.workspace
-    c = prepared.center
-    subs = {}
-    for i, (qx, qy) in enumerate(witness.q):
-        subs[m.q[2 * i]] = sp.Rational(Fraction(qx) - Fraction(float(c[0])))
-        subs[m.q[2 * i + 1]] = sp.Rational(Fraction(qy) - Fraction(float(c[1])))
-    subs[m.x[0]] = sp.Rational(Fraction(witness.x[0]) - Fraction(float(c[0])))
-    subs[m.x[1]] = sp.Rational(Fraction(witness.x[1]) - Fraction(float(c[1])))
+    subs = _subs(prepared, witness)
     with mpmath.workdps(60):
         J = mpmath.mpf(str(m.J.xreplace(subs).evalf(60)))
         beta = mpmath.mpf(str(m.beta.xreplace(subs).evalf(60)))
@@ -178,6 +218,11 @@ def _log10_mu_min(prepared, law, R, witness, *, delta, epsilon, sup_J,
     return (lo, hi)
 
 
+def _T(ctx) -> float:
+    """Lemma 4's sound upper side of T (eq 32)."""
+    return pair(ctx.conditions["lemma4"].T_eq32)[1]
+
+
 def law_verdict(log10_mu: float, mu_min: tuple[float, float]) -> str:
     """``mu > mu_min``, decided in log10 (``-inf`` sound side: every gain works)."""
     if mu_min[1] == -math.inf:
@@ -197,9 +242,9 @@ def derive(ctx: Context) -> Derived:
                            "trivially")
         return Derived(model, ())
     c = ws.certification
-    R = ctx.bracket(RATIO)
-    sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     witness = ctx.quantities[RATIO].witness
+    R = ratio_bracket(prepared, ctx.bracket(RATIO), _T(ctx), witness, epsilon=c.epsilon)
+    sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     laws = {}
     for name in LAWS:
         mm = _log10_mu_min(prepared, name, R, witness, delta=c.delta, epsilon=c.epsilon,
@@ -212,6 +257,9 @@ def derive(ctx: Context) -> Derived:
                 formula="log10 sup_F3 R - log10 inf_F3 c (sound); log10 R(w) - log10 c(w) at "
                         "the witness w of sup R", inputs=[RATIO, "sup_J", "sup_beta"]))
     model = MODEL(static=False, law=law, laws=laws, verdict=laws[law].verdict,
+                  sup_R=DerivedModel(lower=num(R[0]), upper=num(R[1]), inputs=[RATIO, "lemma4"],
+                                     formula="max(0, sup R0) / (1 - T/kappa)^2 (sound); R(w) "
+                                             "at the witness of sup R0"),
                   note="d psi/dt < 0 on F3 while the target is in the region (x_dot = Phi x), "
                        "for the uncapped law; a Lyapunov decrease, not a convergence theorem")
     return Derived(model, findings(ctx, model))
@@ -261,7 +309,16 @@ def recheck(ctx, model) -> list[Check]:
     if model.static:
         return out + [Check("moving_target:verdict", model.verdict == HOLDS, model.verdict)]
     c = ws.certification
-    R = ctx.bracket(RATIO)
+    R0, T, kappa = ctx.bracket(RATIO), _T(ctx), ws.navigation.kappa
+    R = pair(model.sup_R)
+    if R0[1] <= 0:
+        ok_R = R[1] >= R0[1]
+    elif not (T < kappa):
+        ok_R = R[1] == math.inf
+    else:
+        with A._Prec():
+            ok_R = A.hi_ok(R[1], arb(R0[1]) / (1 - arb(T) / arb(kappa)) ** 2)
+    out.append(Check("moving_target:sup_R", ok_R, f"recorded sound side {R[1]!r}"))
     sJ, sb = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     for name in LAWS:
         rec = model.laws.get(name)
