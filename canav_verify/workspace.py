@@ -15,9 +15,7 @@ workspace disc centred at the origin: :meth:`Workspace.to_centred` and
 from __future__ import annotations
 
 import itertools
-import json
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -26,12 +24,21 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    StrictBool,
     ValidationError,
     field_validator,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
 
+from canav_verify._input import (
+    MAX_NAME,
+    MAX_STRING,
+    InputError,
+    parse_json,
+    parse_toml,
+    read_text,
+)
 from canav_verify.errors import WorkspaceError
 
 __all__ = [
@@ -41,9 +48,14 @@ __all__ = [
     "workspace_json_schema",
 ]
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+# strict numbers: a boolean or a string is not a number (issue 19); an integer is a float
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Positive = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
+Count = Annotated[int, Field(strict=True, gt=0)]
+Seed = Annotated[int, Field(strict=True, ge=0)]
+Name = Annotated[str, Field(max_length=MAX_NAME)]
+Text = Annotated[str, Field(max_length=MAX_STRING)]
 Point = tuple[Finite, Finite]
 Matrix2 = tuple[tuple[Finite, Finite], tuple[Finite, Finite]]
 
@@ -75,7 +87,7 @@ class Disc(_Frozen):
 class Robot(_Frozen):
     """A disc-shaped holonomic robot (eq 1, eq 2)."""
 
-    name: str = Field(min_length=1)
+    name: Name = Field(min_length=1)
     radius: Positive
     start: Point
 
@@ -88,7 +100,7 @@ class Obstacle(_Frozen):
     through the obstacles").
     """
 
-    name: str = ""
+    name: Name = ""
     center: Point
     radius: Positive
     attenuation_db_per_m: NonNegative = 0.0
@@ -138,7 +150,7 @@ class Sensing(_Frozen):
 class PairDistance(_Frozen):
     """One entry of a per-pair table of ``d_ij`` (eq 15)."""
 
-    robots: tuple[str, str]
+    robots: tuple[Name, Name]
     value: Positive
 
 
@@ -178,8 +190,8 @@ class Certification(_Frozen):
     epsilon: Positive
     budget_s: Positive = 60.0
     gap: Positive = 1e-2
-    max_boxes: Annotated[int, Field(gt=0)] = 200_000
-    seed: Annotated[int, Field(ge=0)] = 0
+    max_boxes: Count = 200_000
+    seed: Seed = 0
 
 
 class PathLoss(_Frozen):
@@ -197,19 +209,19 @@ class PathLoss(_Frozen):
 class Shadowing(_Frozen):
     """Correlated log-normal shadowing: exponential spatial correlation, seeded."""
 
-    enabled: bool = False
+    enabled: StrictBool = False
     variance_db2: NonNegative = 10.24
     decorrelation_m: Positive = 3.09
-    seed: Annotated[int, Field(ge=0)] = 1
+    seed: Seed = 1
 
 
 class Fading(_Frozen):
     """Multipath (Rician) fading with spatial decorrelation, seeded."""
 
-    enabled: bool = False
+    enabled: StrictBool = False
     rician_k: NonNegative = 14.56
     wavelength_m: Positive = 0.125
-    seed: Annotated[int, Field(ge=0)] = 2
+    seed: Seed = 2
 
 
 class Channel(_Frozen):
@@ -218,7 +230,7 @@ class Channel(_Frozen):
     ``enabled = false`` models a perfect link everywhere (no virtual obstacles, ``R' = R``).
     """
 
-    enabled: bool = True
+    enabled: StrictBool = True
     receiver: Literal["packet-dropping", "communication-noise"] = "packet-dropping"
     threshold_db: Finite = 17.0
     transmit_power_dbm: Finite = 0.0
@@ -245,8 +257,8 @@ class Workspace(_Frozen):
     :class:`~canav_verify.errors.WorkspaceError` naming the offending field.
     """
 
-    name: str = ""
-    description: str = ""
+    name: Name = ""
+    description: Text = ""
     workspace: Disc
     robots: list[Robot] = Field(min_length=1)
     obstacles: list[Obstacle] = []
@@ -427,6 +439,10 @@ def _loc_to_field(loc) -> str:
     return out
 
 
+def _short(text: str, n: int = 60) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
 def _to_workspace_error(exc: ValidationError) -> WorkspaceError:
     errors = exc.errors(include_url=False)
     # For unions (d = float | table) pydantic reports one error per branch: prefer the first.
@@ -437,7 +453,7 @@ def _to_workspace_error(exc: ValidationError) -> WorkspaceError:
     value = err.get("input")
     kind = err["type"]
     ctx = err.get("ctx") or {}
-    shown = _fmt(value) if isinstance(value, float) else repr(value)
+    shown = _fmt(value) if isinstance(value, float) else _short(repr(value), 80)
     if kind == "extra_forbidden":
         return WorkspaceError(field, "unknown key")
     if kind == "missing" and err["loc"] and isinstance(err["loc"][-1], int):
@@ -451,8 +467,17 @@ def _to_workspace_error(exc: ValidationError) -> WorkspaceError:
         return WorkspaceError(field, f"must be >= {_fmt(ctx.get('ge'))}, got {shown}")
     if kind == "finite_number":
         return WorkspaceError(field, f"must be a finite number, got {shown}")
-    if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
+    if kind in ("float_type", "float_parsing"):
         return WorkspaceError(field, f"must be a number, got {shown}")
+    if kind in ("int_type", "int_parsing", "int_from_float"):
+        return WorkspaceError(field, f"must be an integer, got {shown}")
+    if kind == "bool_type":
+        return WorkspaceError(field, f"must be true or false, got {shown}")
+    if kind == "string_type":
+        return WorkspaceError(field, f"must be a string, got {shown}")
+    if kind == "string_too_long":
+        return WorkspaceError(field, f"must have at most {ctx.get('max_length')} characters, "
+                                     f"got {len(value)}")
     if kind in ("tuple_type", "too_short", "too_long", "list_type"):
         return WorkspaceError(field, f"has the wrong shape: {err['msg'].lower()}, got {shown}")
     if kind == "literal_error":
@@ -473,42 +498,36 @@ def loads_workspace(text: str, fmt: Literal["toml", "json"] = "toml") -> Workspa
     fmt : {"toml", "json"}
         Its format.
     """
-    if fmt == "toml":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise WorkspaceError("", f"not valid TOML: {exc}") from None
-    elif fmt == "json":
-        try:
-            data = json.loads(text, parse_constant=_reject_constant)
-        except json.JSONDecodeError as exc:
-            raise WorkspaceError("", f"not valid JSON: {exc}") from None
-    else:
+    return _from_text(text, fmt, "workspace")
+
+
+def _from_text(text: str, fmt: str, what: str) -> Workspace:
+    if fmt not in ("toml", "json"):
         raise WorkspaceError("fmt", f"must be 'toml' or 'json', got {fmt!r}")
+    try:
+        data = parse_toml(text, what) if fmt == "toml" else parse_json(text, what)
+    except InputError as exc:  # nesting, size, a non-finite number: named by field when known
+        raise WorkspaceError(exc.field, exc.message) from None
     return Workspace.from_dict(data)
 
 
-def _reject_constant(name: str):
-    # JSON's NaN/Infinity extensions become floats the validators then reject with the field name.
-    return float(name.replace("Infinity", "inf"))
-
-
 def load_workspace(path) -> Workspace:
-    """Load and validate a workspace file (``.toml`` or ``.json``).
+    """Load and validate a workspace file (``.toml`` or ``.json``) through the input boundary
+    (:mod:`canav_verify._input`: UTF-8 with or without BOM, 16 MB, depth 64, strings of at most
+    10,000 characters).
 
     Raises
     ------
     WorkspaceError
-        The file cannot be read or parsed, or a field is invalid (the message names it).
+        The file cannot be read, decoded or parsed, or a field is invalid (the message names it).
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise WorkspaceError("", f"cannot read {str(p)!r}: {exc.strerror or exc}") from None
+        text = read_text(p, "workspace")
+    except InputError as exc:
+        raise WorkspaceError("", str(exc)) from None
     fmt = "json" if p.suffix.lower() == ".json" else "toml"
-    ws = loads_workspace(text, fmt)
-    return ws
+    return _from_text(text, fmt, f"workspace {str(p)!r}")
 
 
 def workspace_json_schema() -> dict[str, Any]:

@@ -25,10 +25,10 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 from flint import arb
 
+from canav_verify import _input
 from canav_verify.bounds.bracket import float_from_json
 from canav_verify.certificates import arb_formulas as A
 from canav_verify.certificates.verdicts import (
@@ -84,13 +84,7 @@ class CheckReport:
 
 def load_certificate(path) -> dict:
     """Read a ``certificate.json``; bad JSON raises :class:`CanavError` (exit 2 at the CLI)."""
-    p = Path(path)
-    try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CanavError(f"certificate: cannot read {str(p)!r}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise CanavError(f"certificate: {str(p)!r} is not valid JSON: {exc}") from None
+    return _input.load_certificate(path)  # the one input boundary (issue 19)
 
 
 def _f(v) -> float:
