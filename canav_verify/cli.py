@@ -1,22 +1,33 @@
 """The ``canav`` command line: a thin layer that parses arguments and calls the library.
 
 Exit codes (DESIGN 3.5): 0 certified / check passed / valid, 1 not certified / check failed /
-an assumption fails, 2 bad input or usage. Bad input prints one line on stderr, no traceback, and
-writes no output file.
+an assumption fails, 2 bad input or usage. Bad input and usage errors print one line on stderr,
+``canav: error: ...`` (usage errors point to ``--help``), no traceback, and write no output file:
+every input file goes through :mod:`canav_verify._input`, and every ``--out`` is checked for
+writability while the arguments are parsed, before any work.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import functools
+import hashlib
 import json
+import os
+import signal
 import sys
 from pathlib import Path
 
 import click
 
 from canav_verify import __version__
+from canav_verify._input import check_out_dir
 from canav_verify.errors import CanavError
 
 EXIT_OK, EXIT_NOT_CERTIFIED, EXIT_BAD_INPUT = 0, 1, 2
+
+_QUIET = contextvars.ContextVar("canav_quiet", default=False)
 
 
 def _load(workspace: str):
@@ -25,9 +36,67 @@ def _load(workspace: str):
     from canav_verify.workspace import load_workspace
 
     p = Path(workspace)
-    if not p.exists() and workspace in list_scenarios():
+    if p.exists() or "/" in workspace or p.suffix.lower() in (".toml", ".json"):
+        return load_workspace(p)  # a path: "cannot read ..." when it is missing
+    names = list_scenarios()
+    if workspace in names:
         return load_scenario(workspace)
-    return load_workspace(p)
+    raise CanavError(f"workspace: no such file or bundled scenario {workspace!r} (bundled: "
+                     f"{', '.join(names)})")
+
+
+def _out_dir(ctx, param, value):
+    """``--out`` callback: the folder can be created and written (checked before any work)."""
+    if value is not None:
+        check_out_dir(value, "--" + param.name.replace("_", "-"))
+    return value
+
+
+def _out_file(ctx, param, value):
+    """``--out`` callback for a file: its folder can be created and written."""
+    if value is not None:
+        check_out_dir(Path(os.path.abspath(value)).parent, "--out")
+    return value
+
+
+def _certify_out(ctx, param, value):
+    """``certify --out``: writable, and new, empty or a previous ``certify --out`` folder."""
+    from canav_verify._io import check_replaceable
+
+    if value is not None:
+        check_out_dir(value, "--out")
+        check_replaceable(value)
+    return value
+
+
+def _quiet_option(f):
+    """Add ``--quiet``: nothing on stdout and no progress; errors still on stderr."""
+
+    @click.option("--quiet", "-q", is_flag=True,
+                  help="Print nothing on stdout and show no progress (errors still go to "
+                       "stderr; the exit code tells the outcome).")
+    @functools.wraps(f)
+    def wrapper(*args, quiet, **kwargs):
+        if not quiet:
+            return f(*args, **kwargs)
+        token = _QUIET.set(True)
+        try:
+            with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
+                return f(*args, **kwargs)
+        finally:
+            _QUIET.reset(token)
+
+    return wrapper
+
+
+@contextlib.contextmanager
+def _spinner(text: str, enabled: bool = True):
+    """A rich status spinner on stderr, on a terminal only (not with --quiet or --json)."""
+    if not (enabled and _interactive()):
+        yield
+        return
+    with _stderr_console().status(text):
+        yield
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -38,19 +107,26 @@ def cli():
 
 
 @cli.command("scenarios")
-def scenarios_cmd():
+@click.option("--json", "as_json", is_flag=True, help="Print the list as JSON on stdout.")
+@_quiet_option
+def scenarios_cmd(as_json):
     """List the bundled scenarios."""
     from canav_verify.scenarios import list_scenarios, load_scenario
 
-    for name in list_scenarios():
-        click.echo(f"{name:30s} {load_scenario(name).description}")
+    rows = [(name, load_scenario(name).description) for name in list_scenarios()]
+    if as_json:
+        click.echo(json.dumps([{"name": n, "description": d} for n, d in rows], indent=1))
+        return
+    for name, description in rows:
+        click.echo(f"{name:30s} {description}")
 
 
 @cli.command("init")
 @click.argument("scenario")
-@click.option("--out", "out", type=click.Path(dir_okay=False), default=None,
+@click.option("--out", "out", type=click.Path(dir_okay=False), default=None, callback=_out_file,
               help="File to write (default: SCENARIO.toml in the current folder).")
 @click.option("--force", is_flag=True, help="Overwrite an existing file.")
+@_quiet_option
 def init_cmd(scenario, out, force):
     """Write a bundled SCENARIO to a workspace file to start from."""
     from canav_verify._io import atomic_write_text
@@ -67,6 +143,7 @@ def init_cmd(scenario, out, force):
 @cli.command("validate")
 @click.argument("workspace")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
+@_quiet_option
 def validate_cmd(workspace, as_json):
     """Validate WORKSPACE and check the paper's feasibility assumptions."""
     from canav_verify.feasibility import check_assumptions
@@ -145,25 +222,32 @@ def _stderr_console():
 
 
 def _interactive() -> bool:
-    return sys.stderr.isatty()
+    return sys.stderr.isatty() and not _QUIET.get()
 
 
 @cli.command("certify")
 @click.argument("workspace")
 @click.option("--out", "out", type=click.Path(file_okay=False), default=None,
-              help="Folder for certificate.json (and the reports when available).")
+              callback=_certify_out,
+              help="Folder for certificate.json, report.html and report.pdf: written into a "
+                   "fresh folder beside it, which replaces it when everything is written.")
 @click.option("--budget-s", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Total time budget in seconds (default: the file's certification.budget_s).")
 @click.option("--gap", type=click.FloatRange(min=0, min_open=True), default=None,
-              help="Target relative gap of each bracket.")
-@click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed.")
+              help="Target relative gap of each bracket (default: the file's "
+                   "certification.gap).")
+@click.option("--seed", type=click.IntRange(min=0), default=None,
+              help="Seed of the witness search (default: the file's certification.seed).")
 @click.option("--max-boxes", type=click.IntRange(min=1), default=None,
-              help="Box budget of each bracket (deterministic budget).")
+              help="Box budget of each bracket, a deterministic budget (default: the file's "
+                   "certification.max_boxes).")
 @click.option("--json", "as_json", is_flag=True, help="Print the certificate JSON on stdout.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html/report.pdf.")
+@_quiet_option
 def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_report):
-    """Certify or refute the paper's convergence conditions for WORKSPACE."""
-    from canav_verify._io import atomic_write_text
+    """Certify or refute the paper's convergence conditions for WORKSPACE (a file or a bundled
+    scenario name)."""
+    from canav_verify._io import atomic_write_text, staged_folder
     from canav_verify.certificates.certify import certify
 
     ws = _load(workspace)
@@ -172,10 +256,13 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_repo
                        progress=cb)
     text = cert.to_json()
     if out:
-        path = Path(out) / "certificate.json"
-        atomic_write_text(path, text)
-        if not no_report:
-            _write_reports(cert.to_dict(), Path(out))
+        with staged_folder(out) as tmp:
+            atomic_write_text(tmp / "certificate.json", text)
+            if not no_report:
+                sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
+                _write_reports(cert.to_dict(), tmp, sha, not as_json)
+        for name in ("report.html", "report.pdf") if not no_report else ():
+            click.echo(f"wrote {Path(out) / name}", err=True)
     if as_json:
         click.echo(text, nl=False)
     else:
@@ -186,11 +273,11 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_repo
     sys.exit(EXIT_OK if cert.certified else EXIT_NOT_CERTIFIED)
 
 
-def _write_reports(cert_dict, out_dir):
+def _write_reports(cert_dict, out_dir, sha, progress):
     from canav_verify.report import render_report
 
-    for path in render_report(cert_dict, out_dir).values():
-        click.echo(f"wrote {path}", err=True)
+    with _spinner("rendering report.html and report.pdf", progress):
+        render_report(cert_dict, out_dir, certificate_sha256=sha)
 
 
 def _print_conditions(cert, ws):
@@ -232,6 +319,7 @@ def _print_conditions(cert, ws):
 @click.option("--prec", type=click.IntRange(min=53), default=64,
               help="arb working precision of the replays, in bits.")
 @click.option("--json", "as_json", is_flag=True, help="Print the check report as JSON.")
+@_quiet_option
 def check_cmd(certificate, prec, as_json):
     """Re-verify CERTIFICATE independently (arb ball arithmetic)."""
     from canav_verify.certificates.checker import check_certificate, load_certificate
@@ -254,35 +342,71 @@ def check_cmd(certificate, prec, as_json):
 
 @cli.command("derive")
 @click.option("--out", "out", type=click.Path(file_okay=False), default="symbolic",
-              show_default=True, help="Folder for derivation.md.")
-def derive_cmd(out):
+              show_default=True, callback=_out_dir, help="Folder for derivation.md.")
+@click.option("--json", "as_json", is_flag=True, help="Print the path written as JSON.")
+@_quiet_option
+def derive_cmd(out, as_json):
     """Write the closed-form derivation and the checks of the paper's identities."""
     from canav_verify.symbolic.document import write_derivation
 
-    path = write_derivation(out)
-    click.echo(f"wrote {path}")
+    with _spinner("deriving and checking the identities (about 20 s)", not as_json):
+        path = write_derivation(out)
+    click.echo(json.dumps({"wrote": [str(path)]}) if as_json else f"wrote {path}")
 
 
 @cli.command("channel")
 @click.argument("workspace")
 @click.option("--out", "out", type=click.Path(file_okay=False), required=True,
-              help="Folder for snr_map.png/.svg and effective_workspace.json.")
-def channel_cmd(workspace, out):
-    """The SNR map, the virtual obstacles and the effective workspace of WORKSPACE."""
+              callback=_out_dir, help="Folder for snr_map.png/.svg and effective_workspace.json.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the effective workspace (the content of effective_workspace.json).")
+@_quiet_option
+def channel_cmd(workspace, out, as_json):
+    """The SNR map, the virtual obstacles and the effective workspace of WORKSPACE: prints R'
+    and every obstacle disc of the model (real and virtual)."""
+    from canav_verify._input import read_json
     from canav_verify.channel import write_channel_outputs
 
     ws = _load(workspace)
-    paths = write_channel_outputs(ws, out)
+    with _spinner("computing the SNR map and the effective workspace", not as_json):
+        paths = write_channel_outputs(ws, out)
+    data = read_json(paths["json"], "effective workspace")
+    if as_json:
+        click.echo(json.dumps(data, indent=1))
+        return
+    _print_effective(data)
     for p in paths.values():
         click.echo(f"wrote {p}")
+
+
+def _print_effective(data: dict):
+    """R' and the M' obstacle discs of an ``effective_workspace.json``."""
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    con = Console()
+    con.print(f"R' = {data['radius']:.6g} m (R = {data['workspace_radius']:.6g} m; "
+              f"limited by {escape(str(data.get('radius_limited_by', '')))}), "
+              f"{len(data['obstacles'])} obstacle disc(s) in the model, "
+              f"{len(data['virtual_obstacles'])} virtual")
+    table = Table(title="obstacle discs of the effective workspace")
+    for col in ("#", "name", "source", "center (m)", "radius (m)"):
+        table.add_column(col)
+    for k, o in enumerate(data["obstacles"]):
+        c = o["center"]
+        table.add_row(str(k), escape(str(o.get("name") or "")), escape(str(o.get("source", ""))),
+                      f"({c[0]:.4g}, {c[1]:.4g})", f"{o['radius']:.4g}")
+    con.print(table)
 
 
 @cli.command("simulate")
 @click.argument("workspace")
 @click.option("--runs", type=click.IntRange(min=1), default=1, show_default=True,
               help="Monte Carlo runs.")
-@click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed.")
-@click.option("--out", "out", type=click.Path(file_okay=False), default=None,
+@click.option("--seed", type=click.IntRange(min=0), default=None,
+              help="Seed of the runs (default: the file's simulation.seed).")
+@click.option("--out", "out", type=click.Path(file_okay=False), default=None, callback=_out_dir,
               help="Folder for simulation.json, trajectories.npz and the figures.")
 @click.option("--starts", type=click.Choice(["workspace", "uniform", "adversarial", "mixed"]),
               default="workspace", show_default=True,
@@ -293,6 +417,7 @@ def channel_cmd(workspace, out):
 @click.option("--certificate", "certificate", type=click.Path(dir_okay=False), default=None,
               help="Cross-check the gains and claims of this certificate.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@_quiet_option
 def simulate_cmd(workspace, runs, seed, out, starts, integrator, certificate, as_json):
     """Run the reference simulator (eqs 2-5, u = -mu grad phi) on WORKSPACE."""
     from canav_verify.simulate import cross_check, run_simulation
@@ -341,24 +466,51 @@ def _print_simulation(summary: dict):
 
 @cli.command("report")
 @click.argument("certificate", type=click.Path(dir_okay=False))
-@click.option("--out", "out", type=click.Path(file_okay=False), default=None,
+@click.option("--out", "out", type=click.Path(file_okay=False), default=None, callback=_out_dir,
               help="Folder for report.html/report.pdf (default: the certificate's folder).")
-@click.option("--format", "formats", default="html,pdf", show_default=True,
-              help="Comma-separated formats: html, pdf.")
+@click.option("--format", "formats", type=click.Choice(["html", "pdf", "html,pdf"]),
+              default="html,pdf", show_default=True, help="Which documents to write.")
 @click.option("--simulation", "simulation", type=click.Path(dir_okay=False), default=None,
               help="A simulation.json (from canav simulate) to include.")
-def report_cmd(certificate, out, formats, simulation):
-    """Render CERTIFICATE as a self-contained HTML page and a PDF."""
-    from canav_verify.certificates.checker import load_certificate
+@click.option("--verify", is_flag=True,
+              help="Write nothing: check that the reports in the folder render CERTIFICATE "
+                   "(the SHA-256 they record); exit 1 if one does not.")
+@click.option("--json", "as_json", is_flag=True, help="Print what was written (or verified) "
+                                                      "as JSON.")
+@_quiet_option
+def report_cmd(certificate, out, formats, simulation, verify, as_json):
+    """Render CERTIFICATE as a self-contained HTML page and a PDF (each records the SHA-256 of
+    the certificate it renders)."""
+    from canav_verify._input import load_certificate, read_json, sha256_file
     from canav_verify.report import render_report
+    from canav_verify.report.render import folder_mismatch
 
     data = load_certificate(certificate)
-    sim = None
-    if simulation:
-        sim = load_certificate(simulation)  # plain JSON reader with field-named errors
+    sha = sha256_file(certificate)
     out_dir = Path(out) if out else Path(certificate).parent
-    for path in render_report(data, out_dir, formats=formats, simulation=sim).values():
-        click.echo(f"wrote {path}")
+    if verify:
+        why = folder_mismatch(out_dir, certificate)
+        if as_json:
+            click.echo(json.dumps({"certificate_sha256": sha, "ok": why is None, "reason": why}))
+        else:
+            click.echo(f"reports do not match: {why}" if why else
+                       f"the reports in {out_dir} render {certificate} (SHA-256 {sha})")
+        sys.exit(EXIT_OK if why is None else EXIT_NOT_CERTIFIED)
+    other = out_dir / "certificate.json"
+    if other.is_file() and not other.samefile(certificate) and sha256_file(other) != sha:
+        raise CanavError(f"--out: {str(out_dir)!r} holds another certificate.json; reports of "
+                         f"{str(certificate)!r} there would not match it (give another --out)")
+    sim = read_json(simulation, "simulation") if simulation else None
+    with _spinner("rendering the report", not as_json):
+        paths = render_report(data, out_dir, formats=formats, simulation=sim,
+                              certificate_sha256=sha)
+    if as_json:
+        click.echo(json.dumps({"certificate_sha256": sha,
+                               "wrote": [str(p) for p in paths.values()]}))
+    else:
+        for path in paths.values():
+            click.echo(f"wrote {path}")
+
 
 @cli.command("sweep")
 @click.argument("workspace")
@@ -366,12 +518,13 @@ def report_cmd(certificate, out, formats, simulation):
               help="NAME=START:STOP:N[:log], NAME in delta, epsilon, kappa, log10_mu, nu, "
                    "layout_seed (repeat for a grid).")
 @click.option("--what", type=click.Choice(["certify", "simulate", "both"]), default="certify",
-              show_default=True)
+              show_default=True,
+              help="At each point: certify the conditions, run the simulator, or both.")
 @click.option("--executor", type=click.Choice(["local", "dask"]), default="local",
               show_default=True, help="Local process pool, or Dask distributed (extra 'dask').")
 @click.option("--scheduler", default=None, help="Address of an existing Dask scheduler.")
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes.")
-@click.option("--out", "out", type=click.Path(file_okay=False), required=True,
+@click.option("--out", "out", type=click.Path(file_okay=False), required=True, callback=_out_dir,
               help="Folder for results.csv, the figures and the finished points (resumable).")
 @click.option("--budget-s", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Certification budget per point, in seconds.")
@@ -379,27 +532,37 @@ def report_cmd(certificate, out, formats, simulation):
               help="Box budget per bracket per point.")
 @click.option("--runs", type=click.IntRange(min=1), default=1, show_default=True,
               help="Monte Carlo runs per point (--what simulate|both).")
-@click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed.")
+@click.option("--seed", type=click.IntRange(min=0), default=None,
+              help="Seed of every point (default: the file's certification.seed and "
+                   "simulation.seed).")
 @click.option("--retry-failed", is_flag=True, help="Recompute points recorded as failed.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@_quiet_option
 def sweep_cmd(workspace, params, what, executor, scheduler, workers, out, budget_s, max_boxes,
-              runs, seed, retry_failed):
+              runs, seed, retry_failed, as_json):
     """Certify and/or simulate WORKSPACE over a grid of gains (resumable)."""
     from canav_verify.sweep import run_sweep
 
     ws = _load(workspace)
-    with _progress_bar(_interactive()) as cb:
+    with _progress_bar(_interactive() and not as_json) as cb:
         res = run_sweep(ws, list(params), what=what, executor=executor, scheduler=scheduler,
                         workers=workers, out_dir=out, budget_s=budget_s, max_boxes=max_boxes,
                         runs=runs, seed=seed, retry_failed=retry_failed,
                         progress=None if cb is None else (lambda d, t: cb(f"{d}/{t} points",
                                                                           d / max(t, 1))))
     failed = sum(1 for r in res.records if r.get("status") == "failed")
+    if as_json:
+        click.echo(json.dumps({"points": len(res.records), "computed": res.computed,
+                               "reused": res.skipped, "failed": failed, "seconds": res.seconds,
+                               "results": str(Path(out) / "results.csv")}))
+        sys.exit(EXIT_OK if failed == 0 else EXIT_NOT_CERTIFIED)
     click.echo(f"{len(res.records)} points ({res.computed} computed, {res.skipped} reused, "
                f"{failed} failed) in {res.seconds:.1f} s; wrote {Path(out) / 'results.csv'}")
     sys.exit(EXIT_OK if failed == 0 else EXIT_NOT_CERTIFIED)
 
 @cli.command("schema")
 @click.argument("what", type=click.Choice(["workspace", "certificate"]))
+@_quiet_option
 def schema_cmd(what):
     """Print the JSON Schema of a file format (workspace file or certificate.json)."""
     from canav_verify.schemas import current_schemas
@@ -407,20 +570,42 @@ def schema_cmd(what):
     click.echo(json.dumps(current_schemas()[f"{what}.schema.json"], indent=2))
 
 
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _usage_line(exc: click.UsageError) -> str:
+    """Click's three-line usage error as one line with a pointer to ``--help``."""
+    path = exc.ctx.command_path if exc.ctx is not None else "canav"
+    return f"canav: error: {_one_line(exc.format_message())} (see '{path} --help')"
+
+
+def _terminate(signum, frame):
+    """SIGTERM unwinds like an exception, so staged output folders are removed."""
+    raise SystemExit(128 + signum)
+
+
 def main(argv=None):
     """Entry point of the ``canav`` console script."""
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         cli.main(args=argv, prog_name="canav", standalone_mode=False)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
+    except click.exceptions.NoArgsIsHelpError as exc:
+        click.echo(exc.ctx.get_help() if exc.ctx is not None else _usage_line(exc), err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except click.UsageError as exc:
+        click.echo(_usage_line(exc), err=True)
+        sys.exit(EXIT_BAD_INPUT)
     except click.ClickException as exc:
-        exc.show()
+        click.echo(f"canav: error: {_one_line(exc.format_message())}", err=True)
         sys.exit(EXIT_BAD_INPUT)
     except click.exceptions.Abort:
         click.echo("canav: aborted", err=True)
         sys.exit(EXIT_BAD_INPUT)
     except CanavError as exc:
-        click.echo(f"canav: error: {exc}", err=True)
+        click.echo(f"canav: error: {_one_line(exc)}", err=True)
         sys.exit(EXIT_BAD_INPUT)
     sys.exit(EXIT_OK)
 

@@ -53,7 +53,8 @@ TEMPLATE = r"""<!DOCTYPE html>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <meta name="generator" content="canav-verify">
-<title>{{ r.title }}</title>
+{% if certificate_sha256 %}<meta name="canav-certificate-sha256" content="{{ certificate_sha256 }}">
+{% endif %}<title>{{ r.title }}</title>
 <style>{{ css }}</style>
 </head>
 <body>
@@ -216,6 +217,7 @@ Witness coordinates in the workspace file's frame.</p>
 <p>Re-check this certificate independently (a different arithmetic, python-flint arb balls, on the same SymPy model):</p>
 <pre class="cmd">{{ r.provenance.command }}</pre>
 <table class="facts">
+{% if certificate_sha256 %}<tr><th>certificate SHA-256</th><td class="mono">{{ certificate_sha256 }}</td></tr>{% endif %}
 {% for k, v in r.provenance.items %}<tr><th>{{ k }}</th><td class="mono">{{ v }}</td></tr>{% endfor %}
 {% for k, v in r.provenance.dependencies %}<tr><th>{{ k }}</th><td class="mono">{{ v }}</td></tr>{% endfor %}
 {% for k, v in r.provenance.budgets %}<tr><th>budget: {{ k }}</th><td class="mono">{{ v }}</td></tr>{% endfor %}

@@ -27,8 +27,10 @@ def _template():
     return env.from_string(TEMPLATE)
 
 
-def report_html(report: Report, figures: dict) -> str:
+def report_html(report: Report, figures: dict, *, certificate_sha256: str | None = None) -> str:
     """Render ``report`` with its ``figures`` (from
-    :func:`~canav_verify.report.figureset.render_figures`) to an HTML document."""
+    :func:`~canav_verify.report.figureset.render_figures`) to an HTML document; a
+    ``certificate_sha256`` is recorded in a ``<meta>`` element and in the provenance table."""
     return _template().render(r=report, figures=figures, css=Markup(CSS),
-                              kappa_rows=kappa_comparison(report))
+                              kappa_rows=kappa_comparison(report),
+                              certificate_sha256=certificate_sha256)

@@ -275,7 +275,7 @@ def _sweeps(pdf: _Doc, r: Report, figures: dict, number: int):
               mono_cols=(0, 1, 2, 3, 4))
 
 
-def _provenance(pdf: _Doc, r: Report, number: int):
+def _provenance(pdf: _Doc, r: Report, number: int, sha: str | None = None):
     p = r.provenance
     pdf.h2(f"{number}. Provenance")
     pdf.para("Re-check this certificate independently (a different arithmetic, python-flint arb "
@@ -288,6 +288,8 @@ def _provenance(pdf: _Doc, r: Report, number: int):
     pdf.set_fill_color(255, 255, 255)
     pdf.ln(2)
     rows = list(p.items) + list(p.dependencies) + [(f"budget: {k}", v) for k, v in p.budgets]
+    if sha:
+        rows.insert(0, ("certificate SHA-256", sha))
     if p.total_seconds is not None:
         rows.append(("total time", fmt_seconds(p.total_seconds)))
     pdf.table(None, rows, (55, 135), size=7.5, mono_cols=(1,))
@@ -296,11 +298,14 @@ def _provenance(pdf: _Doc, r: Report, number: int):
                   size=7, mono_cols=(0, 1))
 
 
-def report_pdf(report: Report, figures: dict) -> bytes:
+def report_pdf(report: Report, figures: dict, *, certificate_sha256: str | None = None) -> bytes:
     """Render ``report`` with its ``figures`` (PNG, from
-    :func:`~canav_verify.report.figureset.render_figures`) to PDF bytes."""
+    :func:`~canav_verify.report.figureset.render_figures`) to PDF bytes; a
+    ``certificate_sha256`` is recorded in the Keywords and in the provenance table."""
     r = report
     pdf = _Doc(r.title)
+    if certificate_sha256:
+        pdf.set_keywords(f"canav-certificate-sha256:{certificate_sha256}")
     pdf.add_page()
     pdf.h1(r.title)
     if r.description:
@@ -335,5 +340,5 @@ def report_pdf(report: Report, figures: dict) -> bytes:
     if r.sweep is not None:
         _sweeps(pdf, r, figures, number)
         number += 1
-    _provenance(pdf, r, number)
+    _provenance(pdf, r, number, certificate_sha256)
     return bytes(pdf.output())

@@ -8,12 +8,11 @@ longer matches the code.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import sympy as sp
 
+from canav_verify._io import atomic_write_bytes
 from canav_verify.errors import ArgumentError
 from canav_verify.symbolic import _checks_symbolic as A
 from canav_verify.symbolic.identities import check_identities
@@ -211,12 +210,4 @@ def write_derivation(out_dir) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     text = render_derivation()
     target = out / "derivation.md"
-    fd, tmp = tempfile.mkstemp(dir=out, prefix=".derivation.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return target
+    return atomic_write_bytes(target, text.encode("utf-8"))  # mode 0666 & ~umask, not 0600
