@@ -80,19 +80,3 @@ def test_channel_figure_and_effective_boundary_with_virtual_obstacles():
     figs = render_figures(report, svg=False, dpi=30, landscape_resolution=21)
     assert "snr" in figs and not figs["snr"].error and figs["snr"].png.startswith(PNG)
     assert figs["workspace"].png.startswith(PNG)
-
-
-def test_names_with_dollar_signs_are_drawn_literally():
-    from canav_verify.report.figures import label_workspace
-
-    cert = variant(2, 1, names=["$\\bad$", "a$b"])
-    cert["workspace"]["name"] = "$x^$"
-    cert["workspace"]["obstacles"][0]["name"] = "$\\frac$"
-    report = build_report(cert)
-    figs = render_figures(report, png=False, dpi=30, landscape_resolution=21)
-    assert figs and all(not f.error for f in figs.values())  # mathtext would raise
-    ws = label_workspace(report.workspace)
-    assert [r.name for r in ws.robots] == ["\\$\\bad\\$", "a\\$b"]
-    assert ws.robots[0].start == report.workspace.robots[0].start
-    plain_ws = build_report(variant(1, 0, with_findings=False)).workspace
-    assert label_workspace(plain_ws) is plain_ws

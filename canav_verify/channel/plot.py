@@ -16,7 +16,6 @@ from canav_verify.channel.snrmap import UNDECIDED, UNSAFE, SnrMap
 __all__ = ["plot_snr_map"]
 
 
-
 def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None = None,
                  show_unsafe: bool | None = None, figsize=(8.6, 7.0)):
     """Plot the SNR map, its threshold contour, the unsafe cells and the obstacle discs.
@@ -29,6 +28,7 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
     ws : Workspace, optional
         Adds the robots' starts, the target region and the base station's label.
     title : str, optional
+        Drawn literally (names are data: ``$`` does not start mathtext).
     show_unsafe : bool, optional
         Overlay the unsafe and undecided cells and the threshold contour; by default unless
         ``effective`` is for a communication-noise receiver (which has no threshold, eq 51).
@@ -98,7 +98,7 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
                             edgecolor="black", lw=0.8, hatch="///" if out else None))
         name = getattr(o, "name", "")
         if name:
-            ax.annotate(name, o.center, ha="center", va="center", fontsize=7, color="white",
+            ax.annotate(plain(name), o.center, ha="center", va="center", fontsize=7, color="white",
                         path_effects=outline)
     if len(real) > len(excluded):
         handles.append(Patch(facecolor=(0.45, 0.45, 0.45, 0.85), edgecolor="black",
@@ -147,6 +147,6 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
         title = "SNR map, unsafe cells and effective workspace"
         if effective is not None and not effective.feasible:
             title += " (INFEASIBLE)"
-    ax.set_title(title, fontsize=11)
+    ax.set_title(plain(title, limit=120), fontsize=11)
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     return fig

@@ -25,8 +25,7 @@ from canav_verify.report.scene import (
     robot_color,
 )
 
-__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr",
-           "label_workspace"]
+__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr"]
 
 
 def _figure(figsize) -> Figure:
@@ -144,24 +143,6 @@ def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str
     return fig
 
 
-def label_workspace(ws):
-    """``ws`` with its names escaped for matplotlib (:func:`plain`), for the figures of other
-    packages that write them (the physics is unchanged)."""
-    from canav_verify.workspace import Workspace
-
-    d = ws.to_dict()
-    if "$" not in str(d):
-        return ws
-    d["name"] = plain(d.get("name", ""))
-    for item in d.get("robots", []) + d.get("obstacles", []):
-        item["name"] = plain(item.get("name", ""))
-    table = d.get("objective", {}).get("d")
-    if isinstance(table, list):
-        for entry in table:
-            entry["robots"] = [plain(n) for n in entry["robots"]]
-    return Workspace.from_dict(d)
-
-
 def plot_snr(ws, effective: dict) -> Figure:
     """The SNR map of ``ws`` with its threshold contour and effective workspace (the channel's
     own figure, :func:`~canav_verify.channel.plot_snr_map`).
@@ -180,4 +161,4 @@ def plot_snr(ws, effective: dict) -> Figure:
              "effective workspace")
     if not same:
         title += "\n(recomputed: differs from the certificate's effective workspace)"
-    return plot_snr_map(snr_map, eff, label_workspace(ws), title=title, figsize=(7.0, 6.4))
+    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(7.0, 6.4))

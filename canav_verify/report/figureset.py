@@ -18,7 +18,6 @@ import numpy as np
 
 from canav_verify.errors import CanavError
 from canav_verify.report.figures import (
-    label_workspace,
     plot_snr,
     plot_trajectories_data,
     plot_witness,
@@ -78,7 +77,7 @@ def _trajectory_figure(report: Report):
         try:
             from canav_verify.simulate import build_system, plot_trajectories
 
-            return plot_trajectories(s.result, build_system(label_workspace(report.workspace)))
+            return plot_trajectories(s.result, build_system(report.workspace))
         except CanavError:
             pass
     return plot_trajectories_data(report.scene, s.trajectories,
