@@ -91,9 +91,10 @@ def read_bytes(path, what: str) -> bytes:
         with open(p, "rb") as fh:
             data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise InputError(what, "", f"cannot read {str(p)!r}: {exc.strerror or exc}") from None
+        raise InputError(f"{what} {str(p)!r}", "", f"cannot read: {exc.strerror or exc}") from None
     if len(data) > MAX_FILE_BYTES:
-        raise InputError(what, "", f"{str(p)!r} is larger than {MAX_FILE_BYTES // 2**20} MB")
+        raise InputError(f"{what} {str(p)!r}", "",
+                         f"larger than {MAX_FILE_BYTES // 2**20} MB ({len(data) - 1} bytes read)")
     return data
 
 
@@ -105,8 +106,8 @@ def read_text(path, what: str) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise InputError(what, "", f"{str(path)!r} is not UTF-8 text (byte {exc.start}: "
-                                   f"{exc.reason})") from None
+        raise InputError(f"{what} {str(path)!r}", "", f"not UTF-8 text (byte {exc.start}: "
+                                                    f"{exc.reason})") from None
 
 
 def _field(path: tuple) -> str:
@@ -135,7 +136,8 @@ def check_tree(data: Any, what: str, *, long_ok: tuple[str, ...] = ()) -> Any:
     while stack:
         node, path, depth = stack.pop()
         if depth > MAX_DEPTH:
-            raise InputError(what, _field(path), f"nested deeper than {MAX_DEPTH} levels")
+            shown = _field(path[:4]) + ("..." if len(path) > 4 else "")
+            raise InputError(what, shown, f"nested deeper than {MAX_DEPTH} levels")
         free = bool(path) and path[0] in long_ok
         if isinstance(node, dict):
             for k, v in node.items():

@@ -261,7 +261,7 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_repo
             if not no_report:
                 sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
                 _write_reports(cert.to_dict(), tmp, sha, not as_json)
-        for name in ("report.html", "report.pdf") if not no_report else ():
+        for name in ("report.html", "report.pdf") if not (no_report or _QUIET.get()) else ():
             click.echo(f"wrote {Path(out) / name}", err=True)
     if as_json:
         click.echo(text, nl=False)
@@ -561,7 +561,7 @@ def sweep_cmd(workspace, params, what, executor, scheduler, workers, out, budget
     sys.exit(EXIT_OK if failed == 0 else EXIT_NOT_CERTIFIED)
 
 @cli.command("schema")
-@click.argument("what", type=click.Choice(["workspace", "certificate"]))
+@click.argument("what", type=click.Choice(["workspace", "certificate"]), metavar="WHAT")
 @_quiet_option
 def schema_cmd(what):
     """Print the JSON Schema of a file format (workspace file or certificate.json)."""
