@@ -385,19 +385,18 @@ def _print_effective(data: dict):
     from rich.markup import escape
     from rich.table import Table
 
-    con = Console()
-    con.print(f"R' = {data['radius']:.6g} m (R = {data['workspace_radius']:.6g} m; "
-              f"limited by {escape(str(data.get('radius_limited_by', '')))}), "
-              f"{len(data['obstacles'])} obstacle disc(s) in the model, "
-              f"{len(data['virtual_obstacles'])} virtual")
-    table = Table(title="obstacle discs of the effective workspace")
-    for col in ("#", "name", "source", "center (m)", "radius (m)"):
+    click.echo(f"R' = {data['radius']:.6g} m (R = {data['workspace_radius']:.6g} m; limited by "
+               f"{data.get('radius_limited_by', '')}); {len(data['obstacles'])} obstacle disc(s) "
+               f"in the model, {len(data['virtual_obstacles'])} virtual")
+    table = Table(title="obstacle discs of the effective workspace (eq 13)")
+    for col in ("#", "name", "kind", "center (m)", "radius (m)"):
         table.add_column(col)
     for k, o in enumerate(data["obstacles"]):
-        c = o["center"]
-        table.add_row(str(k), escape(str(o.get("name") or "")), escape(str(o.get("source", ""))),
+        c, source = o["center"], str(o.get("source", ""))
+        kind = "real" if source == "real" else f"virtual ({source})"
+        table.add_row(str(k), escape(str(o.get("name") or "")), escape(kind),
                       f"({c[0]:.4g}, {c[1]:.4g})", f"{o['radius']:.4g}")
-    con.print(table)
+    Console().print(table)
 
 
 @cli.command("simulate")

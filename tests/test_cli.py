@@ -156,3 +156,94 @@ def test_certify_refuses_noise_receiver_with_one_line(tmp_path):
 def test_sweep_bad_parameter_exits_2(tmp_path):
     r = run("sweep", "ref-one-robot-empty", "--param", "bogus=1:2:2", "--out", str(tmp_path))
     assert r.returncode == 2 and "bogus" in r.stderr
+
+
+def test_check_of_something_that_is_not_a_certificate_exits_2(tmp_path):
+    p = tmp_path / "c.json"
+    p.write_text("{}")
+    r = run("check", str(p))
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.startswith("canav: error: certificate ") and r.stderr.count("\n") == 1
+    assert "not a canav-certificate/1 certificate" in r.stderr
+
+
+def test_a_workspace_with_a_bom_validates(tmp_path):
+    p = tmp_path / "w.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + tomli_w.dumps(load_scenario("ref-one-robot-empty").to_dict())
+                  .encode())
+    r = run("validate", str(p), "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["valid"] is True
+
+
+def test_certify_of_an_unknown_name_lists_the_bundled_scenarios():
+    r = run("certify", "paper-fig9")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "no such file or bundled scenario 'paper-fig9'" in r.stderr
+    assert all(name in r.stderr for name in list_scenarios())
+
+
+def test_usage_errors_are_one_line_with_a_pointer_to_help():
+    for args in (["validate"], ["certify", "x", "--bogus"], ["report", "c.json", "--format", "x"]):
+        r = run(*args)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert r.stderr.startswith("canav: error: ") and "--help')" in r.stderr
+
+
+def test_quiet_prints_nothing(tmp_path):
+    r = run("validate", "ref-one-robot-empty", "--quiet")
+    assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
+    r = run("scenarios", "-q")
+    assert r.returncode == 0 and r.stdout == ""
+
+
+def test_the_effective_workspace_summary_names_r_prime_and_every_disc(capsys):
+    from pathlib import Path
+
+    from canav_verify.cli import _print_effective
+
+    cert = Path(__file__).resolve().parents[1] / "certificates" / "paper-fig5" / "certificate.json"
+    eff = json.loads(cert.read_text())["effective_workspace"]
+    assert eff["virtual_obstacles"]  # paper-fig5 has virtual obstacles (fading holes)
+    _print_effective(eff)
+    out = capsys.readouterr().out
+    assert f"R' = {eff['radius']:.6g} m" in out
+    assert f"{len(eff['virtual_obstacles'])} virtual" in out
+    for o in eff["obstacles"]:
+        assert f"({o['center'][0]:.4g}, {o['center'][1]:.4g})" in out
+    assert out.count("virtual (") == len(eff["virtual_obstacles"])
+
+
+@pytest.mark.slow
+def test_channel_prints_r_prime_and_each_obstacle_disc(tmp_path):
+    r = run("channel", "paper-fig5", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    eff = json.loads((tmp_path / "effective_workspace.json").read_text())
+    assert eff["virtual_obstacles"]  # paper-fig5 has virtual obstacles (fading holes)
+    assert f"R' = {eff['radius']:.6g} m" in r.stdout
+    assert f"{len(eff['virtual_obstacles'])} virtual" in r.stdout
+    for o in eff["obstacles"]:
+        assert f"({o['center'][0]:.4g}, {o['center'][1]:.4g})" in r.stdout
+    assert r.stdout.count("virtual (") == len(eff["virtual_obstacles"])
+    r2 = run("channel", "paper-fig5", "--out", str(tmp_path), "--json")
+    assert json.loads(r2.stdout) == eff
+
+
+def test_report_refuses_a_folder_of_another_certificate_and_verify_checks_hashes(tmp_path):
+    import hashlib
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "certificates"
+    a, b = root / "ref-one-robot-empty" / "certificate.json", root / "paper-fig3" / "certificate.json"
+    shutil.copy(b, tmp_path / "certificate.json")
+    r = run("report", str(a), "--out", str(tmp_path))
+    assert r.returncode == 2 and "holds another certificate.json" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["certificate.json"]
+    sha_b = hashlib.sha256(b.read_bytes()).hexdigest()
+    (tmp_path / "report.html").write_text(
+        f'<meta name="canav-certificate-sha256" content="{sha_b}">')
+    ok = run("report", str(tmp_path / "certificate.json"), "--verify")
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    bad = run("report", str(a), "--out", str(tmp_path), "--verify", "--json")
+    assert bad.returncode == 1 and json.loads(bad.stdout)["ok"] is False

@@ -14,6 +14,7 @@ from test_report_support import variant
 from canav_verify._input import MAX_NAME
 from canav_verify.errors import WorkspaceError
 from canav_verify.report import build_report, render_figures, render_report
+from canav_verify.report.render import certificate_sha256, recorded_sha256
 from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import Workspace
 
@@ -68,6 +69,9 @@ def test_html_and_pdf_with_hostile_names(tmp_path):
     assert LONG in html and HOSTILE[3] in html
     text = "".join(p.extract_text() for p in pypdf.PdfReader(paths["pdf"]).pages)
     assert "alert(1)" in text
+    sha = certificate_sha256(cert)  # both documents record the certificate they render
+    assert recorded_sha256(paths["html"]) == sha == recorded_sha256(paths["pdf"])
+    assert sha in html and sha in text.replace("\n", "")
 
 
 @pytest.mark.parametrize("where", ["robots", "obstacles", "name"])

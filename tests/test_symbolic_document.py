@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 
 import pytest
@@ -38,6 +40,9 @@ def test_write_derivation_is_atomic_and_returns_the_path(tmp_path, text):
     assert out == tmp_path / "sub" / "derivation.md"
     assert out.read_text(encoding="utf-8") == text
     assert [p.name for p in out.parent.iterdir()] == ["derivation.md"]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask  # not mkstemp's 0600
     (tmp_path / "file").write_text("x")
     with pytest.raises(ArgumentError, match="^out_dir"):
         write_derivation(tmp_path / "file")
