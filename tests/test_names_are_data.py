@@ -11,7 +11,7 @@ import pytest
 import tomli_w
 from test_report_support import variant
 
-from canav_verify._input import MAX_NAME
+from canav_verify._input import MAX_NAME, MAX_STRING
 from canav_verify.errors import WorkspaceError
 from canav_verify.report import build_report, render_figures, render_report
 from canav_verify.report.render import certificate_sha256, recorded_sha256
@@ -61,8 +61,19 @@ def test_snr_and_trajectory_figures_render_hostile_names(tmp_path):
 
 
 def test_html_and_pdf_with_hostile_names(tmp_path):
+    """Also every text the report prints at the boundary's 10,000-character limit (fpdf2 once
+    refused such a table row as "too high")."""
     pypdf = pytest.importorskip("pypdf")
     cert = _hostile_certificate()
+    q = next(iter(cert["quantities"].values()))
+    for key in ("region", "message", "expression", "method"):
+        q[key] = key[0] * MAX_STRING
+    entry = cert["conditions"]["validity"]["entries"]["test-assumption"]
+    for key in ("statement", "detail", "method"):
+        entry[key] = key[0] * MAX_STRING
+    cert["conditions"]["lemma1"]["L"]["formula"] = "f" * MAX_STRING
+    cert["findings"][-1]["kind"] = "k" * MAX_STRING
+    cert["provenance"]["p" * MAX_STRING] = "v" * MAX_STRING
     paths = render_report(copy.deepcopy(cert), tmp_path, dpi=30, landscape_resolution=21)
     html = paths["html"].read_text(encoding="utf-8")
     assert "<script>" not in html and "&lt;script&gt;" in html

@@ -36,6 +36,13 @@ def _font_dir() -> str:
     return os.path.join(matplotlib.get_data_path(), "fonts", "ttf")
 
 
+def _fit(text: str, width_mm: float) -> str:
+    """``text`` cut to about 20 lines of a ``width_mm`` column: a longer cell (a 10,000-character
+    name or note) cannot fit on one page, and fpdf2 refuses such a row."""
+    limit = max(40, int(width_mm * 14))
+    return text if len(text) <= limit else f"{text[:limit]}… (+{len(text) - limit} characters)"
+
+
 class _Doc(FPDF):
     def __init__(self, title: str):
         super().__init__(orientation="portrait", unit="mm", format="A4")
@@ -136,9 +143,10 @@ class _Doc(FPDF):
                                                          fill_color=_COLORS[v],
                                                          size_pt=min(size, 6.5)), align="C")
                     elif k in mono_cols:
-                        r.cell(str(v), style=FontFace(family="dvm", size_pt=size - 0.5))
+                        r.cell(_fit(str(v), widths[k]),
+                               style=FontFace(family="dvm", size_pt=size - 0.5))
                     else:
-                        r.cell(str(v))
+                        r.cell(_fit(str(v), widths[k]))
         self.ln(2)
 
     @staticmethod
