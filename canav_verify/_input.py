@@ -166,6 +166,8 @@ def parse_json(text: str, what: str, *, long_ok: tuple[str, ...] = ()) -> Any:
         data = json.loads(text, parse_constant=_constant)
     except json.JSONDecodeError as exc:
         raise InputError(what, "", f"not valid JSON: {exc}") from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise InputError(what, "", f"not valid JSON: {exc}".split(";")[0]) from None
     except RecursionError:
         raise InputError(what, "", f"nested deeper than {MAX_DEPTH} levels") from None
     return check_tree(data, what, long_ok=long_ok)
@@ -177,6 +179,8 @@ def parse_toml(text: str, what: str) -> Any:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(what, "", f"not valid TOML: {exc}") from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise InputError(what, "", f"not valid TOML: {exc}".split(";")[0]) from None
     except RecursionError:
         raise InputError(what, "", f"nested deeper than {MAX_DEPTH} levels") from None
     return check_tree(data, what)

@@ -506,8 +506,9 @@ def _from_text(text: str, fmt: str, what: str) -> Workspace:
         raise WorkspaceError("fmt", f"must be 'toml' or 'json', got {fmt!r}")
     try:
         data = parse_toml(text, what) if fmt == "toml" else parse_json(text, what)
-    except InputError as exc:  # nesting, size, a non-finite number: named by field when known
-        raise WorkspaceError(exc.field, exc.message) from None
+    except InputError as exc:  # nesting, size, a non-finite number: by field, else by file
+        raise (WorkspaceError(exc.field, exc.message) if exc.field
+               else WorkspaceError("", str(exc))) from None
     return Workspace.from_dict(data)
 
 

@@ -79,7 +79,7 @@ RADII = [("robots", 0, "radius"), ("obstacles", 0, "radius"), ("workspace", "rad
 
 
 DATA_KINDS = ["type", "int", "bool", "nan", "key", "radius", "string", "name"]
-FILE_KINDS = ["utf8", "bom", "deep", "huge"]
+FILE_KINDS = ["utf8", "bom", "deep", "huge", "digits"]
 
 
 @st.composite
@@ -143,6 +143,9 @@ def hostile_workspace_file(draw, kind):
         if fmt == ".json":
             return b'{"robots": ' + b"[" * n + b"]" * n + b"}", fmt
         return b"name = " + b"[" * n + b"]" * n + b"\n", fmt
+    if kind == "digits":  # Python refuses integers of more than 4300 digits (a ValueError)
+        digits = b"7" * draw(st.integers(4301, 20_000))
+        return (b"seed = " + digits + b"\n" if fmt == ".toml" else b'{"seed": ' + digits + b"}"), fmt
     return b" " * (16 * 2**20 + 1), fmt  # one byte over 16 MB
 
 
@@ -173,7 +176,8 @@ def small_certificate() -> dict:
     return json.loads(Path("certificates/ref-one-robot-empty/certificate.json").read_text())
 
 
-CERT_KINDS = ["empty", "not-object", "missing", "type", "key", "utf8", "deep", "nan", "string"]
+CERT_KINDS = ["empty", "not-object", "missing", "type", "key", "utf8", "deep", "nan", "string",
+              "digits"]
 
 
 @st.composite
@@ -201,6 +205,8 @@ def hostile_certificate_file(draw, cert, kind):
         return b'{"findings": ' + b"[" * n + b"]" * n + b"}"
     elif kind == "nan":
         c["conditions"]["lemma4"]["kappa"] = float("nan")
+    elif kind == "digits":
+        return b'{"proof": ' + b"9" * draw(st.integers(4301, 20_000)) + b"}"
     else:
         c["findings"] = [{"kind": "x", "text": "t" * 20_000}]
     return json.dumps(c).encode()
