@@ -90,7 +90,7 @@ def staged_folder(out, own=CERTIFY_FILES):
     CanavError
         ``out`` holds files that are not ``own`` (see :func:`check_replaceable`).
     """
-    out = Path(os.path.abspath(out))
+    out = Path(os.path.realpath(out))  # a symlink to a folder: replace the folder it names
     parent = out.parent
     parent.mkdir(parents=True, exist_ok=True)
     check_replaceable(out, own)

@@ -69,6 +69,17 @@ def test_a_new_run_replaces_the_whole_folder(tmp_path):
     assert recorded_sha256(out / "report.html") == sha_b and folder_mismatch(out) is None
 
 
+def test_a_symlink_to_a_folder_keeps_pointing_at_the_new_run(tmp_path):
+    real, link = tmp_path / "real", tmp_path / "link"
+    with staged_folder(real) as tmp:
+        _write_run(tmp, "a")
+    link.symlink_to(real)
+    with staged_folder(link) as tmp:
+        sha_b = _write_run(tmp, "b")
+    assert link.is_symlink() and recorded_sha256(link / "report.html") == sha_b
+    assert folder_mismatch(link) is None
+
+
 def test_a_folder_with_other_files_is_refused(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
