@@ -7,6 +7,7 @@ import contextlib
 import fcntl
 import os
 import shutil
+import signal
 import tempfile
 from pathlib import Path
 
@@ -76,14 +77,26 @@ def _locked(folder: Path):
 
 
 @contextlib.contextmanager
+def _signals_held():
+    """Hold SIGTERM and SIGINT (delivered after the block): the two renames are not split."""
+    held = {signal.SIGTERM, signal.SIGINT}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextlib.contextmanager
 def staged_folder(out, own=CERTIFY_FILES):
     """Yield a fresh temporary folder beside ``out``; when the block succeeds, it replaces
     ``out`` by renames, so ``out`` only ever holds the files of one complete run.
 
     The replacement renames ``out`` aside, renames the new folder into place and removes the
     old one, under an exclusive lock on the parent folder (concurrent runs replace one after the
-    other; the last one wins). If the block fails or the process is killed, ``out`` is left as
-    it was (a kill leaves the hidden ``.NAME.tmp-*`` folder behind).
+    other; the last one wins; SIGTERM and SIGINT wait until both renames are done). If the block
+    fails or the process is killed, ``out`` is left as it was (SIGKILL leaves the hidden
+    ``.NAME.tmp-*`` folder behind).
 
     Raises
     ------
@@ -98,7 +111,7 @@ def staged_folder(out, own=CERTIFY_FILES):
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp creates 0700
-        with _locked(parent):
+        with _locked(parent), _signals_held():
             old = None
             if out.exists():
                 check_replaceable(out, own)
