@@ -8,6 +8,7 @@ import sys
 
 import pytest
 import tomli_w
+from test_cli_hostile import invoke
 
 from canav_verify import __version__
 from canav_verify.scenarios import list_scenarios, load_scenario
@@ -161,10 +162,10 @@ def test_sweep_bad_parameter_exits_2(tmp_path):
 def test_check_of_something_that_is_not_a_certificate_exits_2(tmp_path):
     p = tmp_path / "c.json"
     p.write_text("{}")
-    r = run("check", str(p))
-    assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.startswith("canav: error: certificate ") and r.stderr.count("\n") == 1
-    assert "not a canav-certificate/1 certificate" in r.stderr
+    code, out, err = invoke(["check", str(p)])
+    assert code == 2 and out == ""
+    assert err.startswith("canav: error: certificate ") and err.count("\n") == 1
+    assert "not a canav-certificate/1 certificate" in err
 
 
 def test_a_workspace_with_a_bom_validates(tmp_path):
@@ -177,24 +178,23 @@ def test_a_workspace_with_a_bom_validates(tmp_path):
 
 
 def test_certify_of_an_unknown_name_lists_the_bundled_scenarios():
-    r = run("certify", "paper-fig9")
-    assert r.returncode == 2 and r.stderr.count("\n") == 1
-    assert "no such file or bundled scenario 'paper-fig9'" in r.stderr
-    assert all(name in r.stderr for name in list_scenarios())
+    code, _, err = invoke(["certify", "paper-fig9"])
+    assert code == 2 and err.count("\n") == 1
+    assert "no such file or bundled scenario 'paper-fig9'" in err
+    assert all(name in err for name in list_scenarios())
 
 
 def test_usage_errors_are_one_line_with_a_pointer_to_help():
     for args in (["validate"], ["certify", "x", "--bogus"], ["report", "c.json", "--format", "x"]):
-        r = run(*args)
-        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
-        assert r.stderr.startswith("canav: error: ") and "--help')" in r.stderr
+        code, _, err = invoke(args)
+        assert code == 2 and err.count("\n") == 1, err
+        assert err.startswith("canav: error: ") and "--help')" in err
 
 
 def test_quiet_prints_nothing(tmp_path):
-    r = run("validate", "ref-one-robot-empty", "--quiet")
-    assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
-    r = run("scenarios", "-q")
-    assert r.returncode == 0 and r.stdout == ""
+    assert invoke(["validate", "ref-one-robot-empty", "--quiet"]) == (0, "", "")
+    assert invoke(["scenarios", "-q"]) == (0, "", "")
+    assert invoke(["scenarios"])[1].count("\n") == len(list_scenarios())
 
 
 def test_the_effective_workspace_summary_names_r_prime_and_every_disc(capsys):
@@ -237,13 +237,13 @@ def test_report_refuses_a_folder_of_another_certificate_and_verify_checks_hashes
     root = Path(__file__).resolve().parents[1] / "certificates"
     a, b = root / "ref-one-robot-empty" / "certificate.json", root / "paper-fig3" / "certificate.json"
     shutil.copy(b, tmp_path / "certificate.json")
-    r = run("report", str(a), "--out", str(tmp_path))
-    assert r.returncode == 2 and "holds another certificate.json" in r.stderr
+    code, _, err = invoke(["report", str(a), "--out", str(tmp_path)])
+    assert code == 2 and "holds another certificate.json" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["certificate.json"]
     sha_b = hashlib.sha256(b.read_bytes()).hexdigest()
     (tmp_path / "report.html").write_text(
         f'<meta name="canav-certificate-sha256" content="{sha_b}">')
-    ok = run("report", str(tmp_path / "certificate.json"), "--verify")
-    assert ok.returncode == 0, ok.stdout + ok.stderr
-    bad = run("report", str(a), "--out", str(tmp_path), "--verify", "--json")
-    assert bad.returncode == 1 and json.loads(bad.stdout)["ok"] is False
+    code, out, err = invoke(["report", str(tmp_path / "certificate.json"), "--verify"])
+    assert code == 0, out + err
+    code, out, _ = invoke(["report", str(a), "--out", str(tmp_path), "--verify", "--json"])
+    assert code == 1 and json.loads(out)["ok"] is False
