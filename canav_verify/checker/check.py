@@ -29,11 +29,11 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 from flint import arb, ctx
 from pydantic import ValidationError
 
+from canav_verify import _input
 from canav_verify.certificates import conditions as C
 from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext, Context
 from canav_verify.certificates.conditions._base import unnum
@@ -103,14 +103,9 @@ class CheckReport:
 
 
 def load_certificate(path) -> dict:
-    """Read a ``certificate.json``; bad JSON raises :class:`CanavError` (exit 2 at the CLI)."""
-    p = Path(path)
-    try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CanavError(f"certificate: cannot read {str(p)!r}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise CanavError(f"certificate: {str(p)!r} is not valid JSON: {exc}") from None
+    """Read a ``certificate.json`` through the one input boundary (:mod:`canav_verify._input`):
+    a bad file or a file that is not a certificate raises :class:`CanavError` (exit 2)."""
+    return _input.load_certificate(path)
 
 
 def check_certificate(data: dict, *, prec: int = 64,

@@ -19,7 +19,6 @@ import numpy as np
 from canav_verify.errors import CanavError
 from canav_verify.report.contents import Report, needed_log10_S
 from canav_verify.report.figures import (
-    label_workspace,
     plot_snr,
     plot_trajectories_data,
     plot_witness,
@@ -84,7 +83,7 @@ def _trajectory_figure(report: Report):
         try:
             from canav_verify.simulate import build_system, plot_trajectories
 
-            return plot_trajectories(s.result, build_system(label_workspace(report.workspace)))
+            return plot_trajectories(s.result, build_system(report.workspace))
         except CanavError:
             pass
     return plot_trajectories_data(report.scene, s.trajectories,
@@ -121,7 +120,7 @@ def figure_specs(report: Report, *, landscape_resolution: int = 161) -> list[Fig
                                 "6 simulated runs from mixed starts with the workspace's "
                                 f"[simulation] law ({ws.simulation.law}): empty squares at the "
                                 "starts, filled ones at the ends (as in the paper's Figs. 3-5)",
-                                lambda: plot_report_trajectories(label_workspace(ws))))
+                                lambda: plot_report_trajectories(ws)))
     elif s is not None and s.trajectories is not None:
         specs.append(FigureSpec("trajectories", "trajectories",
                                 "robot and target paths: empty squares at the starts, filled ones "
