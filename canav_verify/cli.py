@@ -14,6 +14,7 @@ import contextvars
 import functools
 import hashlib
 import json
+import math
 import os
 import signal
 import sys
@@ -241,10 +242,14 @@ def _interactive() -> bool:
 @click.option("--max-boxes", type=click.IntRange(min=1), default=None,
               help="Box budget of each bracket, a deterministic budget (default: the file's "
                    "certification.max_boxes).")
+@click.option("--find-kappa", "find_kappa", default=None, metavar="LO:HI",
+              callback=lambda ctx, param, value: _kappa_range(value),
+              help="Also bracket the smallest kappa in [LO, HI] for which the navigation-function "
+                   "certificate NF holds (bisection in log kappa), beside the paper's T.")
 @click.option("--json", "as_json", is_flag=True, help="Print the certificate JSON on stdout.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html/report.pdf.")
 @_quiet_option
-def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_report):
+def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, find_kappa, as_json, no_report):
     """Certify or refute the paper's convergence conditions for WORKSPACE (a file or a bundled
     scenario name)."""
     from canav_verify._io import atomic_write_text, staged_folder
@@ -253,7 +258,7 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_repo
     ws = _load(workspace)
     with _progress_bar(_interactive() and not as_json) as cb:
         cert = certify(ws, budget_s=budget_s, gap=gap, seed=seed, max_boxes=max_boxes,
-                       progress=cb)
+                       find_kappa=find_kappa, progress=cb)
     text = cert.to_json()
     if out:
         with staged_folder(out) as tmp:
@@ -266,11 +271,54 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, as_json, no_repo
     if as_json:
         click.echo(text, nl=False)
     else:
+        _print_navigation(cert.to_dict())
         _print_conditions(cert.to_dict(), ws)
         if out:
             click.echo(f"wrote {Path(out) / 'certificate.json'}; re-check with: "
                        f"canav check {Path(out) / 'certificate.json'}")
     sys.exit(EXIT_OK if cert.certified else EXIT_NOT_CERTIFIED)
+
+
+def _kappa_range(value):
+    """``"LO:HI"`` with ``0 < LO < HI`` (both finite), or None."""
+    if value is None:
+        return None
+    lo, sep, hi = value.partition(":")
+    try:
+        lo, hi = float(lo), float(hi)
+    except ValueError:
+        lo = hi = math.nan
+    if not sep or not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise click.BadParameter(f"must be LO:HI with 0 < LO < HI, got {value!r}",
+                                 param_hint="'--find-kappa'")
+    return (lo, hi)
+
+
+def _print_navigation(cert):
+    """The navigation-function verdict first: it is what a team can be certified by."""
+    nav = cert["conditions"]["navigation"]
+    mt = cert["conditions"]["moving_target"]
+    if nav["verdict"] == "holds":
+        click.echo("navigation function certified for every target position in the region "
+                   f"(kappa = {nav['kappa']:g}, delta = {nav['delta']:g})")
+        if mt["static"]:
+            click.echo("static target (Phi = 0): certified (the moving-target condition holds "
+                       "trivially)")
+        elif mt["verdict"] == "holds":
+            click.echo(f"moving target: psi decreases on F3 under the {mt['law']} law at its "
+                       "gain: certified")
+        else:
+            click.echo(f"moving target: the moving-target guarantee is missing for the "
+                       f"{mt['law']} law ({mt['verdict']}): not certified")
+    elif nav["verdict"] == "fails":
+        click.echo(f"navigation function refuted: a spurious local minimum is proved at kappa = "
+                   f"{nav['kappa']:g} (see the findings)")
+    else:
+        click.echo(f"navigation function: inconclusive ({nav['message']})")
+    kb = nav.get("kappa_bracket")
+    if kb:
+        click.echo(f"smallest certified kappa in ({kb['lower']}, {kb['upper']}] "
+                   f"({kb['status']}); the paper's T(eq 32) <= {nav.get('paper_T_eq32')}")
 
 
 def _write_reports(cert_dict, out_dir, sha, progress):

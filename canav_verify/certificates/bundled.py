@@ -24,6 +24,9 @@ BUDGET_OVERRIDES = {
     "ref-one-robot-certified": {"max_boxes": 200_000},
     # one robot, two obstacles: Lemma 5's eps_ij needs ~1e5 boxes for a sound side above 0
     "paper-fig2": {"max_boxes": 200_000},
+    # the moving-target variants (issue 18): as their static worlds
+    "ref-one-robot-certified-moving": {"max_boxes": 200_000},
+    "paper-fig2-moving": {"max_boxes": 200_000},
 }
 
 SKIPPED = {
