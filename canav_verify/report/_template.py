@@ -74,7 +74,7 @@ TEMPLATE = r"""<!DOCTYPE html>
 <h1>{{ r.title }}</h1>
 <p>{{ r.description }}</p>
 <p>Overall verdict: {{ verdict(r.verdict, "badge") }}
-&nbsp; {% if r.certified %}certified: every sufficient condition holds{% else %}not certified{% endif %}</p>
+&nbsp; {{ r.verdict_text }}</p>
 </header>
 <nav>
 <a href="#summary">Summary</a><a href="#workspace">Workspace</a>{% if figures.get("snr") %}<a href="#snr">SNR map</a>{% endif %}<a href="#landscape">φ landscape</a><a href="#bounds">Bounds</a><a href="#conditions">Conditions</a><a href="#findings">Findings</a>{% if r.simulation %}<a href="#simulation">Simulation</a>{% endif %}{% if r.sweep %}<a href="#sweeps">Sweeps</a>{% endif %}<a href="#provenance">Provenance</a>

@@ -168,6 +168,19 @@ class Report:
     sweep: SweepTable | None = None
 
     @property
+    def verdict_text(self) -> str:
+        """Why the deployment is (not) certified, by the route that decides it."""
+        route = self.certificate.route
+        if route == "paper":
+            return "certified: every sufficient condition of the paper holds"
+        if route == "navigation":
+            static = self.certificate.conditions.moving_target.static
+            return ("certified: phi is a navigation function for every target position in the "
+                    "region (NF), " + ("and the target is static" if static else
+                                       "and psi decreases on F3 under the moving target"))
+        return "not certified"
+
+    @property
     def effective(self) -> dict:
         """The certificate's ``effective_workspace``."""
         return self.certificate.effective_workspace
@@ -243,17 +256,56 @@ def _conditions(cm: CertificateModel) -> tuple[ConditionView, ...]:
                    _derived("σ_max(Φ)", l6.sigma_max_Phi),
                    ValueLine("log10 μ", fmt_point(l6.log10_mu))),
         "validity": (),
+        "navigation": _navigation_lines(c.navigation),
+        "moving_target": _moving_target_lines(c.moving_target),
     }
     notes = {"lemma1": l1.note, "lemma4": l4.note, "lemma5": l5.note, "lemma6": l6.note,
-             "validity": ""}
+             "validity": "", "navigation": c.navigation.message,
+             "moving_target": c.moving_target.note}
     verdicts = {"lemma1": l1.verdict, "lemma4": l4.verdict, "lemma5": l5.verdict,
-                "lemma6": l6.verdict, "validity": c.validity.verdict}
+                "lemma6": l6.verdict, "validity": c.validity.verdict,
+                "navigation": c.navigation.verdict, "moving_target": c.moving_target.verdict}
     rows = tuple(ValidityRow(n, e.statement, e.verdict, e.method, e.detail,
                              Witness.from_dict(e.witness.model_dump()) if e.witness else None)
                  for n, e in c.validity.entries.items())
     return tuple(ConditionView(k, CONDITION_TEXT[k], verdicts[k], values[k], notes[k],
                                rows if k == "validity" else ())
                  for k in CONDITION_ORDER)
+
+
+def _navigation_lines(n) -> tuple[ValueLine, ...]:
+    counts = ", ".join(f"{k.replace('_', ' ')} {v:,}" for k, v in n.leaf_counts.items())
+    lines = [ValueLine("κ, δ", f"{fmt_point(n.kappa)}, {fmt_point(n.delta)}"),
+             ValueLine("leaves by claim", counts or "none"),
+             ValueLine("boxes", f"{n.boxes:,}")]
+    if n.paper_T_eq32 is not None:
+        lines.append(ValueLine("the paper's T(eq 32), sound upper side",
+                               f"{fmt_point(n.paper_T_eq32)} ({n.paper_T_eq32 / n.kappa:.3g} κ)"))
+    else:
+        lines.append(ValueLine("the paper's T(eq 32)", "infinite or not bounded (no κ meets it)"))
+    if n.kappa_bracket:
+        kb = n.kappa_bracket
+        lines.append(ValueLine("smallest certified κ", f"in ({kb['lower']}, {kb['upper']}] "
+                               f"({kb['status']})"))
+    if n.verdict == "inconclusive":
+        lines.append(ValueLine("undecided share of the root box",
+                               f"{n.undecided_fraction:.3g}"))
+    for cp in n.critical_points[:6]:
+        lines.append(ValueLine("critical point found (Morse index)",
+                               f"index {cp['index']} at J = {cp['J']:.4g}"))
+    return tuple(lines)
+
+
+def _moving_target_lines(m) -> tuple[ValueLine, ...]:
+    if m.static:
+        return (ValueLine("target", "static (Φ = 0): holds trivially for every law"),)
+    lines = [ValueLine("law simulated", m.law)]
+    if m.sup_R is not None:
+        lines.append(_derived("sup R over F3", m.sup_R))
+    for name, law in m.laws.items():
+        lines.append(_derived(f"log10 μ_min, {name} law ({law.c})", law.log10_mu_min))
+        lines.append(ValueLine(f"{name} law at log10 μ = {fmt_point(law.log10_mu)}", law.verdict))
+    return tuple(lines)
 
 
 def _pairs(d: Mapping | None) -> tuple[tuple[str, str], ...]:

@@ -32,7 +32,8 @@ class ConditionText:
     formulas: tuple[str, ...]
 
 
-CONDITION_ORDER = ("lemma1", "lemma4", "lemma5", "lemma6", "validity")
+CONDITION_ORDER = ("lemma1", "lemma4", "lemma5", "lemma6", "validity", "navigation",
+                   "moving_target")
 
 CONDITION_TEXT = {
     "lemma1": ConditionText(
@@ -97,6 +98,38 @@ CONDITION_TEXT = {
             "F_d(δ) = { q | 0 ≤ J(q, x) < δ, ‖q_i − q_j‖ ≥ d_ij }   (eq 22)",
             "β′_ij = ‖q_i − q_j‖² − (r_i + r_j)²,  β′_{i,N+M′+1} = (R − r_i)² − ‖q_i‖²"
             "   (eqs 7, 13)",
+        ),
+    ),
+    "navigation": ConditionText(
+        title="Navigation function NF(κ, δ): no spurious local minimum (the repaired route)",
+        equations="eq 27; DESIGN section 6",
+        statement="For every target position x in the region, every critical point of φ(·, x) "
+                  "in the interior of F′ with J ≥ δ is a strict saddle. For a static target "
+                  "the gradient flow of φ (any μ > 0) stays in F′ (Lemma 3) and, from every "
+                  "start outside a set of measure zero, converges to critical points with "
+                  "J < δ (Koditschek and Rimon 1990; stable-manifold theorem). It needs none of "
+                  "Lemmas 1, 4, 5 or the valid-workspace assumptions, and covers F1.",
+        formulas=(
+            "φ^κ = J^κ / (J^κ + β′) = sigmoid(κ ψ),  ψ = ln J − (ln β′)/κ",
+            "critical points: κ ∇J = J ∇ ln β′",
+            "curvature: κ J² ∇²ψ = κ (J ∇²J − ∇J ∇Jᵀ) − J² ∇² ln β′",
+            "leaf claims: outside; u·w(κ∇J − J∇ln β′) > 0 (no critical point); "
+            "ηᵀ(κ J² ∇²ψ)η < 0 (saddle)",
+        ),
+    ),
+    "moving_target": ConditionText(
+        title="Moving target: ψ decreases on F3(δ, ε) (per control law)",
+        equations="eq 3; issue 18",
+        statement="For u = −μ c ∇_q ψ with c > 0 and ẋ = Φ x, ψ decreases on F3 for every "
+                  "target position of the region when μ > sup R / c. The psi law has c = 1, the "
+                  "scheduled law (footnote 3) c = φ, the paper's law c = φ (1 − w). A Lyapunov "
+                  "decrease while the target is in the region, not a convergence theorem; a "
+                  "static target holds trivially.",
+        formulas=(
+            "dψ/dt = −μ c ‖∇_q ψ‖² + (∇_x J)ᵀ Φ x / J",
+            "R = J (∇_x J)ᵀ Φ x / ‖∇_q J − (J/κ) ∇β′/β′‖² ≤ max(0, sup R0) / (1 − T/κ)²,"
+            "  R0 = J (∇_x J)ᵀ Φ x / ‖∇_q J‖²",
+            "inf φ ≥ δ / ((sup J)^κ + sup β′)^(1/κ);  1 − w ≥ ε^P / ((sup J)^κ + sup β′)",
         ),
     ),
 }

@@ -322,8 +322,7 @@ def report_pdf(report: Report, figures: dict, *, certificate_sha256: str | None 
     pdf.cell(36, 7, "Overall verdict:")
     pdf.badge(r.verdict, w=30, h=7)
     pdf.set_font("dv", "", 9)
-    pdf.cell(0, 7, "   certified: every sufficient condition holds" if r.certified
-             else "   not certified", new_x="LMARGIN", new_y="NEXT")
+    pdf.cell(0, 7, "   " + r.verdict_text, new_x="LMARGIN", new_y="NEXT")
     pdf.ln(2)
     _summary(pdf, r)
     pdf.h2("2. Workspace", need=pdf.fig_height(figures.get("workspace"), 120) + 12)
