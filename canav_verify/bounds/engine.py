@@ -40,6 +40,7 @@ import sympy as sp
 from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
+from canav_verify.bounds.contractor import box_contractor
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.witness import WitnessSearch
@@ -53,6 +54,7 @@ _TINY = 1e-300
 _N_CANDIDATES = 16  # midpoints of the best children tried as witnesses per batch
 _POLISH_EVERY = 64  # batches between local polishes of a new incumbent
 _MAX_BACKOFF = 16  # at most this many batches between two witness-candidate attempts
+_MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
 
 # ---- the open list ------------------------------------------------------------------------
@@ -199,6 +201,7 @@ class _Run:
     tree_parent: np.ndarray
     tree_dim: np.ndarray
     leaf_codes: np.ndarray
+    contractions: tuple = ()  # (ids, lo, hi) of the recorded contractions, ids increasing
 
 
 def _preferred_dim(smear, width, scale, ids, inside) -> np.ndarray:
@@ -238,12 +241,17 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       progress: Callable | None, batch: int, max_open: int,
                       n_samples: int, n_starts: int, split: str = "scaled",
                       stop_at_witness: bool = False,
-                      prepare: Callable | None = None) -> _Run:
+                      prepare: Callable | None = None,
+                      contract: Callable | None = None, empty_code: int = BOUNDED) -> _Run:
     """Maximise ``g`` over ``region``.
 
     ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
     or None) chooses the split dimension (see :func:`_preferred_dim`). ``prepare(point)``, if
     given, is called once with the initial witness (or None) before any box is enclosed.
+    ``contract(lo, hi, inc, inside) -> (lo, hi, empty)``, if given, narrows new boxes by
+    constraint propagation (:mod:`.contractor`; region constraints where ``inside`` is False,
+    the objective cut ``g >= inc``); significant contractions are recorded in the tree and an
+    emptied box becomes a leaf with claim ``empty_code``.
     """
     t0 = time.perf_counter()
     d = region.dim
@@ -269,9 +277,39 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         # a feasible point is already the answer; the tree is the bare root
         return _Run(0.0, inc, inc_point, 0, elapsed(), "converged", "feasible point found",
                     np.zeros(0, np.int32), np.zeros(0, np.uint8),
-                    np.array([BOUNDED], np.uint8))
+                    np.array([BOUNDED], np.uint8), ())
 
     codes = _Codes()
+    rec_ids: list[np.ndarray] = []   # contractions: box ids and contracted corners
+    rec_lo: list[np.ndarray] = []
+    rec_hi: list[np.ndarray] = []
+
+    def contracted(lo, hi, ids, inside):
+        """Contract new boxes; record the significant contractions; drop the emptied boxes."""
+        nlo, nhi, empty = contract(lo, hi, inc, inside)
+        w = hi - lo
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = np.where(w > 0, ((nlo - lo) + (hi - nhi)) / np.where(w > 0, w, 1.0), 0.0)
+        sig = empty | (gain >= _MIN_GAIN).any(axis=1)
+        if sig.any():
+            rl, rh = nlo[sig].copy(), nhi[sig].copy()
+            rl[empty[sig]] = rh[empty[sig]] = np.nan
+            rec_ids.append(ids[sig].astype(np.int64))
+            rec_lo.append(rl)
+            rec_hi.append(rh)
+            lo = np.where(sig[:, None], nlo, lo)
+            hi = np.where(sig[:, None], nhi, hi)
+        if empty.any():
+            if empty_code == OUTSIDE:
+                codes.set_outside(ids[empty])
+            live = ~empty
+            lo, hi, ids, inside, sig = lo[live], hi[live], ids[live], inside[live], sig[live]
+        und = np.flatnonzero(sig & ~inside)
+        if und.size:  # a contracted box may now be certainly inside
+            inside = inside.copy()
+            inside[und] = region.classify(lo[und], hi[und])[0]
+        return lo, hi, ids, inside
+
     parents: list[np.ndarray] = []
     dims: list[np.ndarray] = []
     n_splits = 0
@@ -281,13 +319,15 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     open_ = _Open(max_open, d, front_size=max(8 * batch, 4096))
 
     inside0, outside0 = region.classify(root_lo[None, :], root_hi[None, :])
+    r_lo, r_hi, r_id = root_lo[None, :], root_hi[None, :], np.zeros(1, np.int64)
+    if contract is not None and not outside0[0]:
+        r_lo, r_hi, r_id, inside0 = contracted(r_lo, r_hi, r_id, inside0)
     if outside0[0]:
         codes.set_outside([0])
-    else:
-        glo, ghi, sm = g_box(root_lo[None, :], root_hi[None, :])
-        open_.push(root_lo[None, :], root_hi[None, :], ghi, np.zeros(1, np.int64), inside0,
-                   _preferred_dim(sm, root_hi[None, :] - root_lo[None, :], scale,
-                                  np.zeros(1, np.int64), inside0))
+    elif r_id.size:
+        glo, ghi, sm = g_box(r_lo, r_hi)
+        open_.push(r_lo, r_hi, ghi, r_id, inside0,
+                   _preferred_dim(sm, r_hi - r_lo, scale, r_id, inside0))
 
     status, message = "budget", ""
     since_polish, inc_polished = 0, True
@@ -363,6 +403,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             keep[und[no]] = False
             codes.set_outside(cid[und[no]])
         clo, chi, cid, cin = clo[keep], chi[keep], cid[keep], cin[keep]
+        if contract is not None and cid.size:
+            clo, chi, cid, cin = contracted(clo, chi, cid, cin)
         if cid.size == 0:
             continue
         glo, ghi, sm = g_box(clo, chi)
@@ -401,8 +443,10 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             last_report = time.perf_counter()
             progress(boxes, inc, max(open_.max_ub(), pruned_max, stuck_max), elapsed())
 
-    # final polish of the incumbent (improves the witness side only)
-    if search is not None and inc_point is not None and not inc_polished:
+    # final polish of the incumbent (improves the witness side only; skipped when converged)
+    if search is not None and (status != "converged" or contract is None) \
+            and inc_point is not None \
+            and not inc_polished:
         p, val = search.best(search.polish(inc_point[None, :]))
         if val > inc:
             inc, inc_point = val, p
@@ -417,7 +461,12 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     leaf_codes = codes.a[:2 * n_splits + 1][~split].copy()
     if progress is not None:
         progress(boxes, inc, U, elapsed())
-    return _Run(U, inc, inc_point, boxes, elapsed(), status, message, parent, dim, leaf_codes)
+    order = np.argsort(np.concatenate(rec_ids), kind="stable") if rec_ids else None
+    d_ = region.dim
+    contractions = (np.zeros(0, np.int64), np.zeros((0, d_)), np.zeros((0, d_))) \
+        if order is None else tuple(np.concatenate(a)[order] for a in (rec_ids, rec_lo, rec_hi))
+    return _Run(U, inc, inc_point, boxes, elapsed(), status, message, parent, dim, leaf_codes,
+                contractions)
 
 
 # ---- public API -----------------------------------------------------------------------------
@@ -440,7 +489,7 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 
 
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
-           max_open, n_samples, n_starts, split, centered=False) -> Bracket:
+           max_open, n_samples, n_starts, split, centered=False, contract=False) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -449,6 +498,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
         raise ArgumentError(f"split: must be one of {SPLIT_RULES}, got {split!r}")
     if not isinstance(centered, bool):
         raise ArgumentError(f"centered: must be True or False, got {centered!r}")
+    if not isinstance(contract, bool):
+        raise ArgumentError(f"contract: must be True or False, got {contract!r}")
     if split == "smear" and not centered:
         raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
@@ -481,7 +532,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             max_boxes=int(max_boxes), gap=float(gap), atol=float(atol),
                             seed=int(seed), progress=rep, batch=int(batch),
                             max_open=int(max_open), n_samples=int(n_samples),
-                            n_starts=int(n_starts), split=split, prepare=prepare)
+                            n_starts=int(n_starts), split=split, prepare=prepare,
+                            contract=box_contractor(region, forms, kind) if contract else None)
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -494,10 +546,18 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
         witness = {n: float(v) for n, v in zip(region.names, run.point, strict=True)}
     tree = ProofTree(kind=kind, bound=bound, symbols=region.names, root_lo=region.lo,
                      root_hi=region.hi, split_parent=run.tree_parent, split_dim=run.tree_dim,
-                     leaf_codes=run.leaf_codes, multipliers=state["multipliers"])
+                     leaf_codes=run.leaf_codes, multipliers=state["multipliers"],
+                     **_contraction_fields(run))
     return Bracket(kind=kind, region=region.name, lower=lower, upper=upper, witness=witness,
                    method=METHOD, boxes=run.boxes, seconds=run.seconds, status=run.status,
                    message=run.message, proof=tree)
+
+
+def _contraction_fields(run: _Run) -> dict:
+    if not run.contractions or not run.contractions[0].size:
+        return {}
+    ids, lo, hi = run.contractions
+    return {"contract_ids": ids, "contract_lo": lo, "contract_hi": hi}
 
 
 _DOC_PARAMS = """
@@ -537,6 +597,11 @@ _DOC_PARAMS = """
         Also enclose the objective with its mean-value form (second-order tight; costs the
         objective's gradient) and intersect it with the natural enclosure. The replay re-proves
         such leaves with the same construction in arb.
+    contract : bool, keyword-only
+        Narrow every new box by constraint propagation before enclosing the objective
+        (:mod:`.contractor`: HC4-revise on the region's relational conjuncts and on the
+        objective cut ``f >= witness`` for a sup, ``f <= witness`` for an inf). Contractions
+        are recorded in the proof tree and re-proved by the checker.
 
     Returns
     -------
@@ -549,20 +614,22 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
-              centered: bool = False) -> Bracket:
+              centered: bool = False, contract: bool = False) -> Bracket:
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
-                  n_samples=n_samples, n_starts=n_starts, split=split, centered=centered)
+                  n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
+                  contract=contract)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
-              centered: bool = False) -> Bracket:
+              centered: bool = False, contract: bool = False) -> Bracket:
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
-                  n_samples=n_samples, n_starts=n_starts, split=split, centered=centered)
+                  n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
+                  contract=contract)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"
@@ -598,7 +665,8 @@ class EmptinessResult:
 
 def prove_empty(region: Region, *, budget_s: float = 30.0, max_boxes: int = 1_000_000,
                 seed: int = 0, progress: Callable | None = None, batch: int = 1024,
-                max_open: int = 1_000_000, n_samples: int = 2048) -> EmptinessResult:
+                max_open: int = 1_000_000, n_samples: int = 2048,
+                contract: bool = False) -> EmptinessResult:
     """Prove ``region`` empty, or find a certainly feasible point.
 
     A branch and bound on the constant 0: boxes the constraint proves outside are dropped; the
@@ -615,11 +683,14 @@ def prove_empty(region: Region, *, budget_s: float = 30.0, max_boxes: int = 1_00
     run = _branch_and_bound(g_box, region, search, budget_s=float(budget_s),
                             max_boxes=int(max_boxes), gap=0.0, seed=int(seed),
                             progress=progress, batch=int(batch), max_open=int(max_open),
-                            n_samples=int(n_samples), n_starts=2, stop_at_witness=True)
+                            n_samples=int(n_samples), n_starts=2, stop_at_witness=True,
+                            contract=box_contractor(region) if contract else None,
+                            empty_code=OUTSIDE)
     if run.status == "empty-region":
         tree = ProofTree(kind="empty", bound=math.nan, symbols=region.names, root_lo=region.lo,
                          root_hi=region.hi, split_parent=run.tree_parent,
-                         split_dim=run.tree_dim, leaf_codes=run.leaf_codes)
+                         split_dim=run.tree_dim, leaf_codes=run.leaf_codes,
+                         **_contraction_fields(run))
         return EmptinessResult(True, None, tree, run.boxes, run.seconds, run.status)
     if run.point is not None:
         w = {n: float(v) for n, v in zip(region.names, run.point, strict=True)}

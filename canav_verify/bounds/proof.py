@@ -13,6 +13,15 @@ a claim:
 
 A tree of kind ``"empty"`` proves that a region is empty: every leaf is ``OUTSIDE``.
 
+Contractions (issue 21): a box may be narrowed by constraint propagation
+(:mod:`canav_verify.bounds.contractor`) right after it is created. The record lists the box
+ids, in increasing order, with the contracted corners (``contract_lo``/``contract_hi``; a row of
+NaN: the box was emptied). A contracted box replaces the created one: it is what is split next
+or what the leaf claim is about. The part removed, the created box minus the contracted one,
+holds no point of the region whose objective could beat the claim (``f <= bound`` is not
+violated there for a sup, ``f >= bound`` for an inf; no point of the region for an ``"empty"``
+tree); the checker re-proves that independently (:mod:`canav_verify.checker.contract`).
+
 JSON form (:meth:`ProofTree.to_dict`): floats as ``float.hex`` strings (exact), arrays as base64 of
 little-endian ``int32`` (parents) and ``uint8`` (dims) bytes and of the bit-packed leaf claims; no
 compression, so the text is byte-for-byte deterministic on every platform.
@@ -110,6 +119,10 @@ class ProofTree:
         Lagrange multipliers ``(k, lambda_k)`` of the relaxed one-sided forms
         (:func:`canav_verify.bounds.centered.relaxed_forms`) that may bound a ``BOUNDED`` leaf;
         empty for a tree proved by enclosures of the objective alone.
+    contract_ids : numpy.ndarray of int32
+        Ids of the contracted boxes, increasing (empty: no contraction).
+    contract_lo, contract_hi : numpy.ndarray of float64, shape ``(len(contract_ids), d)``
+        Their contracted corners; NaN rows for emptied boxes.
     """
 
     kind: str
@@ -121,6 +134,9 @@ class ProofTree:
     split_dim: np.ndarray
     leaf_codes: np.ndarray
     multipliers: tuple = ()
+    contract_ids: np.ndarray = ()
+    contract_lo: np.ndarray = ()
+    contract_hi: np.ndarray = ()
 
     def __post_init__(self):
         if self.kind not in TREE_KINDS:
@@ -141,6 +157,15 @@ class ProofTree:
             raise ArgumentError("multipliers: indices and multipliers must be >= 0 and finite")
         set_(self, "multipliers", mult)
         d = len(self.symbols)
+        set_(self, "contract_ids", _frozen(self.contract_ids, np.int32))
+        m = self.contract_ids.size
+        for name in ("contract_lo", "contract_hi"):
+            a = np.array(getattr(self, name), dtype=np.float64).reshape(m, d) if m else \
+                np.zeros((0, d))
+            a.flags.writeable = False
+            set_(self, name, a)
+        if m and np.any(np.diff(self.contract_ids) <= 0):
+            raise ArgumentError("contract_ids: must be strictly increasing")
         if self.root_lo.shape != (d,) or self.root_hi.shape != (d,):
             raise ArgumentError(f"root_lo/root_hi: expected {d} values each")
         if self.split_parent.shape != self.split_dim.shape:
@@ -210,6 +235,11 @@ class ProofTree:
         TreeStructureError
             If the record is malformed or a split point falls outside its box.
         """
+        return self._boxes()[:2]
+
+    def _boxes(self):
+        """Every box (contracted) and, per contraction, the box as created: ``(lo, hi, pre_lo,
+        pre_hi)``."""
         self.check_structure()
         n, d = self.n_splits, len(self.symbols)
         lo = np.empty((2 * n + 1, d), dtype=np.float64)
@@ -217,6 +247,30 @@ class ProofTree:
         lo[0], hi[0] = self.root_lo, self.root_hi
         if np.any(~(self.root_lo <= self.root_hi)):
             raise TreeStructureError("root: lower corner above upper corner (or NaN)")
+        cids = self.contract_ids.astype(np.int64)
+        if cids.size and (cids[0] < 0 or cids[-1] >= 2 * n + 1):
+            raise TreeStructureError("contract_ids: a contracted box that does not exist")
+        crow = np.full(2 * n + 1, -1, dtype=np.int64)
+        crow[cids] = np.arange(cids.size)
+        pre_lo = np.empty((cids.size, d))
+        pre_hi = np.empty((cids.size, d))
+
+        def contract(ids):
+            ids = ids[crow[ids] >= 0]
+            if not ids.size:
+                return
+            r = crow[ids]
+            pre_lo[r], pre_hi[r] = lo[ids], hi[ids]
+            clo, chi = self.contract_lo[r], self.contract_hi[r]
+            gone = np.isnan(clo).all(axis=1) & np.isnan(chi).all(axis=1)
+            ok = gone | ((lo[ids] <= clo) & (clo <= chi) & (chi <= hi[ids])).all(axis=1)
+            if not ok.all():
+                raise TreeStructureError(
+                    f"contract_lo/contract_hi: box {int(ids[~ok][0])} is not contracted inside "
+                    "itself")
+            lo[ids], hi[ids] = clo, chi
+
+        contract(np.zeros(1, dtype=np.int64))
         parent = self.split_parent.astype(np.int64)
         dim = self.split_dim.astype(np.int64)
         k0 = 0
@@ -237,8 +291,16 @@ class ProofTree:
             lo[c2], hi[c2] = plo, phi
             hi[c1, j] = mid
             lo[c2, j] = mid
+            contract(np.concatenate([c1, c2]))
             k0 = k1
-        return lo, hi
+        return lo, hi, pre_lo, pre_hi
+
+    def contractions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The contractions: ``(ids, pre_lo, pre_hi, lo, hi)``, each box as created and as
+        contracted (NaN rows: emptied)."""
+        _, _, pre_lo, pre_hi = self._boxes()
+        return (self.contract_ids.astype(np.int64), pre_lo, pre_hi, self.contract_lo.copy(),
+                self.contract_hi.copy())
 
     def leaves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The leaf boxes and their claims: ``(lo, hi, codes)``, leaves in increasing id order."""
@@ -262,7 +324,9 @@ class ProofTree:
                 and all(np.array_equal(getattr(self, f), getattr(other, f))
                         for f in ("root_lo", "root_hi", "split_parent", "split_dim",
                                   "leaf_codes"))
-                and self.multipliers == other.multipliers)
+                and self.multipliers == other.multipliers
+                and all(np.array_equal(getattr(self, f), getattr(other, f), equal_nan=True)
+                        for f in ("contract_ids", "contract_lo", "contract_hi")))
 
     __hash__ = None
 
@@ -286,7 +350,11 @@ class ProofTree:
             "split_dim": _b64(self.split_dim.astype("u1")),
             "leaf_claims": _b64(np.packbits(self.leaf_codes.astype(bool), bitorder="little")),
         } | ({"multipliers": [[k, _hex(v)] for k, v in self.multipliers]}
-             if self.multipliers else {})
+             if self.multipliers else {}) | ({"contractions": {
+                 "ids": _b64(self.contract_ids.astype("<i4")),
+                 "lo": _b64(self.contract_lo.astype("<f8")),
+                 "hi": _b64(self.contract_hi.astype("<f8"))}}
+             if self.contract_ids.size else {})
 
     @classmethod
     def from_dict(cls, data: Mapping) -> ProofTree:
@@ -316,6 +384,22 @@ class ProofTree:
                        root_hi=[_unhex(v, "root.hi") for v in data["root"]["hi"]],
                        split_parent=parent, split_dim=dim, leaf_codes=codes,
                        multipliers=tuple((k, _unhex(v, "multipliers"))
-                                         for k, v in data.get("multipliers", ())))
+                                         for k, v in data.get("multipliers", ())),
+                       **_contractions(data.get("contractions"), len(data["symbols"])))
         except KeyError as err:
             raise ArgumentError(f"data: missing proof-tree field {err.args[0]!r}") from err
+
+
+def _contractions(data, d: int) -> dict:
+    if data is None:
+        return {}
+    try:
+        ids = _unb64(data["ids"], "<i4", "contractions.ids")
+        lo = _unb64(data["lo"], "<f8", "contractions.lo")
+        hi = _unb64(data["hi"], "<f8", "contractions.hi")
+    except (KeyError, TypeError) as err:
+        raise ArgumentError("contractions: expected 'ids', 'lo' and 'hi'") from err
+    if lo.size != ids.size * d or hi.size != ids.size * d:
+        raise TreeStructureError(f"contractions: expected {ids.size} boxes of {d} sides")
+    return {"contract_ids": ids, "contract_lo": lo.reshape(-1, d),
+            "contract_hi": hi.reshape(-1, d)}

@@ -39,6 +39,7 @@ from flint import arb, ctx
 from canav_verify.bounds.centered import centered_parts, is_mean_value_safe, relaxed_forms
 from canav_verify.bounds.proof import OUTSIDE, ProofTree, TreeStructureError, split_point
 from canav_verify.bounds.region import Region
+from canav_verify.checker.contract import check_contractions
 from canav_verify.errors import ArgumentError
 
 __all__ = ["FailedLeaf", "ReplayResult", "replay"]
@@ -290,12 +291,19 @@ def replay(tree: ProofTree, f_expr, region: Region, claim: float | None = None, 
     if tree.kind == "empty" and np.any(codes != OUTSIDE):
         return fail("an emptiness tree with a leaf not claimed outside")
 
+    if tree.contract_ids.size:  # issue 21: contractions, re-proved by checker.contract
+        cc = check_contractions(tree, f_expr, region.constraint, region.symbols, claim,
+                                prec=prec)
+        if not cc.ok:
+            return fail(f"contractions: {cc.message}")
     prover = _Prover(tree, f_expr, region, claim, refine_depth)
     failed, n_failed, n_refined = [], 0, 0
     old = ctx.prec
     ctx.prec = prec
     try:
         for i in range(codes.size):
+            if np.isnan(lo[i, 0]):
+                continue  # an emptied box: its contraction is the proof (checked above)
             code = int(codes[i])
             if prover.prove(lo[i], hi[i], code, depth=prover.depth):  # no refinement first
                 continue

@@ -1,0 +1,161 @@
+"""Benchmark of constraint propagation (HC4-revise contraction) in the bound engine (issue 21).
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_contractors.py [--budget 60] [--repeat 3] [--replay]
+
+The four queries of issue 21, each with and without contraction (``contract=True``): boxes,
+seconds (median of ``--repeat`` runs after a first run that compiles the evaluators) and the
+ratio. The symbolic model is the one of bench_bounds (R = 10, r_s = 3, d = 4, nu = 10):
+
+1. one robot, target-relative frame ``y = q - x``, ``q`` in ``[-10, 10]^2``, ``x`` in
+   ``[0.9, 1.1] x [-0.1, 0.1]``: prove ``||grad_q J||^2 >= 3.9`` on ``{J >= 1}``, i.e. that
+   ``{J >= 1, ||grad_q J||^2 <= 3.9}`` is empty (``||grad_q J||^2 = 4 J`` for N = 1; a
+   decision query, as dReal's check of the negation);
+2. two robots: ``sup J`` over the workspace discs ``||q_i|| <= R`` and the target disc
+   ``||x - (1, 0)|| <= 0.5``, relative gap 1e-3;
+3. the same at gap 1.5e-5;
+4. bench A of bench_bounds (6-D ``inf ||grad_q J||``, pair active, ``J >= delta``, gap 1e-3),
+   target-relative frame with the rotation fixed and centred enclosures, as bench_bounds' best
+   variant.
+
+dReal 4 is not installable on this machine (its wheel needs dReal's fork of IBEX built from
+source); the dReal column quotes the figures of issue 21, measured on another session's
+machine on the same formulas. Ratios against it are indicative only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from canav_verify.bounds import paper_regions as pr  # noqa: E402
+from canav_verify.bounds.engine import bound_inf, bound_sup, prove_empty  # noqa: E402
+from canav_verify.bounds.frames import reduce_rotation, relative_to_target  # noqa: E402
+from canav_verify.bounds.region import Region  # noqa: E402
+from canav_verify.bounds.replay import replay  # noqa: E402
+from canav_verify.symbolic.model import build_model  # noqa: E402
+from canav_verify.symbolic.spec import ModelSpec  # noqa: E402
+
+DREAL_S = {1: 0.0067, 2: 0.0025, 3: 0.006, 4: None}  # issue 21's figures (4: no answer in 300 s)
+ENGINE_BEFORE_S = {1: 0.29, 2: 1.11, 3: 11.7, 4: 5.9}  # issue 21's engine figures
+
+
+def model(n):
+    return build_model(ModelSpec(n_robots=n, robot_radii=(1,) * n, obstacles=(), R=10, r_s=3,
+                                 nu=10, d=4))
+
+
+def query1():
+    m = model(1)
+    g2 = m.grad_q_J_norm2_engine
+    cons = sp.And(m.J >= 1, g2 <= sp.Rational(39, 10))
+    reg = Region((*m.q, *m.x), ([-10.0, -10.0, 0.9, -0.1], [10.0, 10.0, 1.1, 0.1]), cons,
+                 name="Q1")
+    rel, _ = relative_to_target(reg, g2, m.q, m.x)
+    return rel
+
+
+def query2():
+    m = model(2)
+    return m.J, pr.region_E(m, target=pr.Target((1.0, 0.0), 0.5))
+
+
+def query4():
+    from bench_bounds import problem_a
+
+    m, region, expanded, components = problem_a()
+    rel, rel_forms = relative_to_target(region, [expanded, components], m.q, m.x)
+    red, red_forms, _ = reduce_rotation(rel, rel_forms, rel.symbols[:4])
+    return region, [expanded, components], red, list(red_forms)
+
+
+def timed(fn, repeat):
+    fn()  # compile (evaluators are cached by expression)
+    runs = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        runs.append((time.perf_counter() - t, out))
+    med = statistics.median(s for s, _ in runs)
+    return med, runs[-1][1]
+
+
+def row(k, name, with_c, without, s_with, s_without):
+    dreal = DREAL_S[k]
+    vs = "no answer in 300 s" if dreal is None else f"{dreal:.4f} s ({s_with / dreal:.1f}x dReal)"
+    print(f"  Q{k} {name}\n     contraction   : {with_c}  {s_with:.4f} s\n"
+          f"     bisection only: {without}  {s_without:.4f} s\n"
+          f"     speed-up {s_without / s_with:.1f}x; issue 21's engine {ENGINE_BEFORE_S[k]} s; "
+          f"dReal {vs}")
+
+
+def describe(b):
+    return (f"[{b.lower:.7g}, {b.upper:.7g}] gap {b.relative_gap:.2g} {b.status:9s} "
+            f"boxes {b.boxes:>9,d}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=float, default=60.0, help="seconds cap per run")
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs per variant (median)")
+    ap.add_argument("--replay", action="store_true", help="also replay the contracted proofs")
+    ap.add_argument("--skip", default="", help="comma-separated query numbers to skip")
+    args = ap.parse_args(argv)
+    skip = {int(s) for s in args.skip.split(",") if s}
+    print("== bench_contractors: HC4-revise contraction vs bisection only ==")
+
+    if 1 not in skip:
+        reg = query1()
+        out = {}
+        for c in (True, False):
+            s, r = timed(lambda c=c: prove_empty(reg, budget_s=args.budget, contract=c,
+                                                 n_samples=0), args.repeat)
+            out[c] = (s, r)
+        desc = {c: f"empty={out[c][1].empty} boxes {out[c][1].boxes:>7,d}" for c in out}
+        row(1, "one robot: ||grad_q J||^2 >= 3.9 on {J >= 1} (prove the negation empty)",
+            desc[True], desc[False], out[True][0], out[False][0])
+        if args.replay and out[True][1].tree is not None:
+            rr = replay(out[True][1].tree, None, reg)
+            print(f"     replay of the contracted tree: ok={rr.ok} in {rr.seconds:.2f} s")
+
+    J, reg2 = query2()
+    for k, gap in ((2, 1e-3), (3, 1.5e-5)):
+        if k in skip:
+            continue
+        out = {}
+        for c in (True, False):
+            s, b = timed(lambda c=c, gap=gap: bound_sup(J, reg2, gap=gap, budget_s=args.budget,
+                                                        max_boxes=50_000_000, contract=c),
+                         args.repeat)
+            out[c] = (s, b)
+        row(k, f"two robots: sup J, gap {gap:g}", describe(out[True][1]),
+            describe(out[False][1]), out[True][0], out[False][0])
+        if args.replay and k == 2:
+            b = out[True][1]
+            rr = replay(b.proof, J, reg2, b.upper)
+            print(f"     replay of the contracted tree: ok={rr.ok} in {rr.seconds:.2f} s")
+
+    if 4 not in skip:
+        region, forms, red, red_forms = query4()
+        out = {}
+        for c in (True, False):
+            s, b = timed(lambda c=c: bound_inf(red_forms, red, gap=1e-3, budget_s=args.budget,
+                                               max_boxes=10**9, max_open=4_000_000,
+                                               centered=True, split="smear", contract=c),
+                         max(1, args.repeat - 2))
+            out[c] = (s, b)
+        row(4, "bench A: 6-D inf ||grad_q J||, gap 1e-3 (rotation fixed, centred)",
+            describe(out[True][1]), describe(out[False][1]), out[True][0], out[False][0])
+
+
+if __name__ == "__main__":
+    main()
