@@ -101,7 +101,9 @@ class _Arb:
         self.symbols = tuple(symbols)
         self.opaque: dict = {}
 
-    def forward(self, e, env, memo):
+    def forward(self, e, env, memo, nar=None):
+        if nar is not None and e in nar:
+            return nar[e]
         if e in memo:
             return memo[e]
         if isinstance(e, sp.Symbol):
@@ -109,29 +111,29 @@ class _Arb:
         elif isinstance(e, sp.Number):
             v = _exact(e)
         elif isinstance(e, sp.Add):
-            v = self.forward(e.args[0], env, memo)
+            v = self.forward(e.args[0], env, memo, nar)
             for a in e.args[1:]:
-                v = v + self.forward(a, env, memo)
+                v = v + self.forward(a, env, memo, nar)
         elif isinstance(e, sp.Mul):
-            v = self.forward(e.args[0], env, memo)
+            v = self.forward(e.args[0], env, memo, nar)
             for a in e.args[1:]:
-                v = v * self.forward(a, env, memo)
+                v = v * self.forward(a, env, memo, nar)
         elif isinstance(e, sp.Pow) and e.exp.is_Integer and int(e.exp) != 0:
-            b, n = self.forward(e.base, env, memo), int(e.exp)
+            b, n = self.forward(e.base, env, memo, nar), int(e.exp)
             p = b if abs(n) == 1 else ai._sqr(b) if abs(n) == 2 else ai._pow(b, abs(n))
             v = p if n > 0 else as_ai(1) / p
         elif isinstance(e, sp.Pow) and e.exp == sp.S.Half:
-            v = ai._sqrt(self.forward(e.base, env, memo))
+            v = ai._sqrt(self.forward(e.base, env, memo, nar))
         elif isinstance(e, sp.Abs):
-            v = abs(self.forward(e.args[0], env, memo))
+            v = abs(self.forward(e.args[0], env, memo, nar))
         elif isinstance(e, sp.Max | sp.Min):
             fn = ai._max if isinstance(e, sp.Max) else ai._min
-            vs = [self.forward(a, env, memo) for a in e.args]
+            vs = [self.forward(a, env, memo, nar) for a in e.args]
             v = vs[0]
             for w in vs[1:]:
                 v = fn(v, w)
         elif isinstance(e, UnitX | UnitY):
-            a, b = (self.forward(t, env, memo) for t in e.args)
+            a, b = (self.forward(t, env, memo, nar) for t in e.args)
             v = ai._unit_x(a, b) if isinstance(e, UnitX) else ai._unit_y(a, b)
         else:  # anything else: the arb printer's enclosure, forward only
             v = self._opaque(e, env)
@@ -258,9 +260,12 @@ class _Arb:
         env = dict(zip(self.symbols, box, strict=True))
         for _ in range(rounds):
             before = [env[s] for s in self.symbols]
+            # node enclosures and narrowings are shared by the constraints of a round: each is
+            # valid for every point of the box that satisfies all the constraints
+            memo: dict = {}
+            nar: dict = {}
             for expr, a, b in constraints:
-                memo: dict = {}
-                z = self.forward(expr, env, memo)
+                z = self.forward(expr, env, memo, nar)
                 if z.whole:
                     if a is None or b is None:
                         continue
@@ -271,7 +276,7 @@ class _Arb:
                     if lo > hi:
                         return None
                     target = ArbInterval(lo, hi)
-                if not self.backward(expr, target, env, memo, {}):
+                if not self.backward(expr, target, env, memo, nar):
                     return None
             after = [env[s] for s in self.symbols]
             if all(_same(u, v) for u, v in zip(before, after, strict=True)):

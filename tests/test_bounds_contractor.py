@@ -1,0 +1,163 @@
+"""HC4-revise contraction (issue 21): soundness on random constraints, proof records, checker."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from canav_verify.bounds.contractor import Contractor, relations
+from canav_verify.bounds.engine import bound_sup, prove_empty
+from canav_verify.bounds.proof import BOUNDED, ProofTree
+from canav_verify.bounds.region import Region
+from canav_verify.bounds.replay import replay
+from canav_verify.checker.contract import check_contractions
+
+X, Y, Z = sp.symbols("x y z", real=True)
+SYMS = (X, Y, Z)
+
+
+def _random_expr(rng, depth):
+    """A random expression over x, y, z with every node the contractor inverts."""
+    if depth == 0 or rng.random() < 0.2:
+        k = rng.integers(0, 4)
+        return SYMS[k] if k < 3 else sp.Rational(int(rng.integers(-5, 6)), int(rng.integers(1, 4)))
+    a = _random_expr(rng, depth - 1)
+    op = rng.integers(0, 9)
+    if op == 0:
+        return a + _random_expr(rng, depth - 1)
+    if op == 1:
+        return a - _random_expr(rng, depth - 1)
+    if op == 2:
+        return a * _random_expr(rng, depth - 1)
+    if op == 3:
+        return a / (_random_expr(rng, depth - 1) ** 2 + 1)
+    if op == 4:
+        return a**2
+    if op == 5:
+        return sp.sqrt(a**2 + sp.Rational(1, 3))
+    if op == 6:
+        return a**3
+    if op == 7:
+        return sp.Abs(a)
+    return sp.Max(a, _random_expr(rng, depth - 1)) if rng.random() < 0.5 else \
+        sp.Min(a, _random_expr(rng, depth - 1))
+
+
+def _checker_50_digits(rels):
+    fns = [(sp.lambdify(SYMS, e, modules="mpmath"), a, b) for e, a, b in rels]
+
+    def holds(point) -> bool:
+        with mpmath.workdps(50):
+            args = [mpmath.mpf(float(v)) for v in point]
+            return all(a <= f(*args) <= b for f, a, b in fns)
+
+    return holds
+
+
+def test_contraction_never_removes_a_satisfying_point():
+    """Random boxes and constraints: every sampled point that satisfies the constraints (at 50
+    digits) lies in the contracted box; boxes found empty hold no satisfying sample."""
+    rng = np.random.default_rng(21)
+    n_kept = n_checked = 0
+    for trial in range(60):
+        cons = []
+        for _ in range(int(rng.integers(1, 3))):
+            e = _random_expr(rng, 3)
+            c = sp.Rational(int(rng.integers(-4, 5)), 2)
+            cons.append(e <= c if rng.random() < 0.5 else e >= c)
+        rels = relations(sp.And(*cons))
+        if not rels:
+            continue
+        C = Contractor(SYMS, [e for e, _, _ in rels])
+        lo = rng.uniform(-3, 1, size=(8, 3))
+        hi = lo + rng.uniform(0.1, 3, size=(8, 3))
+        clo, chi, empty = C(lo, hi, [(a, b) for _, a, b in rels])
+        holds = _checker_50_digits(rels)
+        assert np.all(clo >= lo) and np.all(chi <= hi)
+        for k in range(8):
+            pts = rng.uniform(lo[k], hi[k], size=(40, 3))
+            # also points on the contracted box's faces, where a rounding error would show
+            face = rng.uniform(clo[k], chi[k], size=(10, 3))
+            j = rng.integers(0, 3, size=10)
+            face[np.arange(10), j] = np.where(rng.random(10) < 0.5, clo[k, j], chi[k, j])
+            for p in np.concatenate([pts, np.clip(face, lo[k], hi[k])]):
+                n_checked += 1
+                if not holds(p):
+                    continue
+                n_kept += 1
+                assert not empty[k], (trial, cons, lo[k], hi[k], p)
+                assert np.all(clo[k] <= p) and np.all(p <= chi[k]), (trial, cons, p)
+    assert n_kept > 100  # the test did exercise satisfying points
+    assert n_checked > 10 * n_kept // 10
+
+
+def test_contractor_known_answer_disc():
+    """x^2 + y^2 <= 2 on x in [-4, 4], y = 0: x contracts to [-sqrt 2, sqrt 2], outward."""
+    (rel,) = relations(X**2 + Y**2 <= 2)
+    C = Contractor((X, Y), [rel[0]])
+    lo, hi, empty = C(np.array([[-4.0, 0.0]]), np.array([[4.0, 0.0]]), [rel[1:]])
+    assert not empty[0]
+    s = mpmath.sqrt(2)
+    assert lo[0, 0] <= -s and hi[0, 0] >= s
+    assert hi[0, 0] - float(s) < 1e-14 and -float(s) - lo[0, 0] < 1e-14
+
+
+def _one_robot_region():
+    r = sp.sqrt(X**2 + Y**2)
+    J = (r - 3) ** 2
+    return J, Region((X, Y), ([-10.0, -10.0], [10.0, 10.0]), sp.And(r <= 9, J >= 1), name="J>=1")
+
+
+def test_contracted_sup_is_sound_and_replays():
+    """sup (x + 2 y) over {||q|| <= 9, J >= 1} is 9 sqrt 5 (on the circle); the contracted run
+    brackets it, records contractions, round-trips through JSON and re-proves in arb."""
+    _, reg = _one_robot_region()
+    f = X + 2 * Y
+    b = bound_sup(f, reg, gap=1e-3, contract=True, budget_s=30)
+    exact = 9 * mpmath.sqrt(5)
+    assert b.status == "converged"
+    assert b.lower <= exact <= b.upper
+    tree = b.proof
+    assert tree.contract_ids.size > 0
+    assert ProofTree.from_dict(tree.to_dict()) == tree
+    r = replay(ProofTree.from_dict(tree.to_dict()), f, reg, b.upper)
+    assert r.ok, r.message
+    # a claim below the true sup must fail
+    assert not replay(tree, f, reg, float(exact) - 0.01).ok
+
+
+def test_checker_rejects_a_contraction_that_hides_points():
+    """f = x on [0, 1], sup claim 0.5 (false): a record contracting the root to [0, 0.5]
+    would let the one leaf prove the claim; the checker refuses the contraction."""
+    reg = Region((X,), ([0.0], [1.0]), sp.true)
+    tree = ProofTree(kind="sup", bound=0.5, symbols=("x",), root_lo=[0.0], root_hi=[1.0],
+                     split_parent=[], split_dim=[], leaf_codes=[BOUNDED], contract_ids=[0],
+                     contract_lo=[[0.0]], contract_hi=[[0.5]])
+    c = check_contractions(tree, X, reg.constraint, reg.symbols, 0.5)
+    assert not c.ok
+    assert not replay(tree, X, reg, 0.5).ok
+    # the honest record (removing [0, 0.5) where x < 1 = the true sup) is accepted
+    good = dataclasses.replace(tree, bound=1.0, contract_lo=[[0.5]], contract_hi=[[1.0]])
+    assert check_contractions(good, X, reg.constraint, reg.symbols, 1.0).ok
+    assert replay(good, X, reg, 1.0).ok
+
+
+def test_tree_rejects_a_contraction_outside_its_box():
+    with pytest.raises(Exception, match="contracted inside"):
+        ProofTree(kind="sup", bound=1.0, symbols=("x",), root_lo=[0.0], root_hi=[1.0],
+                  split_parent=[], split_dim=[], leaf_codes=[BOUNDED], contract_ids=[0],
+                  contract_lo=[[-0.5]], contract_hi=[[0.5]]).leaves()
+
+
+def test_prove_empty_with_contraction_replays():
+    """{J >= 1, J <= 1/2} is empty: contraction proves it and the checker re-proves it."""
+    J, reg = _one_robot_region()
+    empty = reg.with_constraint(J <= sp.Rational(1, 2))
+    res = prove_empty(empty, contract=True, n_samples=0)
+    assert res.empty is True
+    assert res.tree.contract_ids.size > 0
+    assert replay(res.tree, None, empty).ok
