@@ -5,11 +5,16 @@ points; :func:`margin_function` turns a SymPy Boolean constraint into a continuo
 (positive where the constraint holds, negative where it fails), which is what a local optimizer
 can follow. Both only guide the search: every point they accept is re-checked with interval
 arithmetic on the degenerate box ``[p, p]`` before it may serve as a witness.
+
+The generated code (numpy, interval and truth evaluators) is cached per process by the symbols
+and the expressions (SymPy's structural hashes), so quantities and runs over the same
+expressions compile once.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 import numpy as np
 import sympy as sp
@@ -49,14 +54,37 @@ def as_forms(f, symbols, *, name: str = "f") -> tuple:
     return tuple(out)
 
 
+# ---- compiled code, cached by the expressions (SymPy hashes) and the symbols (issue 21) ------
+_CACHE_SIZE = 512
+
+
+@lru_cache(maxsize=_CACHE_SIZE)
+def _numpy_code(symbols: tuple, exprs: tuple):
+    return sp.lambdify(list(symbols), list(exprs), modules=[NUMPY_UNITS, "numpy"], cse=True,
+                       docstring_limit=0)
+
+
+@lru_cache(maxsize=_CACHE_SIZE)
+def _interval_code(symbols: tuple, exprs: tuple):
+    from canav_verify.intervals.printer import interval_lambdify
+
+    return interval_lambdify(list(symbols), list(exprs), cse=True)
+
+
+@lru_cache(maxsize=_CACHE_SIZE)
+def _truth_code(symbols: tuple, constraint):
+    from canav_verify.intervals.printer import truth_lambdify
+
+    return truth_lambdify(list(symbols), [constraint])
+
+
 def point_function(symbols: Sequence[sp.Symbol], exprs: Sequence[sp.Expr]) -> Callable:
     """Compile ``exprs`` into ``F(P) -> array (n, len(exprs))`` for points ``P`` of shape (n, d).
 
     Non-finite results (singularities) are returned as NaN, never as a warning.
     """
     exprs = [sp.sympify(e) for e in exprs]
-    fn = sp.lambdify(list(symbols), exprs, modules=[NUMPY_UNITS, "numpy"], cse=True,
-                     docstring_limit=0)
+    fn = _numpy_code(tuple(symbols), tuple(exprs))
 
     def F(P):
         P = np.atleast_2d(np.asarray(P, dtype=np.float64))
@@ -142,10 +170,9 @@ def interval_evaluator(symbols: Sequence[sp.Symbol], exprs: Sequence[sp.Expr]) -
     could not be enclosed is the whole line ``[-inf, inf]``.
     """
     from canav_verify.intervals.arith import Interval
-    from canav_verify.intervals.printer import interval_lambdify
 
     exprs = [sp.sympify(e) for e in exprs]
-    fn = interval_lambdify(list(symbols), exprs, cse=True)
+    fn = _interval_code(tuple(symbols), tuple(exprs))
     m = len(exprs)
 
     def E(lo, hi):
@@ -202,14 +229,13 @@ def truth_evaluator(symbols: Sequence[sp.Symbol], constraint) -> Callable:
     ``yes``: certainly true on the whole box; ``no``: certainly false on the whole box.
     """
     from canav_verify.intervals.arith import Interval
-    from canav_verify.intervals.printer import truth_lambdify
 
     constraint = sp.sympify(constraint)
     if constraint is sp.true:
         return lambda lo, hi: (np.ones(len(lo), bool), np.zeros(len(lo), bool))
     if constraint is sp.false:
         return lambda lo, hi: (np.zeros(len(lo), bool), np.ones(len(lo), bool))
-    fn = truth_lambdify(list(symbols), [constraint])
+    fn = _truth_code(tuple(symbols), constraint)
 
     def T(lo, hi):
         lo = np.asarray(lo, dtype=np.float64)

@@ -296,6 +296,9 @@ class Contractor:
 
 
 _CACHE: dict = {}
+_CACHE_SIZE = 256
+_ROUNDS = 2  # forward-backward rounds per contraction step of the engine
+_MIN_GAIN = 0.01  # ... and fewer when no side shrank by more than 1 %
 
 
 def box_contractor(region, forms=(), kind: str = "sup"):
@@ -312,6 +315,8 @@ def box_contractor(region, forms=(), kind: str = "sup"):
     key = (tuple(region.symbols), exprs)
     C = _CACHE.get(key)
     if C is None:
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.clear()
         C = _CACHE[key] = Contractor(region.symbols, exprs)
     bounds = [(a, b) for _, a, b in rels]
     n_forms = len(tuple(forms))
@@ -323,6 +328,6 @@ def box_contractor(region, forms=(), kind: str = "sup"):
         ranges = [(np.where(free, -_INF, a), np.where(free, _INF, b)) for a, b in bounds]
         cut = (inc, _INF) if kind == "sup" else (-_INF, -inc)
         ranges += [cut] * n_forms
-        return C(lo, hi, ranges)
+        return C(lo, hi, ranges, rounds=_ROUNDS, min_gain=_MIN_GAIN)
 
     return contract
