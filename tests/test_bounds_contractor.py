@@ -161,3 +161,15 @@ def test_prove_empty_with_contraction_replays():
     assert res.empty is True
     assert res.tree.contract_ids.size > 0
     assert replay(res.tree, None, empty).ok
+
+
+def test_coarsened_contracted_tree_replays():
+    """Coarsening keeps the contractions of the boxes that remain (renumbered)."""
+    from canav_verify.bounds.coarsen import coarsen
+
+    _, reg = _one_robot_region()
+    f = X + 2 * Y
+    b = bound_sup(f, reg, gap=1e-3, contract=True, budget_s=30)
+    c = coarsen(b.proof, reg, f, b.upper)
+    assert c.n_leaves <= b.proof.n_leaves
+    assert replay(c, f, reg, b.upper).ok

@@ -32,17 +32,18 @@ def _provable(tree: ProofTree, region, f_expr, claim: float):
     outside = np.zeros(n, dtype=bool)
     proves = np.zeros(n, dtype=bool)
     E = None if tree.kind == "empty" else _compile.interval_evaluator(region.symbols, [f_expr])
-    for a in range(0, n, _CHUNK):
-        b = min(n, a + _CHUNK)
-        _, out = region.classify(lo[a:b], hi[a:b])
-        outside[a:b] = out
+    live = np.flatnonzero(~np.isnan(lo[:, 0]))  # emptied boxes (contractions) keep their leaf
+    for a in range(0, live.size, _CHUNK):
+        idx = live[a:a + _CHUNK]
+        _, out = region.classify(lo[idx], hi[idx])
+        outside[idx] = out
         if E is not None and math.isfinite(claim):
-            LO, HI = E(lo[a:b], hi[a:b])
+            LO, HI = E(lo[idx], hi[idx])
             with np.errstate(invalid="ignore"):
                 ok = HI[:, 0] <= claim if tree.kind == "sup" else LO[:, 0] >= claim
-            proves[a:b] = out | ok
+            proves[idx] = out | ok
         else:
-            proves[a:b] = out
+            proves[idx] = out
     return proves, outside
 
 
@@ -86,9 +87,15 @@ def coarsen(tree: ProofTree, region, f_expr, claim: float | None = None) -> Proo
             codes.append(old_codes[old])  # an original leaf, kept with its own claim
     if tree.kind == "empty":
         codes = [OUTSIDE] * len(codes)
+    # contractions of the boxes that remain, renumbered (a kept box keeps its contracted form)
+    rows = [(new_of[int(b)], k) for k, b in enumerate(tree.contract_ids) if int(b) in new_of]
+    rows.sort()
+    r = np.array([k for _, k in rows], dtype=np.int64)
     return ProofTree(kind=tree.kind, bound=tree.bound, symbols=tree.symbols,
                      root_lo=tree.root_lo, root_hi=tree.root_hi,
                      split_parent=np.array(parents, dtype=np.int32),
                      split_dim=np.array(dims, dtype=np.uint8),
                      leaf_codes=np.array(codes, dtype=np.uint8),
-                     multipliers=tree.multipliers)
+                     multipliers=tree.multipliers,
+                     contract_ids=np.array([b for b, _ in rows], dtype=np.int32),
+                     contract_lo=tree.contract_lo[r], contract_hi=tree.contract_hi[r])
