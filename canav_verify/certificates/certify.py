@@ -174,7 +174,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                 b = probe
         if b is None:
             b = run(spec.expression(floor), spec.region, budget_s=share, max_boxes=max_boxes,
-                    gap=gap, seed=seed, split="absolute")
+                    gap=gap, seed=seed, split="absolute", **dict(spec.options))  # engine #21
         b = _widen_sound_side(b)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower

@@ -33,6 +33,9 @@ class QuantitySpec:
         Share of the time budget.
     description : str
         What it is, with the paper's equation numbers.
+    options : tuple of (str, object)
+        Extra keyword options of the engine's ``bound_sup``/``bound_inf`` (e.g.
+        ``(("contract", True),)``).
     """
 
     name: str
@@ -41,6 +44,7 @@ class QuantitySpec:
     expr: object
     weight: float
     description: str
+    options: tuple = ()  # engine (issue 21): per-spec options of bound_sup / bound_inf
 
     def expression(self, grad_floor=None):
         """The SymPy expression (with the ``||grad J||`` floor where it applies)."""
@@ -121,7 +125,8 @@ def paper_quantities(prepared, *, delta, epsilon) -> list[QuantitySpec]:
     out += [
         # eq 17: ||A||^2 = sum_j 4 (||q_j - x|| - r_s)^2, A the sensing part of grad J (eq 16)
         QuantitySpec("sup_A_norm2", "sup", e_region(prepared), 4 * m.sensing, 0.5,
-                     "Lemma 1, eq 17: sup ||A||^2 over E, x in the target region"),
+                     "Lemma 1, eq 17: sup ||A||^2 over E, x in the target region",
+                     options=(("contract", True),)),  # engine (issue 21): HC4 contraction
         QuantitySpec("sup_J", "sup", F3, m.J, 1.0, "Lemma 4, eq 33: sup J over F3"),
         QuantitySpec("inf_grad_J", "inf", F3, grad_norm, 2.0,
                      "Lemma 4, eq 33: inf ||grad_q J|| over F3"),
