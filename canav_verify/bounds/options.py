@@ -39,6 +39,8 @@ class SearchOptions:
         Bisection rule (``"scaled"``, ``"absolute"``, ``"smear"``).
     centered : bool
         Add mean-value forms and the Lagrangian relaxation.
+    contract : bool
+        Narrow boxes by HC4-revise constraint propagation (:mod:`.contractor`).
     """
 
     budget_s: float = 60.0
@@ -53,6 +55,7 @@ class SearchOptions:
     n_starts: int = 8
     split: str = "scaled"
     centered: bool = False
+    contract: bool = False
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""
