@@ -161,9 +161,9 @@ class _Leaves:
     def once(self, lo, hi, code) -> bool:
         for arith, side in _SIDES.items():
             args = [side(a, b) for a, b in zip(lo, hi, strict=True)]
-            if self._outside(arith, args):
-                return True
             if code != OUTSIDE and (self.trivial or self._proves(arith, self.F_of(arith, args))):
+                return True
+            if self._outside(arith, args):
                 return True
         return code != OUTSIDE and any(self._mean_value(a, lo, hi) for a in _SIDES)
 
