@@ -2,8 +2,8 @@
 
 Rebuilds the region from the workspace (not from the record), the leaf boxes from the split
 record, and re-proves every closed leaf's claim and the failure witness with evaluators that
-:mod:`canav_verify.intervals.arb_printer` generates from the same SymPy pieces: arb balls first,
-then intervals with exact arb end points (:mod:`canav_verify.intervals.arb_interval`) where balls
+:mod:`canav_verify.checker.arb_code` generates from the same SymPy pieces: arb balls first,
+then intervals with exact arb end points (:mod:`canav_verify.checker.arb_endpoints`) where balls
 are too wide. It imports neither the bound engine nor the float interval arithmetic of the
 prover (the arb printer itself still imports the shared code generator, see the package notes).
 """
@@ -15,9 +15,9 @@ import math
 import numpy as np
 from flint import arb
 
+from canav_verify.checker.arb_code import arb_code
+from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.intervals.arb_interval import WHOLE, ArbInterval
-from canav_verify.intervals.arb_printer import arb_lambdify, box_to_arb
 from canav_verify.navigation import compose
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.record import (
@@ -35,6 +35,17 @@ __all__ = ["recheck_navigation"]
 
 RECORD_FORMAT = "canav-navigation-record/1"
 MAX_LISTED = 10
+
+
+def box_to_arb(lo: float, hi: float) -> arb:
+    """The arb ball containing ``[lo, hi]`` (both ends exactly; infinite ends give ``+/- inf``)."""
+    return arb(float(lo)).union(arb(float(hi)))
+
+
+def _compiled(syms, exprs, arithmetic: str):
+    """The checker's own arb code (:mod:`canav_verify.checker.arb_code`) in one arithmetic."""
+    code = arb_code(syms, exprs, name="nav_arb")
+    return code.ball if arithmetic == "ball" else code.interval
 
 
 class _Ball:
@@ -109,11 +120,9 @@ class _Checker:
         extra = set(L.HJ.values()) | set((L.dgx or {}).values()) | set(L.gxJ)
         self.parts = (tuple(i for i in range(len(L.exprs)) if i not in extra),
                       tuple(sorted(extra)))
-        self.fn = {a.name: tuple(arb_lambdify(syms, [L.exprs[i] for i in part],
-                                              arithmetic=a.name, name="nav_pieces_arb")
+        self.fn = {a.name: tuple(_compiled(syms, [L.exprs[i] for i in part], a.name)
                                  for part in self.parts)
-                   + (arb_lambdify(syms, list(region.constraints), arithmetic=a.name,
-                                   name="nav_region_arb"),)
+                   + (_compiled(syms, list(region.constraints), a.name),)
                    for a in (_Ball, _Ends)}
 
     def _values(self, A, lo, hi, which, full=False):
