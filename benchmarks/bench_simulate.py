@@ -1,100 +1,82 @@
-"""Benchmark: 1000 Monte Carlo runs of paper-fig3 with the vectorized RK4, vs solve_ivp run by run.
+"""Benchmark: 1000 runs of paper-fig3 with its default law, and the kappa scan of paper-fig2.
 
-    python benchmarks/bench_simulate.py [--runs 1000] [--sample 3] [--scenario paper-fig3]
+    python benchmarks/bench_simulate.py [--runs 1000] [--sample 2] [--scan-starts 200]
 
-Prints the wall-clock time of the vectorized fixed-step integrator for all runs to the
-scenario's final time (target: <= 60 s), the mean time of the adaptive integrator
-(``solve_ivp``, one run at a time) over a sample of the same runs, its extrapolation to all
-runs, and the ratio. When the channel step finds the scenario infeasible, the same geometry is
-simulated with a perfect link, and the benchmark says so.
-
-Two control laws are measured: the paper's law with the scenario's gains (with the bundled
-kappa = 10, mu = 1e3 the robots barely move from their starts: phi is saturated there), and,
-so that the integrators face real motion, the gain-scheduled law (NOT the paper's: mu
-(J^kappa + beta') / beta', the paper's direction without the saturation, capped at 2 m/s).
+1. The vectorized fixed-step RK4 on ``--runs`` runs of paper-fig3 from mixed starts with the
+   scenario's ``[simulation]`` law (footnote 3's gain schedule with the certified mu, capped at
+   2 m/s) to its final time (target: <= 60 s); the outcomes (J < delta at the end, collisions,
+   integration failures); the adaptive integrator (``solve_ivp`` run by run) on a sample of the
+   same runs, extrapolated, and the ratio.
+2. The navigation cross-check's kappa scan of paper-fig2 (static target, 5 kappas x
+   ``--scan-starts`` mixed starts through F', the psi law; target: <= 60 s), with the
+   empirical threshold (largest kappa with a run ending at a spurious local minimum).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
 
-import numpy as np
-
-from canav_verify.errors import InfeasibleWorkspaceError
 from canav_verify.scenarios import load_scenario
-from canav_verify.simulate import (
-    ControlLaw,
-    SimOptions,
-    build_system,
-    simulate_adaptive,
-    simulate_rk4,
-)
-from canav_verify.workspace import Workspace
+from canav_verify.simulate import build_system, monte_carlo
+from canav_verify.simulate.navcheck import navigation_check
+
+KAPPAS = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
-def _system(name):
-    ws = load_scenario(name)
-    try:
-        return build_system(ws), ""
-    except InfeasibleWorkspaceError as err:
-        d = ws.to_dict()
-        d["channel"] = {**d["channel"], "enabled": False}
-        note = (f"NOTE: {name} is infeasible after the channel step ({str(err)[:160]}...); "
-                "simulating its geometry with a perfect link (channel.enabled = false)")
-        return build_system(Workspace.from_dict(d)), note
+def _fig3(args):
+    t0 = time.perf_counter()
+    system = build_system(load_scenario("paper-fig3"))
+    t_build = time.perf_counter() - t0
+    res = monte_carlo(system, runs=args.runs, starts="mixed", seed=args.seed, store=False)
+    s = res.summary()
+    opts = res.settings["options"]
+    print(f"paper-fig3: {opts['law']['label']}; t_final = {opts['t_final']:g} s, dt = "
+          f"{opts['dt']:g} s; model + evaluators built in {t_build:.2f} s")
+    print(f"vectorized RK4, {args.runs} runs (mixed starts): {res.seconds:8.2f} s "
+          f"({1e3 * res.seconds / args.runs:.1f} ms/run; target <= 60 s)")
+    print(f"  J < delta at the end {s['ended_in_J_below_delta']} / {args.runs}, collisions "
+          f"{s['collisions']}, integration failed {s['integration_failed']}, stuck {s['stuck']}")
+    ad = monte_carlo(system, runs=args.sample, starts="mixed", seed=args.seed, store=False,
+                     integrator="adaptive")
+    extrap = ad.seconds / args.sample * args.runs
+    print(f"solve_ivp one by one, {args.sample} runs: {ad.seconds:8.2f} s; extrapolated to "
+          f"{args.runs}: {extrap:.1f} s; ratio solve_ivp / vectorized RK4: "
+          f"{extrap / res.seconds:.1f}x")
+    return res.seconds
+
+
+def _scan(args):
+    ws = load_scenario("paper-fig2")
+    cert = {"workspace": ws.to_dict(), "conditions": {"navigation": {
+        "verdict": "inconclusive", "kappa": KAPPAS[-1],
+        "delta": ws.certification.delta}}}
+    t0 = time.perf_counter()
+    nc = navigation_check(ws, cert, runs=args.scan_starts, seed=args.seed, starts="mixed",
+                          kappa_scan=KAPPAS)
+    dt = time.perf_counter() - t0
+    print(f"paper-fig2 kappa scan, {len(KAPPAS)} kappas x {args.scan_starts} starts: "
+          f"{dt:8.2f} s (target <= 60 s)")
+    for p in nc.scan:
+        print(f"  kappa {p.kappa:<5g} spurious local minima {p.local_minima:>4} / {p.runs}, "
+              f"J < delta {p.reached}")
+    print(f"  empirical threshold: {nc.empirical_threshold}")
+    return dt
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="paper-fig3")
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--sample", type=int, default=2)
+    ap.add_argument("--scan-starts", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
-
-    t0 = time.perf_counter()
-    system, note = _system(args.scenario)
-    t_build = time.perf_counter() - t0
-    ws = system.workspace
-    opts = SimOptions.from_workspace(ws)
-    start = system.to_model(np.array([r.start for r in ws.robots])).reshape(1, -1)
-    q0 = np.repeat(start, args.runs, axis=0)
-    if note:
-        print(note)
-    print(f"scenario {ws.name}: N = {ws.n_robots}, M' = {len(system.prepared.effective.obstacles)}"
-          f", t_final = {opts.t_final:g} s, dt = {opts.dt:g} s ({opts.n_steps} steps), "
-          f"estimate = {opts.estimate}, Q = {ws.target.Q}; model + evaluators built in "
-          f"{t_build:.2f} s")
-
-    for law in (opts.law, ControlLaw("scheduled", log10_mu=opts.law.log10_mu, v_max=2.0)):
-        print(f"\n--- law: {law.label}")
-        _measure(system, replace(opts, law=law), q0, args)
-
-
-def _measure(system, opts, q0, args):
-    runs, _, t_rk4 = simulate_rk4(system, q0, opts, seed=args.seed)
-    moved = np.median([np.max(np.abs(np.subtract(r.final_q, r.q0))) for r in runs])
-    print(f"vectorized RK4, {args.runs} runs:        {t_rk4:8.2f} s  "
-          f"({1e3 * t_rk4 / args.runs:.1f} ms/run; target <= 60 s)")
-    print(f"  outcomes: collisions {sum(r.collision for r in runs)}, reached F_d "
-          f"{sum(r.reached_Fd for r in runs)}, stuck {sum(r.stuck for r in runs)}, "
-          f"median largest displacement {moved:.3g} m")
-    idx = list(range(args.sample))
-    _, _, t_one = simulate_rk4(system, q0[:1], opts, seed=args.seed)
-    print(f"RK4, batch of 1:                 {t_one:8.2f} s/run")
-    ad, _, t_ad = simulate_adaptive(system, q0[idx], opts, seed=args.seed, indices=idx)
-    per = t_ad / len(idx)
-    extrap = per * args.runs
-    agree = max(
-        max(abs(a - b) for a, b in zip(np.ravel(ra.final_q), np.ravel(rb.final_q), strict=True))
-        for ra, rb in zip(runs[:len(idx)], ad, strict=True))
-    print(f"solve_ivp one by one, {len(idx)} runs:    {t_ad:8.2f} s  ({per:.2f} s/run)")
-    print(f"solve_ivp extrapolated to {args.runs}:    {extrap:8.1f} s")
-    print(f"ratio solve_ivp (extrapolated) / vectorized RK4: {extrap / t_rk4:8.1f}x")
-    print(f"ratio RK4 batch of 1 (x{args.runs}) / vectorized: {t_one * args.runs / t_rk4:8.1f}x")
-    print(f"largest final-position difference, RK4 vs solve_ivp (same runs): {agree:.2e} m")
+    t_mc = _fig3(args)
+    t_scan = _scan(args)
+    print("== key figures ==")
+    print(f"paper-fig3 {args.runs} runs, default law: {t_mc:.1f} s (target <= 60 s)")
+    print(f"paper-fig2 kappa scan {len(KAPPAS)} x {args.scan_starts}: {t_scan:.1f} s "
+          "(target <= 60 s)")
 
 
 if __name__ == "__main__":

@@ -328,11 +328,18 @@ def navigation_check(ws: Workspace, certificate: dict, *, runs: int = 200, seed:
                           **over)
         return res, _endpoints(sysk, res, labels, float(delta))
 
-    res, ends = run_at(system)
+    done = {}
+
+    def at(k):  # the certificate's kappa is simulated once even when it is also scanned
+        if k not in done:
+            done[k] = run_at(system if k == float(kappa) else dataclasses.replace(system,
+                                                                                  kappa=k))
+        return done[k]
+
+    res, ends = at(float(kappa))
     scan = []
     for k in kappa_scan or ():
-        sk = dataclasses.replace(system, kappa=float(k))
-        rk, ek = run_at(sk)
+        rk, ek = at(float(k))
         scan.append(ScanPoint(kappa=float(k), runs=rk.n_runs,
                               reached=sum(r.final_J < delta for r in rk.runs),
                               local_minima=sum(e.kind == "local-minimum" for e in ek)))
