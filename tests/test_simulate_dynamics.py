@@ -125,7 +125,7 @@ def test_other_laws_are_labelled_and_bounded():
     u, *_ = velocity(norm, lg, d)
     assert np.allclose(np.linalg.norm(u, axis=1), 2.0)
     sched = ControlLaw("scheduled", log10_mu=1.0)
-    assert "NOT the paper's law" in sched.label
+    assert "not the certified law" in sched.label and not sched.is_paper
     # mu_eff = mu (1 + e^-t): the paper's gain where t >> 0 (J^kappa << beta'), and a gain
     # that cancels the saturation where t << 0 (1e-30 * e^{69.08} = 1)
     t = np.array([40.0, 0.0, -math.log(1e30)])
