@@ -35,7 +35,7 @@ _SUMMARY_LABELS = (
     ("time_to_Fd_median", "median time to F_d (s)"), ("time_to_Fd_max", "max time to F_d (s)"),
     ("fraction_in_Fd_mean", "mean fraction of time in F_d"),
     ("min_clearance", "smallest clearance (m)"), ("min_snr_db", "smallest SNR (dB)"),
-    ("final_J_median", "median final J"),
+    ("final_J_median", "median final J"), ("ended_in_J_below_delta", "ended with J < δ"),
 )
 
 
@@ -168,10 +168,12 @@ def _run_row(r: Mapping) -> dict:
 def _settings(s: Mapping) -> tuple:
     opts = s.get("options") or {}
     law = opts.get("law")
+    relation = law.get("relation") if isinstance(law, Mapping) else None
     law = (law.get("label") or law.get("kind")) if isinstance(law, Mapping) else law
     items = [("workspace", s.get("workspace")), ("seed", s.get("seed")),
              ("integrator", s.get("integrator")), ("starts", s.get("starts")),
-             ("κ", s.get("kappa")), ("law", law), ("t_final (s)", opts.get("t_final")),
+             ("κ", s.get("kappa")), ("law", law), ("law and the paper", relation),
+             ("t_final (s)", opts.get("t_final")),
              ("dt (s)", opts.get("dt")), ("estimate", opts.get("estimate")),
              ("receiver", s.get("receiver"))]
     return tuple((k, fmt_point(v) if isinstance(v, float) else str(v))

@@ -68,6 +68,17 @@ __all__ = ["ControlLaw", "LAWS", "velocity", "law_velocity", "LOG_MAX_SPEED", "L
 LAWS = ("paper", "scheduled", "psi")
 """The laws a workspace file and ``canav simulate --law`` choose from."""
 
+RELATION = {
+    "paper": "the paper's law after eq 27 (u = -mu grad phi), the one Lemmas 3-6 certify",
+    "scheduled": "footnote 3's time-varying gain: u = -mu grad phi / (1 - w) = -mu phi grad psi,"
+                 " w = J^kappa / (J^kappa + beta'); the paper's directions without phi's "
+                 "plateau",
+    "psi": "u = -mu grad psi, psi = ln J - ln(beta')/kappa; grad phi = phi (1 - w) grad psi, so "
+           "for a static target the paper's paths without phi's plateau",
+    "normalized": "constant speed along the paper's direction (not a law of the paper)",
+}
+"""How each law relates to the paper's (in results and the report)."""
+
 LOG_MAX_SPEED = math.log(np.finfo(float).max) - 1.0
 """Largest ``ln ||u||`` that is computed without overflow (a larger one is clipped and flagged)."""
 LOG_MIN_SPEED = math.log(np.finfo(float).tiny)
@@ -130,7 +141,8 @@ class ControlLaw:
     def to_dict(self) -> dict:
         """Plain-data form (JSON types)."""
         return {"kind": self.kind, "log10_mu": self.log10_mu, "v_max": self.v_max,
-                "label": self.label, "is_paper": self.is_paper}
+                "label": self.label, "is_paper": self.is_paper,
+                "relation": RELATION[self.kind]}
 
 
 def law_velocity(law: ControlLaw, res, kappa: float):
