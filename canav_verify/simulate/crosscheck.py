@@ -178,7 +178,8 @@ def cross_check(ws: Workspace, *, kappa: float | None = None, log10_mu: float | 
                 adversarial_fraction: float = 0.5, t_final: float | None = None,
                 estimate: str = "perfect", noise_free: bool = True,
                 search_kappa: bool = False, kappa_range=(0.5, 1e3),
-                search_starts: int = 64, starts=None, integrator: str = "rk4") -> CrossCheck:
+                search_starts: int = 64, starts=None, integrator: str = "rk4",
+                law: ControlLaw | None = None) -> CrossCheck:
     """Simulate the paper's law with the given gains and report runs that contradict a claim.
 
     Parameters
@@ -209,6 +210,9 @@ def cross_check(ws: Workspace, *, kappa: float | None = None, log10_mu: float | 
     starts : array_like (n, N, 2), optional
         Extra initial conditions to check (file frame), appended to the sampled ones.
     integrator : {"rk4", "adaptive"}
+    law : ControlLaw, optional
+        Default the paper's law with the gains; the others share its directions and critical
+        points (:mod:`.control`).
 
     Returns
     -------
@@ -237,7 +241,7 @@ def cross_check(ws: Workspace, *, kappa: float | None = None, log10_mu: float | 
         labels += ["given"] * extra.shape[0]
         runs = q0.shape[0]
     regions = start_regions(system, q0, xm, delta=g["delta"], epsilon=g["epsilon"])
-    law = ControlLaw("paper", log10_mu=g["log10_mu"])
+    law = ControlLaw("paper", log10_mu=g["log10_mu"]) if law is None else law
     over = {"law": law, "delta": g["delta"], "estimate": estimate}
     if t_final is not None:
         over["t_final"] = float(t_final)

@@ -27,6 +27,7 @@ from canav_verify.simulate.crosscheck import cross_check
 from canav_verify.simulate.metrics import MonteCarloResult
 from canav_verify.simulate.montecarlo import monte_carlo
 from canav_verify.simulate.navcheck import navigation_check, plot_kappa_scan, workspace_differences
+from canav_verify.simulate.options import SimOptions
 from canav_verify.simulate.system import build_system
 
 __all__ = ["certificate_check", "run_simulation", "simulate_and_write", "summary_lines",
@@ -200,7 +201,8 @@ def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: st
             raise ArgumentError("--kappa-scan: the certificate has no conditions.navigation")
         frac = {"uniform": 0.0, "adversarial": 1.0, "mixed": 0.5}[starts]
         cc = cross_check(ws, certificate=certificate, runs=runs, seed=seed,
-                         adversarial_fraction=frac, integrator=integrator)
+                         adversarial_fraction=frac, integrator=integrator,
+                         law=None if law is None else SimOptions.from_workspace(ws, law=law).law)
         summary, ok = cc.to_dict(), cc.consistent
         lines = summary_lines(cc.monte_carlo.to_dict()) + [
             f"  claims: {', '.join(f'{k} {v}' for k, v in cc.claims.items())}",
