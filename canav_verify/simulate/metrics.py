@@ -406,8 +406,8 @@ class MonteCarloResult:
                 f"there, phi = 1 to double precision and ||grad phi|| <= 10^{lg:.3g}, so the "
                 "paper's speed mu ||grad phi|| is negligible although the configuration is not "
                 "critical. Use law = \"psi\" or \"scheduled\" ([simulation] law, or --law): "
-                "they follow the same directions without the plateau; or raise mu "
-                "([simulation] log10_mu).")
+                "they follow the same directions without the plateau; or raise the paper's mu "
+                "(navigation.log10_mu, which the certificate is about).")
         crit = [r for r in runs if r.stuck_kind == "critical-point"]
         if crit:
             out.append(f"{len(crit)} run(s) ended at a critical point of phi outside F_d "

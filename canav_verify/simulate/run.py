@@ -126,7 +126,8 @@ def summary_lines(data: dict) -> list[str]:
     """
     st, sm = data.get("settings", {}), data.get("summary", {})
     opts = st.get("options", {})
-    law = (opts.get("law") or {}).get("kind", "?")
+    lw = opts.get("law") or {}
+    law = lw.get("kind", "?") + ("" if lw.get("v_max") is None else f", cap {lw['v_max']:g} m/s")
     n = sm.get("runs", 0)
     rows = [
         ("ended with J < delta", f"{sm.get('ended_in_J_below_delta', '-')} / {n}"
