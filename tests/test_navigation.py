@@ -42,7 +42,7 @@ name = "nav-test"
 description = "navigation test world"
 [workspace]
 center = [0.0, 0.0]
-radius = 20.0
+radius = {R}
 [[robots]]
 name = "r1"
 radius = 1.0
@@ -70,17 +70,17 @@ enabled = false
 """
 
 
-def world(obstacles=(), target=(4.0, 0.0), tr=1.0, start=(-10.0, 0.0)):
+def world(obstacles=(), target=(4.0, 0.0), tr=1.0, start=(-10.0, 0.0), R=20.0):
     obs = "\n".join(f'[[obstacles]]\nname = "o{k}"\ncenter = [{c[0]}, {c[1]}]\nradius = {r}'
                     for k, (c, r) in enumerate(obstacles))
-    text = WORLD.format(obstacles=obs, tx=target[0], ty=target[1], tr=tr,
+    text = WORLD.format(obstacles=obs, tx=target[0], ty=target[1], tr=tr, R=R,
                         start_x=start[0], start_y=start[1])
     return prepare(loads_workspace(text))
 
 
 @pytest.fixture(scope="module")
 def empty():
-    return world()
+    return world(target=(2.0, 0.0), tr=0.5, start=(-6.0, 0.0), R=10.0)
 
 
 @pytest.fixture(scope="module")
@@ -238,6 +238,10 @@ def _edited(record, **fields):
     return rec
 
 
+def recheck_navigation1(record, prepared):
+    return recheck_navigation(record, prepared, max_failures=1)
+
+
 def test_record_is_deterministic_json(behind_holds):
     a = json.dumps(behind_holds.record, sort_keys=True)
     t = NavigationTree.from_dict(json.loads(a)["tree"])
@@ -254,7 +258,7 @@ def test_recheck_rejects_an_altered_vector(behind, behind_holds):
     def flip(v):
         v[k] = -v[k]
         return v
-    assert recheck_navigation(_edited(behind_holds.record, vectors=flip), behind)
+    assert recheck_navigation1(_edited(behind_holds.record, vectors=flip), behind)
 
 
 def test_recheck_rejects_an_altered_saddle_direction(behind, behind_holds):
@@ -264,7 +268,7 @@ def test_recheck_rejects_an_altered_saddle_direction(behind, behind_holds):
     def rot(v):
         v[k] = v[k][::-1] * np.array([1.0, -1.0])  # the orthogonal direction
         return v
-    assert recheck_navigation(_edited(behind_holds.record, vectors=rot), behind)
+    assert recheck_navigation1(_edited(behind_holds.record, vectors=rot), behind)
 
 
 def test_recheck_rejects_an_altered_claim_or_box(behind, behind_holds):
@@ -276,18 +280,18 @@ def test_recheck_rejects_an_altered_claim_or_box(behind, behind_holds):
         c[leaf] = OUTSIDE
         return c
     # an outside claim needs a constraint index: the counts no longer match
-    assert recheck_navigation(_edited(rec, claims=to_outside), behind)
+    assert recheck_navigation1(_edited(rec, claims=to_outside), behind)
 
     def shift(d):
         d[len(d) // 2] = (d[len(d) // 2] + 1) % t.dim
         return d
-    assert recheck_navigation(_edited(rec, split_dim=shift), behind)
+    assert recheck_navigation1(_edited(rec, split_dim=shift), behind)
     def lo(r):  # a root box that misses part of the region
         return r + 1.0
-    assert recheck_navigation(_edited(rec, root_lo=lo), behind)
+    assert recheck_navigation1(_edited(rec, root_lo=lo), behind)
     bad = copy.deepcopy(rec)
     bad["kappa"] = (behind_holds.kappa * 0.5).hex()
-    assert recheck_navigation(bad, behind)
+    assert recheck_navigation1(bad, behind)
 
 
 def test_recheck_rejects_an_altered_witness(fig2, fig2_fails):

@@ -289,7 +289,8 @@ def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
     return False
 
 
-def recheck_navigation(record, prepared_or_workspace) -> list[str]:
+def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | None = None
+                       ) -> list[str]:
     """Re-prove a navigation record in arb; an empty list means verified.
 
     Parameters
@@ -298,6 +299,8 @@ def recheck_navigation(record, prepared_or_workspace) -> list[str]:
         ``NavigationResult.record`` (or its JSON).
     prepared_or_workspace : Prepared or Workspace
         The deployment the record claims to certify; the region is rebuilt from it.
+    max_failures : int, optional
+        Stop after this many leaves failed to re-prove (default: check every leaf).
 
     Returns
     -------
@@ -383,6 +386,9 @@ def recheck_navigation(record, prepared_or_workspace) -> list[str]:
             if len(failed) < MAX_LISTED:
                 failed.append(f"leaf {i}: claim {code} does not re-prove on box "
                               f"{lo[i].tolist()} .. {hi[i].tolist()}")
+            if max_failures is not None and n_failed >= max_failures:
+                problems.append("(stopped at the first failures)")
+                break
     problems += failed
     if n_failed > len(failed):
         problems.append(f"... {n_failed} leaves in all do not re-prove")
