@@ -90,6 +90,7 @@ def _versions() -> dict:
 def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None = None,
             seed: int | None = None, max_boxes: int | None = None,
             find_kappa: tuple[float, float] | None = None,
+            navigation_max_boxes: int | None = None,
             progress: Callable[[str, float], None] | None = None) -> Certificate:
     """Certify (or refute) the paper's sufficient conditions for a workspace.
 
@@ -179,8 +180,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for cond in provers:  # conditions with their own proof record (e.g. validity)
         report(cond.KEY, done_w / total_w)
         module, _, func = cond.PROVER.partition(":")
-        extra = {"find_kappa": find_kappa} if find_kappa is not None and cond.KEY == "navigation" \
-            else {}
+        extra = {"find_kappa": find_kappa, "max_boxes": navigation_max_boxes} \
+            if cond.KEY == "navigation" else {}
         rec = getattr(importlib.import_module(module), func)(
             prepared, delta=delta, epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
             seed=seed, **extra)

@@ -31,15 +31,17 @@ class CertificateRecord:
 
 
 def prove_for_certificate(prepared, *, delta, epsilon, budget_s, seed, find_kappa=None,
-                          progress=None) -> CertificateRecord:
+                          max_boxes=None, progress=None) -> CertificateRecord:
     """NF at the workspace's kappa, with ``certification.navigation_*`` budgets.
 
     ``budget_s`` (certify's share) is ignored in favour of ``navigation_budget_s``, a safety cap:
-    the box budget ``navigation_max_boxes`` decides. ``find_kappa = (lo, hi)`` also brackets the
-    smallest certified kappa in that range.
+    the box budget ``navigation_max_boxes`` (or ``max_boxes``) decides. ``find_kappa = (lo, hi)``
+    also brackets the smallest certified kappa in that range.
     """
     ws = prepared.workspace
     c = ws.certification
+    if max_boxes is not None:
+        c = c.model_copy(update={"navigation_max_boxes": int(max_boxes)})
     result = prove_navigation(prepared, kappa=ws.navigation.kappa, delta=delta,
                               max_boxes=c.navigation_max_boxes,
                               budget_s=c.navigation_budget_s, seed=seed, progress=progress)
