@@ -215,10 +215,10 @@ def test_unsupported_nodes_and_bad_arguments():
         interval_lambdify([X], [sp.sin(X)])
     with pytest.raises(NotImplementedError, match="Pow"):
         interval_lambdify([X], [X ** sp.Rational(1, 3)])
-    with pytest.raises(NotImplementedError, match="exp"):
-        interval_lambdify([X], [sp.exp(X)])
-    with pytest.raises(NotImplementedError, match="Pi"):
-        interval_lambdify([X], [sp.pi * X])
+    with pytest.raises(NotImplementedError, match="gamma"):
+        interval_lambdify([X], [sp.gamma(X)])
+    with pytest.raises(NotImplementedError, match="EulerGamma"):
+        interval_lambdify([X], [sp.EulerGamma * X])
     with pytest.raises(ArgumentError, match="free symbols not in args: y"):
         interval_lambdify([X], [X + Y])
     with pytest.raises(ArgumentError, match="distinct"):

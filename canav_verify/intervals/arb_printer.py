@@ -10,7 +10,9 @@ semantics (a different arithmetic from the float intervals, on the same SymPy mo
   for even powers, ``lower/upper`` for odd ones): ``arb ** 2`` is NaN on balls containing 0 and
   ``x * x`` of a ball is not even non-negative; ``sqrt`` is taken after ``nonnegative_part()``;
 * Max/Min are arb's own ``max``/``min``; Heaviside, Piecewise and ``UnitX``/``UnitY`` are enclosed
-  with ``arb.union`` as in the interval printer.
+  with ``arb.union`` as in the interval printer;
+* exp, log, erfc, ``pi`` and a Pow with a symbolic exponent (``exp(exponent * log(base))``) are
+  arb's own functions (:mod:`canav_verify.intervals.arb_elementary`; eq 51's SNR).
 
 A NaN ball means "unknown" (the whole line): division by a ball containing 0, ``sqrt`` of a
 ball entirely below 0, a Piecewise with no branch that can be taken.
@@ -28,6 +30,7 @@ from flint import arb, ctx
 
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals import _codegen
+from canav_verify.intervals.arb_elementary import BALL, INTERVAL
 from canav_verify.intervals.constants import exact_values
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -293,6 +296,10 @@ class _ArbTranslator:
         if isinstance(e, UnitX | UnitY):
             fn = "_unit_x" if isinstance(e, UnitX) else "_unit_y"
             return f"{fn}({self.expr(e.args[0])}, {self.expr(e.args[1])})"
+        if isinstance(e, sp.exp | sp.log | sp.erfc) and len(e.args) == 1:  # arb_elementary
+            return f"_{type(e).__name__}({self.expr(e.args[0])})"
+        if e is sp.pi or e is sp.E:
+            return "_pi()" if e is sp.pi else "_exp(1)"
         raise _codegen.unsupported(e)
 
     def mul(self, e) -> str:
@@ -321,6 +328,8 @@ class _ArbTranslator:
             m = abs(n)
             power = b if m == 1 else f"_sqr({b})" if m == 2 else f"_pow({b}, {m})"
             return f"(1 / {power})" if n < 0 else power
+        if not exp.is_Rational:  # a symbolic exponent: exp(exponent * log(base))
+            return f"_powc({self.expr(base)}, {self.expr(exp)})"
         raise NotImplementedError(
             f"cannot enclose SymPy Pow with exponent {exp} (integer or p/2**k only): {e}"
         )
@@ -348,11 +357,11 @@ class _ArbTranslator:
 
 def _namespace(arithmetic: str) -> dict:
     if arithmetic == "ball":
-        return dict(_NAMESPACE)
+        return {**_NAMESPACE, **BALL}
     if arithmetic == "interval":
         from canav_verify.intervals.arb_interval import namespace
 
-        return namespace()
+        return {**namespace(), **INTERVAL}
     raise ArgumentError(f"arithmetic: must be 'ball' or 'interval', got {arithmetic!r}")
 
 

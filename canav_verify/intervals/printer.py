@@ -12,6 +12,8 @@ elimination. Supported nodes:
   roots, then the integer power ``p``: 1/2, -1/2, 3/2, -3/2, ...; SymPy folds nested roots such
   as ``sqrt(Abs(x))**3`` into ``Abs(x)**(3/4)``);
 * Abs, sign, Max, Min, Heaviside, Piecewise, and the model's ``UnitX``/``UnitY``;
+* exp, log, erfc, ``pi``, ``E`` and a Pow with any other exponent as ``exp(exponent * log(base))``
+  (:mod:`canav_verify.intervals.elementary`; eq 51's SNR);
 * in conditions: relationals (< <= > >= == !=), And, Or, Not, True, False.
 
 Anything else raises ``NotImplementedError`` naming the SymPy class.
@@ -39,6 +41,7 @@ from canav_verify.intervals.arith import (
     sqrt,
 )
 from canav_verify.intervals.constants import double_enclosure, exact_values
+from canav_verify.intervals.elementary import PI, erfc, exp, log, pow_const
 from canav_verify.intervals.special import heaviside, piecewise, sign, unit_x, unit_y
 from canav_verify.intervals.truth import Truth, eq, ge, gt, le, lt, ne
 from canav_verify.symbolic.functions import UnitX, UnitY
@@ -75,6 +78,10 @@ _NAMESPACE = {
     "_ne": ne,
     "_TRUE": Truth.constant(True),
     "_FALSE": Truth.constant(False),
+    "_exp": exp,
+    "_log": log,
+    "_erfc": erfc,
+    "_powc": pow_const,
 }
 
 
@@ -135,7 +142,20 @@ class _Translator:
         if isinstance(e, UnitX | UnitY):
             fn = "_unit_x" if isinstance(e, UnitX) else "_unit_y"
             return f"{fn}({self.expr(e.args[0])}, {self.expr(e.args[1])})"
+        if isinstance(e, sp.exp | sp.log | sp.erfc) and len(e.args) == 1:  # elementary.py
+            return f"_{type(e).__name__}({self.expr(e.args[0])})"
+        if e is sp.pi:
+            return self.interval_constant(PI, "pi")
+        if e is sp.E:
+            return "_exp(1.0)"
         raise _codegen.unsupported(e)
+
+    def interval_constant(self, ends, label) -> str:
+        key = (float(ends[0]), float(ends[1]))
+        if key not in self.constants:
+            self.constants[key] = name = f"_k{len(self.constants)}"
+            self.header.append(f"{name} = _iv({key[0]!r}, {key[1]!r})  # {label}")
+        return self.constants[key]
 
     def add(self, e) -> str:
         parts = []
@@ -179,6 +199,10 @@ class _Translator:
                 root = f"_sqrt({root})"
             power = root if abs(p) == 1 else f"_pow({root}, {abs(p)})"
             return f"(1.0 / {power})" if p < 0 else power
+        if not exp.is_Rational:  # a symbolic exponent: exp(exponent * log(base))
+            if base is sp.E:
+                return f"_exp({self.expr(exp)})"
+            return f"_powc({self.expr(base)}, {self.expr(exp)})"
         raise NotImplementedError(
             f"cannot enclose SymPy Pow with exponent {exp} (integer or p/2**k only): {e}"
         )
