@@ -212,10 +212,17 @@ class Fading(_Frozen):
     seed: Annotated[int, Field(ge=0)] = 2
 
 
+_MAX_LEVEL_DB = 1000.0
+
+
 class Channel(_Frozen):
     """The radio channel between the robots and the base station (Section III-A, III-B).
 
     ``enabled = false`` models a perfect link everywhere (no virtual obstacles, ``R' = R``).
+    ``margin_db`` (>= 0) is a pessimistic constant subtracted from the deterministic SNR for the
+    random terms (log-normal shadowing, fading) that the symbolic model leaves out; ``bits``
+    (1-32) is the quantizer's bits per coordinate of the communication-noise receiver (eq 50).
+    Every level (dB, dBm) lies in [-1000, 1000], so that ``10^(SNR/10)`` is a finite double.
     """
 
     enabled: bool = True
@@ -223,10 +230,31 @@ class Channel(_Frozen):
     threshold_db: Finite = 17.0
     transmit_power_dbm: Finite = 0.0
     noise_floor_dbm: Finite = -100.0
+    margin_db: NonNegative = 0.0
+    bits: int = 8
     grid_resolution_m: Positive = 0.5
     path_loss: PathLoss = PathLoss()
     shadowing: Shadowing = Shadowing()
     fading: Fading = Fading()
+
+    @model_validator(mode="after")
+    def _check_levels(self):
+        # every level enters the SNR as 10^(x/10): keep it a finite positive double even when
+        # three of them add up (|SNR| <= 3000 dB, 10^300)
+        levels = (("threshold_db", self.threshold_db),
+                  ("transmit_power_dbm", self.transmit_power_dbm),
+                  ("noise_floor_dbm", self.noise_floor_dbm),
+                  ("margin_db", self.margin_db),
+                  ("path_loss.K_db", self.path_loss.K_db))
+        for name, v in levels:
+            if not -_MAX_LEVEL_DB <= v <= _MAX_LEVEL_DB:
+                raise _geometry_error(
+                    f"channel.{name}",
+                    f"must lie in [-{_MAX_LEVEL_DB:g}, {_MAX_LEVEL_DB:g}] dB (the SNR "
+                    f"10^(SNR/10) must stay a finite positive number), got {_fmt(v)}")
+        if isinstance(self.bits, bool) or not 1 <= self.bits <= 32:
+            raise _geometry_error("channel.bits", f"must be an integer in 1-32, got {self.bits!r}")
+        return self
 
 
 class Simulation(_Frozen):

@@ -36,7 +36,9 @@ piecewise-bilinear function over every grid cell, so they are excluded from the 
 (a pessimistic constant ``margin_db`` can be subtracted instead) and handled by the numpy
 functions, which accept an :class:`~canav_verify.channel.snrmap.SnrMap`.
 
-The number of bits is not a field of the workspace file; it is a keyword here (default 8).
+The number of bits is the workspace's ``channel.bits`` (default 8, 1-32); the functions that
+take a workspace use it unless ``bits`` is given. ``channel.margin_db`` (default 0) is subtracted
+from the SNR everywhere (the numeric channel and the symbolic builders).
 """
 
 from __future__ import annotations
@@ -107,18 +109,23 @@ def _range(ws: Workspace) -> float:
     return 2.0 * float(ws.workspace.radius)
 
 
-def sigma2_at(ws: Workspace, qx, qy, *, snr_map=None, bits: int = DEFAULT_BITS,
+def _bits(ws: Workspace, bits) -> int:
+    return ws.channel.bits if bits is None else bits
+
+
+def sigma2_at(ws: Workspace, qx, qy, *, snr_map=None, bits: int | None = None,
               shifted: bool = True):
     """``sigma^2`` at robot positions (file frame); the full model when ``snr_map`` is given.
 
-    Without ``snr_map`` only the deterministic SNR is used (as in :func:`sigma2_sympy`).
+    Without ``snr_map`` only the deterministic SNR is used (as in :func:`sigma2_sympy`); both
+    include ``channel.margin_db``. ``bits`` defaults to ``channel.bits``.
     """
     snr = (DeterministicChannel.from_workspace(ws).snr_db(qx, qy) if snr_map is None
            else snr_map.snr_at(qx, qy))
-    return noise_variance(snr, range_m=_range(ws), bits=bits, shifted=shifted)
+    return noise_variance(snr, range_m=_range(ws), bits=_bits(ws, bits), shifted=shifted)
 
 
-def objective_f(ws: Workspace, q, x, *, snr_map=None, bits: int = DEFAULT_BITS):
+def objective_f(ws: Workspace, q, x, *, snr_map=None, bits: int | None = None):
     """``f(q) = alpha (||q - x|| - r_s)^2 + sigma^2(SNR(q)) - Delta^2/12`` (eq 51), file frame.
 
     Parameters
@@ -151,12 +158,16 @@ def _chord_sympy(X, Y, b, c, r):
     disc = B**2 - A * (wx**2 + wy**2 - r**2)  # A s^2 A: > 0 iff the line cuts the disc
     L = sp.sqrt(A)
     sq = sp.sqrt(disc)
-    inside = sp.Max(0, sp.Min(L, (B + sq) / L) - sp.Max(0, (B - sq) / L))
+    # unevaluated Max/Min: SymPy's argument simplification costs about 0.6 s per obstacle
+    mx = functools.partial(sp.Max, evaluate=False)
+    mn = functools.partial(sp.Min, evaluate=False)
+    inside = mx(0, mn(L, (B + sq) / L) - mx(0, (B - sq) / L))
+    inside = mn(2 * r, inside)  # a chord is at most the diameter (tighter enclosures)
     return sp.Piecewise((inside, sp.And(A > 0, disc > 0)), (0, True))
 
 
 def snr_sympy(ws: Workspace, qx, qy, *, centred: bool = True, include_shadowing: bool = True,
-              margin_db: float = 0.0) -> sp.Expr:
+              margin_db: float | None = None) -> sp.Expr:
     """Deterministic SNR (dB) at ``(qx, qy)`` as a SymPy expression, exact coefficients.
 
     Parameters
@@ -169,17 +180,19 @@ def snr_sympy(ws: Workspace, qx, qy, *, centred: bool = True, include_shadowing:
         Include ``-sum_k a_k chord_k``. The chord is continuous but not differentiable where the
         segment from the base station touches an obstacle tangentially (there its derivative is
         unbounded) or ends on an obstacle's rim; path loss has a kink at ``near_field_m``.
-    margin_db : float
-        Pessimistic allowance subtracted for the random terms, which are not symbolic.
+    margin_db : float, optional
+        Pessimistic allowance subtracted for the random terms, which are not symbolic; default
+        ``channel.margin_db``.
     """
     ch = ws.channel
+    margin_db = ch.margin_db if margin_db is None else margin_db
     cx, cy = (_q(v) for v in ws.workspace.center)
     X, Y = (qx + cx, qy + cy) if centred else (qx, qy)
     b = tuple(_q(v) for v in ws.base_station.position)
     dist = sp.sqrt((X - b[0]) ** 2 + (Y - b[1]) ** 2)
     pl = ch.path_loss
     snr = (_q(ch.transmit_power_dbm) + _q(pl.K_db) - _q(ch.noise_floor_dbm) - _q(margin_db)
-           - 10 * _q(pl.exponent) * sp.log(sp.Max(dist, _q(pl.near_field_m)), 10))
+           - 10 * _q(pl.exponent) * sp.log(sp.Max(dist, _q(pl.near_field_m), evaluate=False), 10))
     if include_shadowing:
         for o in ws.obstacles:
             if o.attenuation_db_per_m > 0:
@@ -188,20 +201,23 @@ def snr_sympy(ws: Workspace, qx, qy, *, centred: bool = True, include_shadowing:
     return snr
 
 
-def sigma2_sympy(ws: Workspace, qx, qy, *, centred: bool = True, bits: int = DEFAULT_BITS,
+def sigma2_sympy(ws: Workspace, qx, qy, *, centred: bool = True, bits: int | None = None,
                  shifted: bool = True, include_shadowing: bool = True,
-                 margin_db: float = 0.0) -> sp.Expr:
+                 margin_db: float | None = None) -> sp.Expr:
     """``sigma^2(SNR(q))`` (m^2) as a SymPy expression (deterministic SNR, see module docs).
 
     With ``shifted`` (default) the quantizer floor ``Delta^2/12`` is left out, so that
-    ``alpha (||q - x|| - r_s)^2 + sigma2_sympy`` is the ``f`` of eq 51 as documented.
+    ``alpha (||q - x|| - r_s)^2 + sigma2_sympy`` is the ``f`` of eq 51 as documented. ``bits``
+    and ``margin_db`` default to the workspace's ``channel.bits`` and ``channel.margin_db``.
     """
-    bits = _check_bits(bits)
+    bits = _check_bits(_bits(ws, bits))
     rng = 2 * _q(ws.workspace.radius)
     delta = rng / 2**bits
     snr = snr_sympy(ws, qx, qy, centred=centred, include_shadowing=include_shadowing,
                     margin_db=margin_db)
-    pb = sp.erfc(sp.sqrt(sp.Pow(10, snr / 10))) / 2
+    # sqrt(10^(SNR/10)) written as 10^(SNR/20): SymPy's sqrt of a power simplifies the exponent
+    # (signsimp over every Max of the chords), which took about 5 s per robot
+    pb = sp.erfc(sp.Pow(10, snr / 20)) / 2
     out = pb * (rng**2 - delta**2) / 3
     return out if shifted else delta**2 / 12 + out
 

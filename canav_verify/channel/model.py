@@ -74,7 +74,8 @@ class DeterministicChannel:
         pl = ch.path_loss
         return cls(
             base=(float(ws.base_station.position[0]), float(ws.base_station.position[1])),
-            constant_db=float(ch.transmit_power_dbm + pl.K_db - ch.noise_floor_dbm),
+            constant_db=float(ch.transmit_power_dbm + pl.K_db - ch.noise_floor_dbm
+                              - ch.margin_db),  # margin_db: pessimistic, for random terms
             exponent=float(pl.exponent),
             near_field_m=float(pl.near_field_m),
             obstacles=tuple(
@@ -82,7 +83,8 @@ class DeterministicChannel:
                  float(o.attenuation_db_per_m))
                 for o in ws.obstacles
             ),
-            magnitude_db=abs(ch.transmit_power_dbm) + abs(pl.K_db) + abs(ch.noise_floor_dbm),
+            magnitude_db=abs(ch.transmit_power_dbm) + abs(pl.K_db) + abs(ch.noise_floor_dbm)
+            + ch.margin_db,
         )
 
     @property
