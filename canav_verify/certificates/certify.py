@@ -143,17 +143,20 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     t0 = time.perf_counter()
     report = progress or (lambda stage, frac: None)
 
-    if ws.channel.enabled and ws.channel.receiver == "communication-noise":
-        raise CanavError(
-            "channel.receiver: certify does not support the communication-noise receiver yet: "
-            "its objective (eq 51) contains log10 and erfc of the SNR, for which the interval "
-            "engine has no sound enclosure (the simulator and `canav channel` do support it)")
     report("channel and model", 0.0)
     prepared = prepare(ws)
     from canav_verify.symbolic.spec import exact
 
     specs = paper_quantities(prepared, delta=exact(delta, "delta"),
                              epsilon=exact(eps, "epsilon"))
+    # -- hook (issue 17, helper "noise"): the communication-noise receiver (eq 51) has
+    # inf J > 0; bound it over F' first (its sound lower side defines the tracking set
+    # J < inf J + delta, see canav_verify.channel.noise_goal; not yet wired into F3)
+    if prepared.spec.receiver == "communication-noise":
+        from canav_verify.channel.noise_goal import inf_J_spec
+
+        specs = [inf_J_spec(prepared), *specs]
+    # -- end of hook
     total_w = sum(s.weight for s in specs) + 2.0  # + validity
     quantities, proofs, timings, brackets = {}, {}, {}, {}
     done_w = 0.0

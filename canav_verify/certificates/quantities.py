@@ -194,9 +194,12 @@ def lemma5_quantities(prepared, *, delta) -> list[QuantitySpec]:
             region = _region(m, target, cond, f"F' & B'[robot{i}-obstacle{o}](eps_s) - F_d",
                              "Lemma 5: B'_ij(eps_s) - F_d(delta) within F', x in the target "
                              "region", needs_x=True)
+            # hook (issue 17, helper "noise"): SymPy's Abs(...) evaluation of eq 51's Xi runs
+            # signsimp over every chord Max (about 50 s per pair); keep it unevaluated there
+            abs_xi = sp.Abs(xi, evaluate=m.spec.receiver != "communication-noise")
             out.append(QuantitySpec(
                 f"inf_eps_ij:robot{i}-obstacle{o}", "inf", region,
-                -gamma / sp.Abs(xi), 1.0,
+                -gamma / abs_xi, 1.0,
                 f"Lemma 5, eq 42: inf -Gamma / |Xi| over B'_ij(eps_s) - F_d(delta) for robot {i} "
                 f"and obstacle {o} (Xi with the term eq 39 drops; a lower bound of eps_ij)"))
     return out

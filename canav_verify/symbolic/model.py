@@ -219,8 +219,9 @@ class Model:
         for j, e in enumerate(self._noise_terms):
             v = self.robot(j)
             for p in range(2):
-                for r in range(2):
-                    H[2 * j + p, 2 * j + r] += sp.diff(e, v[p], v[r])
+                ep = sp.diff(e, v[p])  # one variable at a time: diff(e, x, x) takes SymPy's
+                for r in range(2):  # n-times path, 20x slower on eq 51's sigma^2
+                    H[2 * j + p, 2 * j + r] += sp.diff(ep, v[r])
         return H
 
     # ---- obstacle function (eqs 7, 13, 31, 34) ------------------------------------------------
