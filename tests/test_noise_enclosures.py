@@ -169,3 +169,21 @@ def test_log_of_a_box_reaching_zero_is_unknown_in_arb():
     assert fa(box_to_arb(0.0, 1.0))[0].is_nan()
     assert fi(ArbInterval.from_floats(0.0, 1.0))[0].whole
     assert fi(ArbInterval.from_floats(1.0, 2.0))[0].hi >= arb(2).log()
+
+
+def test_dirac_delta_of_a_kink_is_zero_away_from_it_and_unbounded_on_it():
+    # d^2/dx^2 of Max(1, |x|) has DiracDelta terms at the kink |x| = 1
+    expr = sp.diff(sp.Max(1, sp.sqrt(X**2 + Y**2)), X, 2)
+    assert expr.has(sp.DiracDelta)
+    fi = interval_lambdify([X, Y], [expr])
+    fa = arb_lambdify([X, Y], [expr])
+    fai = arb_lambdify([X, Y], [expr], arithmetic="interval")
+    away = fi(Interval(2.0, 2.5), Interval(0.0, 0.1))[0]
+    v = mp.diff(lambda t: mp.sqrt(t**2 + mp.mpf("0.05") ** 2), mp.mpf("2.2"), 2)
+    assert np.isfinite(away.hi) and _mp(away.lo) <= v <= _mp(away.hi)
+    on = fi(Interval(0.9, 1.1), Interval(0.0, 0.1))[0]
+    assert on.hi == np.inf  # the second derivative does not exist on the circle |q| = 1
+    assert fa(box_to_arb(0.9, 1.1), box_to_arb(0.0, 0.1))[0].is_nan() or not fa(
+        box_to_arb(0.9, 1.1), box_to_arb(0.0, 0.1))[0].is_finite()
+    assert fai(ArbInterval.from_floats(0.9, 1.1), ArbInterval.from_floats(0.0, 0.1))[0].whole
+    assert _in_ball(fa(box_to_arb(2.2, 2.2), box_to_arb(0.05, 0.05))[0], v)

@@ -1,4 +1,4 @@
-"""arb enclosures of ``exp``, ``log``, ``erfc`` and ``base**x`` for the checker's printers.
+"""arb enclosures of ``exp``, ``log``, ``erfc``, ``base**x`` and DiracDelta for the checker.
 
 The runtime names of :mod:`canav_verify.intervals.arb_printer` for eq 51's SNR terms, in both of
 its arithmetics: arb balls (:data:`BALL`) and intervals with exact arb ends (:data:`INTERVAL`,
@@ -42,7 +42,14 @@ def _pi() -> arb:
     return arb.pi()
 
 
-BALL = {"_exp": _exp, "_log": _log, "_erfc": _erfc, "_powc": _powc, "_pi": _pi}
+def _dirac(x, k: int = 0) -> arb:
+    """DiracDelta (from a derivative of a kink): 0 away from 0, unknown on balls reaching 0."""
+    x = _ball(x)
+    return arb(0) if (x > 0 or x < 0) else arb.nan()
+
+
+BALL = {"_exp": _exp, "_log": _log, "_erfc": _erfc, "_powc": _powc, "_pi": _pi,
+        "_dirac": _dirac}
 """Ball versions (names of the generated code)."""
 
 
@@ -77,6 +84,13 @@ def _ai_pi() -> ArbInterval:
     return ArbInterval(p.lower(), p.upper())
 
 
+def _ai_dirac(x, k: int = 0) -> ArbInterval:
+    x = as_ai(x)
+    if not x.whole and (x.lo > 0 or x.hi < 0):
+        return ArbInterval(arb(0), arb(0))
+    return WHOLE
+
+
 INTERVAL = {"_exp": _ai_exp, "_log": _ai_log, "_erfc": _ai_erfc, "_powc": _ai_powc,
-            "_pi": _ai_pi}
+            "_pi": _ai_pi, "_dirac": _ai_dirac}
 """ArbInterval versions (names of the generated code)."""

@@ -298,6 +298,9 @@ class _ArbTranslator:
             return f"{fn}({self.expr(e.args[0])}, {self.expr(e.args[1])})"
         if isinstance(e, sp.exp | sp.log | sp.erfc) and len(e.args) == 1:  # arb_elementary
             return f"_{type(e).__name__}({self.expr(e.args[0])})"
+        if isinstance(e, sp.DiracDelta):  # from differentiating a kink: see arb_elementary
+            k = int(e.args[1]) if len(e.args) > 1 else 0
+            return f"_dirac({self.expr(e.args[0])}, {k})"
         if e is sp.pi or e is sp.E:
             return "_pi()" if e is sp.pi else "_exp(1)"
         raise _codegen.unsupported(e)

@@ -13,7 +13,8 @@ elimination. Supported nodes:
   as ``sqrt(Abs(x))**3`` into ``Abs(x)**(3/4)``);
 * Abs, sign, Max, Min, Heaviside, Piecewise, and the model's ``UnitX``/``UnitY``;
 * exp, log, erfc, ``pi``, ``E`` and a Pow with any other exponent as ``exp(exponent * log(base))``
-  (:mod:`canav_verify.intervals.elementary`; eq 51's SNR);
+  (:mod:`canav_verify.intervals.elementary`; eq 51's SNR), and DiracDelta (0 away from 0,
+  unbounded on boxes reaching 0: the derivative of a kink);
 * in conditions: relationals (< <= > >= == !=), And, Or, Not, True, False.
 
 Anything else raises ``NotImplementedError`` naming the SymPy class.
@@ -42,7 +43,14 @@ from canav_verify.intervals.arith import (
 )
 from canav_verify.intervals.constants import double_enclosure, exact_values
 from canav_verify.intervals.elementary import PI, erfc, exp, log, pow_const
-from canav_verify.intervals.special import heaviside, piecewise, sign, unit_x, unit_y
+from canav_verify.intervals.special import (
+    dirac_delta,
+    heaviside,
+    piecewise,
+    sign,
+    unit_x,
+    unit_y,
+)
 from canav_verify.intervals.truth import Truth, eq, ge, gt, le, lt, ne
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -79,6 +87,7 @@ _NAMESPACE = {
     "_TRUE": Truth.constant(True),
     "_FALSE": Truth.constant(False),
     "_exp": exp,
+    "_dirac": dirac_delta,
     "_log": log,
     "_erfc": erfc,
     "_powc": pow_const,
@@ -144,6 +153,9 @@ class _Translator:
             return f"{fn}({self.expr(e.args[0])}, {self.expr(e.args[1])})"
         if isinstance(e, sp.exp | sp.log | sp.erfc) and len(e.args) == 1:  # elementary.py
             return f"_{type(e).__name__}({self.expr(e.args[0])})"
+        if isinstance(e, sp.DiracDelta):  # from differentiating a kink (eq 51's SNR)
+            k = int(e.args[1]) if len(e.args) > 1 else 0
+            return f"_dirac({self.expr(e.args[0])}, {k})"
         if e is sp.pi:
             return self.interval_constant(PI, "pi")
         if e is sp.E:

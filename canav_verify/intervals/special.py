@@ -1,4 +1,5 @@
-"""Interval enclosures of the model's non-arithmetic nodes: Heaviside, Piecewise, unit vectors.
+"""Interval enclosures of the model's non-arithmetic nodes: Heaviside, DiracDelta, Piecewise,
+unit vectors.
 
 These are the enclosures the interval printer emits for SymPy ``Heaviside``, ``Piecewise`` and
 the custom ``UnitX``/``UnitY`` of :mod:`canav_verify.symbolic.functions`.
@@ -19,7 +20,7 @@ from canav_verify.intervals.arith import (
 )
 from canav_verify.intervals.truth import Truth
 
-__all__ = ["heaviside", "piecewise", "sign", "unit_x", "unit_y"]
+__all__ = ["dirac_delta", "heaviside", "piecewise", "sign", "unit_x", "unit_y"]
 
 _UNIT = _make(-1.0, 1.0)
 
@@ -114,3 +115,23 @@ def unit_x(ax, ay) -> Interval:
 def unit_y(ax, ay) -> Interval:
     """Enclosure of ``UnitY(ax, ay) = ay / sqrt(ax**2 + ay**2)`` (0 at the origin)."""
     return _unit(ay, ax, ay)
+
+
+def dirac_delta(x, k: int = 0) -> Interval:
+    """Enclosure of SymPy's ``DiracDelta(x, k)`` where it appears in a derivative of a kink.
+
+    It is 0 wherever ``x != 0``; a box that reaches ``x = 0`` contains a point where the
+    expression it came from is not differentiable (eq 51's path-loss kink, the chord's
+    ``Max``): there the enclosure is ``[0, inf]`` (``k = 0``, a non-negative mass) or the whole
+    line (``k >= 1``), never a finite value.
+
+    Parameters
+    ----------
+    x : Interval or float
+    k : int, optional
+        Order of the derivative (SymPy's second argument).
+    """
+    x = as_interval(x)
+    away = (x.lo > 0.0) | (x.hi < 0.0)
+    lo = np.where(away, 0.0, 0.0 if k == 0 else -np.inf)
+    return _make(lo, np.where(away, 0.0, np.inf))
