@@ -128,3 +128,30 @@ def test_tracking_set_with_zero_is_eq22_and_shrinks_the_goal_with_a_positive_lev
     assert np.all(~(f3.yes & t1.yes))  # F3 excludes the tracking set
     with pytest.raises(ArgumentError, match="inf_J_lower"):
         cond_tracking(m, -math.inf, 1)
+
+
+def test_sup_A_norm2_is_the_squared_gradient_of_sum_f(numpy_erfc):
+    from canav_verify.bounds.engine import bound_sup
+    from canav_verify.channel.comm_noise import objective_f
+    from canav_verify.channel.noise_goal import sup_A_norm2_spec
+
+    ws = _one_robot_noise()
+    prepared = prepare(ws)
+    spec = sup_A_norm2_spec(prepared)
+    A2 = interval_lambdify(spec.region.symbols, [spec.expression()])
+    rng = np.random.default_rng(4)
+    c = prepared.center
+    best = 0.0
+    for _ in range(20):
+        q = rng.uniform(-30, 30, 2)
+        x = prepared.to_centred([70.0, 50.0]) + rng.uniform(-0.5, 0.5, 2)
+        h = 1e-5
+        grad = [(objective_f(ws, q + c + h * e, x + c) - objective_f(ws, q + c - h * e, x + c))
+                / (2 * h) for e in np.eye(2)]
+        ref = float(grad[0] ** 2 + grad[1] ** 2)
+        v = A2(*[Interval.point(t) for t in (*q, *x)])[0]
+        assert float(v.lo) == pytest.approx(ref, rel=1e-5, abs=1e-9)
+        best = max(best, ref)
+    b = bound_sup(spec.expression(), spec.region, max_boxes=2000, budget_s=10.0, gap=1e-2,
+                  seed=0, split="absolute")
+    assert b.upper >= best * (1 - 1e-6) and b.lower <= b.upper

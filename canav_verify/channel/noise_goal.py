@@ -51,6 +51,7 @@ __all__ = [
     "inf_J_spec",
     "lemma_applicability",
     "nonsmooth_features",
+    "sup_A_norm2_spec",
 ]
 
 APPLIES = "applies"
@@ -90,6 +91,37 @@ def inf_J_spec(prepared, *, weight: float = 1.0):
                         "eq 51: inf J over F', x in the target region (> 0 for the "
                         "communication-noise receiver; its sound lower side sets the tracking "
                         "set J < inf J + delta)")
+
+
+def sup_A_norm2_spec(prepared, *, weight: float = 0.5):
+    """Lemma 1's ``sup ||A||^2`` over ``E`` for eq 51, with ``A = grad_q sum_j f(q_j)``.
+
+    ``A_j = 2 alpha (||q_j - x|| - r_s) u_j + grad sigma_j^2`` (``u_j`` as UnitX/UnitY, bounded
+    where ``q_j = x``). eq 17's ``4 sum (||q_j - x|| - r_s)^2`` is its packet-dropping special
+    case (``alpha = 1``, ``sigma^2 = 0``) and does not bound it here.
+
+    Returns
+    -------
+    QuantitySpec
+        Named ``sup_A_norm2``, over E with x in the target region.
+    """
+    from canav_verify.certificates.quantities import QuantitySpec, e_region
+    from canav_verify.symbolic.functions import UnitX, UnitY
+
+    m = prepared.model
+    alpha = m.spec.alpha_value
+    total = sp.Integer(0)
+    for j in range(m.N):
+        qx, qy = m.robot(j)
+        ax, ay = qx - m.x[0], qy - m.x[1]
+        c = 2 * alpha * (sp.sqrt(ax**2 + ay**2) - m.spec.r_s)
+        s2 = m._noise_terms[j] if m._noise_terms else sp.Integer(0)
+        gx = c * UnitX(ax, ay) + sp.diff(s2, qx)
+        gy = c * UnitY(ax, ay) + sp.diff(s2, qy)
+        total += gx**2 + gy**2
+    return QuantitySpec("sup_A_norm2", "sup", e_region(prepared), total, weight,
+                        "Lemma 1 for eq 51: sup ||grad_q sum_j f(q_j)||^2 over E, x in the "
+                        "target region (f includes sigma^2; eq 17 does not bound it)")
 
 
 def cond_tracking(model, inf_J_lower, delta):
