@@ -142,7 +142,7 @@ def _exp_side(t, upper: bool):
     if upper:
         v = _up(_up(hi + _EXP_REM) * _POW2[j, 1])
         return _up(np.ldexp(v, k.astype(np.int64)))
-    v = _down(lo * _POW2[j, 0])
+    v = _down(_down(lo - _EXP_REM) * _POW2[j, 0])  # the remainder r^5 e^xi / 120 has r's sign
     v = np.maximum(_down(np.ldexp(v, k.astype(np.int64))), 0.0)
     return np.where(t < -800.0, 0.0, v)
 
@@ -186,8 +186,8 @@ def _log_points(x):
         a_lo, a_hi = _mul_pos(u_lo, u_hi, a_lo, a_hi)
         a_lo, a_hi = _down(a_lo + _LOG_COEF[k, 0]), _up(a_hi + _LOG_COEF[k, 1])
     # atanh(s) = s A(s^2) + rem, s of one sign (num's), A > 0
-    t_lo = _down(np.where(pos, s_lo * a_lo, s_lo * a_hi)) - _LOG_REM
-    t_hi = _up(np.where(pos, s_hi * a_hi, s_hi * a_lo)) + _LOG_REM
+    t_lo = _down(_down(np.where(pos, s_lo * a_lo, s_lo * a_hi)) - _LOG_REM)
+    t_hi = _up(_up(np.where(pos, s_hi * a_hi, s_hi * a_lo)) + _LOG_REM)
     t_lo, t_hi = _down(2.0 * t_lo), _up(2.0 * t_hi)
     el, eh = _mul_point(e, LN2[0], LN2[1])
     lo, hi = _down(el + t_lo), _up(eh + t_hi)
