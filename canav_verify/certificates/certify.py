@@ -151,11 +151,14 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                              epsilon=exact(eps, "epsilon"))
     # -- hook (issue 17, helper "noise"): the communication-noise receiver (eq 51) has
     # inf J > 0; bound it over F' first (its sound lower side defines the tracking set
-    # J < inf J + delta, see canav_verify.channel.noise_goal; not yet wired into F3)
-    if prepared.spec.receiver == "communication-noise":
-        from canav_verify.channel.noise_goal import inf_J_spec
+    # J < inf J + delta, see canav_verify.channel.noise_goal; not yet wired into F3), and
+    # Lemma 1's ||A||^2 is that of grad sum f (eq 17's 4 * sensing is eq 14's)
+    noise = prepared.spec.receiver == "communication-noise"
+    if noise:
+        from canav_verify.channel.noise_goal import inf_J_spec, sup_A_norm2_spec
 
-        specs = [inf_J_spec(prepared), *specs]
+        specs = [inf_J_spec(prepared), *(sup_A_norm2_spec(prepared)
+                                         if s.name == "sup_A_norm2" else s for s in specs)]
     # -- end of hook
     total_w = sum(s.weight for s in specs) + 2.0  # + validity
     quantities, proofs, timings, brackets = {}, {}, {}, {}
@@ -196,7 +199,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for spec in specs:
         brackets[spec.name] = _snap_witness(brackets[spec.name], spec, prepared,
                                             grad_floor if spec.uses_floor else None)
-    exact = _exact_critical_point(prepared, specs, brackets)
+    # hook (issue 17): critical.py's collinear critical point is eq 14's (weight 1, no
+    # sigma^2); it is not a critical point of eq 51's J
+    exact = None if noise else _exact_critical_point(prepared, specs, brackets)
     for name, b in brackets.items():
         d = b.to_dict(offset=tuple(prepared.center))
         quantities[name] = {**quantities[name], **d}
