@@ -78,7 +78,7 @@ def main():
           f"boxes/s: ratio {t_n / t_p:.1f}")
 
     x = random_boxes(rng, 100_000, 1, half=5.0, width=1.0)[0]
-    pos = Interval(np.abs(x.lo) + 0.1, np.abs(x.hi) + 0.2)
+    pos = Interval(x.lo + 5.5, x.hi + 5.5)  # x in [-5, 6]: positive
     for name, fn, arg in (("exp", exp, x), ("log", log, pos), ("erfc", erfc, x)):
         t = best_of(lambda fn=fn, arg=arg: fn(arg), 5)
         print(f"  {name:>4}: {1e5 / t:.3g} intervals/s")
