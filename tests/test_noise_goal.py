@@ -155,3 +155,21 @@ def test_sup_A_norm2_is_the_squared_gradient_of_sum_f(numpy_erfc):
     b = bound_sup(spec.expression(), spec.region, max_boxes=2000, budget_s=10.0, gap=1e-2,
                   seed=0, split="absolute")
     assert b.upper >= best * (1 - 1e-6) and b.lower <= b.upper
+
+
+def test_L_bracket_noise_is_eq19_when_A_is_eq17():
+    from canav_verify.certificates.formulas import L_bracket
+    from canav_verify.channel.noise_goal import L_bracket_noise
+
+    N, R, r_s = 2, 50.0, 5.0
+    a = 4 * N * (2 * R - r_s) ** 2  # eq 17's sup ||A||^2
+    for h in ((2.0, 2.5), (0.3, 0.3), (1e-6, 4.0)):
+        ref = L_bracket(h, n_robots=N, R=R, r_s=r_s)
+        got = L_bracket_noise(h, (a, a))
+        assert got[0] <= ref[1] and ref[0] <= got[1]
+        assert got[1] == pytest.approx(ref[1], rel=1e-14) and got[0] == pytest.approx(ref[0],
+                                                                                     rel=1e-14)
+        assert got[0] <= got[1]
+    assert L_bracket_noise((2.0, 2.0), (1.0, math.inf)) == (pytest.approx(1 / (3 * 2**0.5)),
+                                                            math.inf)
+    assert L_bracket_noise((0.0, 2.0), (1.0, 4.0))[1] == math.inf

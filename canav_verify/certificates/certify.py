@@ -398,6 +398,13 @@ def _conditions(prepared, B: dict, val) -> tuple[dict, list]:
         Lp = F.L_bracket(_pair(B["inf_h_printed"]), n_robots=N, R=R, r_s=r_s)
         La = F.L_bracket(_pair(B["inf_h_active"]), n_robots=N, R=R, r_s=r_s)
         form = "2 sqrt(N) (2R' - r_s) / (3 sqrt(inf h))"
+        if m.spec.receiver == "communication-noise":  # hook (issue 17): eq 19 uses eq 17's A
+            from canav_verify.channel.noise_goal import L_bracket_noise
+
+            sA2 = _pair(B["sup_A_norm2"])
+            Lp = L_bracket_noise(_pair(B["inf_h_printed"]), sA2)
+            La = L_bracket_noise(_pair(B["inf_h_active"]), sA2)
+            form = "sqrt(sup ||grad_q sum f||^2) / (3 sqrt(inf h)) (eq 19's argument, eq 51)"
         v_printed = decide((ws.objective.nu,) * 2, ">", Lp).verdict
         v_active = decide((ws.objective.nu,) * 2, ">", La).verdict
         lemma1 = {

@@ -44,6 +44,7 @@ from canav_verify.workspace import Workspace
 __all__ = [
     "APPLIES",
     "APPLIES_MODIFIED",
+    "L_bracket_noise",
     "DOES_NOT_APPLY",
     "LemmaApplicability",
     "cond_F3_noise",
@@ -122,6 +123,45 @@ def sup_A_norm2_spec(prepared, *, weight: float = 0.5):
     return QuantitySpec("sup_A_norm2", "sup", e_region(prepared), total, weight,
                         "Lemma 1 for eq 51: sup ||grad_q sum_j f(q_j)||^2 over E, x in the "
                         "target region (f includes sigma^2; eq 17 does not bound it)")
+
+
+def _dn(v: float) -> float:
+    return math.nextafter(v, -math.inf)
+
+
+def _up(v: float) -> float:
+    return math.nextafter(v, math.inf)
+
+
+def L_bracket_noise(inf_h: tuple[float, float], sup_A_norm2: tuple[float, float]):
+    """Bracket of Lemma 1's ``L(delta) = sqrt(sup ||A||^2) / (3 sqrt(inf h))`` for eq 51.
+
+    The proof of Lemma 1 gives ``grad J != 0`` once ``3 nu sqrt(h) > ||A||``; eq 19 is that
+    bound with eq 17's ``sup ||A||^2 = 4N(2R - r_s)^2``, which holds for eq 14 only. Each IEEE
+    operation is rounded one ulp outward; the upper side uses the sound sides (``inf h``'s
+    lower, ``sup ||A||^2``'s upper), the lower side the witness sides.
+
+    Parameters
+    ----------
+    inf_h : (float, float)
+        Bracket of ``inf h(delta)``.
+    sup_A_norm2 : (float, float)
+        Bracket of ``sup ||grad_q sum_j f(q_j)||^2`` over E (:func:`sup_A_norm2_spec`).
+
+    Returns
+    -------
+    (float, float)
+    """
+    (h_lo, h_hi), (a_lo, a_hi) = (tuple(map(float, inf_h)), tuple(map(float, sup_A_norm2)))
+    if h_lo <= 0 or not math.isfinite(a_hi):
+        hi = math.inf
+    else:
+        hi = _up(_up(math.sqrt(a_hi)) / _dn(3.0 * _dn(math.sqrt(h_lo))))
+    if not math.isfinite(h_hi) or a_lo <= 0:
+        lo = 0.0
+    else:
+        lo = max(0.0, _dn(_dn(math.sqrt(a_lo)) / _up(3.0 * _up(math.sqrt(h_hi)))))
+    return lo, hi
 
 
 def cond_tracking(model, inf_J_lower, delta):
