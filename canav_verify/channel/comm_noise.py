@@ -163,7 +163,12 @@ def _chord_sympy(X, Y, b, c, r):
     mn = functools.partial(sp.Min, evaluate=False)
     inside = mx(0, mn(L, (B + sq) / L) - mx(0, (B - sq) / L))
     inside = mn(2 * r, inside)  # a chord is at most the diameter (tighter enclosures)
-    return sp.Piecewise((inside, sp.And(A > 0, disc > 0)), (0, True))
+    # no chord while q is nearer to q_b than the disc's nearest point (rho <= |c - q_b| - r,
+    # rational): boxes around the base station never evaluate the division by L there
+    gap = sp.sqrt(wx**2 + wy**2) - r
+    rho = sp.floor(gap * 2**20) / 2**20 if gap > 0 else sp.Integer(0)
+    near = [(sp.Integer(0), A < rho**2)] if rho > 0 else []
+    return sp.Piecewise(*near, (inside, sp.And(A > 0, disc > 0)), (0, True))
 
 
 def snr_sympy(ws: Workspace, qx, qy, *, centred: bool = True, include_shadowing: bool = True,
