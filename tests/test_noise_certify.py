@@ -34,6 +34,6 @@ def test_certify_paper_fig4_bounds_inf_J_and_decides_every_condition(numpy_units
     # Lemma 1's ||A||^2 for eq 51 (grad of sum f, not eq 17's 4 * sensing)
     assert "sigma^2" in q["sup_A_norm2"]["expression"]
     # no exact critical point of eq 14 is claimed for eq 51's J
-    assert "exact_witness" not in q["inf_grad_J"]
+    assert q["inf_grad_J"].get("exact_witness") is None
     assert set(d["conditions"]) >= {"lemma1", "lemma4", "lemma5", "lemma6", "validity"}
     assert d["verdict"] in ("holds", "fails", "inconclusive")
