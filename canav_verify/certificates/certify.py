@@ -123,8 +123,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     if ws.channel.enabled and ws.channel.receiver == "communication-noise":
         raise CanavError(
             "channel.receiver: certify does not support the communication-noise receiver yet: "
-            "its objective (eq 51) contains log10 and erfc of the SNR, for which the interval "
-            "engine has no sound enclosure (the simulator and `canav channel` do support it)")
+            "the engine now encloses eq 51's log10 and erfc, but its goal set (inf J > 0, "
+            "canav_verify.channel.noise_goal) is not yet wired into the conditions (the "
+            "simulator and `canav channel` do support it)")
     report("channel and model", 0.0)
     prepared = prepare(ws)
     specs = paper_quantities(prepared, delta=exact(delta, "delta"),
