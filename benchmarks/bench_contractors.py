@@ -36,11 +36,11 @@ import sympy as sp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from canav_verify.bounds import paper_regions as pr  # noqa: E402
 from canav_verify.bounds.engine import bound_inf, bound_sup, prove_empty  # noqa: E402
 from canav_verify.bounds.frames import reduce_rotation, relative_to_target  # noqa: E402
 from canav_verify.bounds.region import Region  # noqa: E402
 from canav_verify.bounds.replay import replay  # noqa: E402
+from canav_verify.certificates import paper_regions as pr  # noqa: E402
 from canav_verify.symbolic.model import build_model  # noqa: E402
 from canav_verify.symbolic.spec import ModelSpec  # noqa: E402
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import scipy.special
 import sympy as sp
-from canav_verify.bounds.paper_regions import cond_F_d
 
 from canav_verify.bounds.engine import bound_inf
+from canav_verify.certificates.paper_regions import cond_F_d
 from canav_verify.channel.comm_noise import _chord_sympy
 from canav_verify.channel.noise_goal import (
     APPLIES,

@@ -13,7 +13,7 @@ and every condition is stated with ``ell``, the *sound lower side* of ``inf J`` 
 tracking set, so ``F3 = F' - (F_d u F0 u F1 u F2 u dF')`` computed with it is a superset of the
 true one and every sup / inf over it stays sound. :func:`inf_J_spec` is the quantity,
 :func:`cond_tracking` and :func:`cond_F3_noise` the sets (the reduced form of
-:func:`canav_verify.bounds.paper_regions.cond_F3`).
+:func:`canav_verify.certificates.paper_regions.cond_F3`).
 
 :func:`lemma_applicability` is the re-derivation of which of the paper's results carry over (the
 paper states none for this receiver: "see [8]"). Two facts drive it:
@@ -81,7 +81,7 @@ def inf_J_spec(prepared, *, weight: float = 1.0):
     QuantitySpec
         Named ``inf_J``.
     """
-    from canav_verify.bounds.paper_regions import Target, region_F_prime
+    from canav_verify.certificates.paper_regions import Target, region_F_prime
     from canav_verify.certificates.quantities import QuantitySpec
 
     reg = prepared.workspace.target.region
