@@ -25,15 +25,17 @@ BUDGET_OVERRIDES = {
     # one robot, 4-D regions: the ring where ||grad J|| is smallest needs ~1e5 boxes to separate
     "ref-one-robot-certified": {"max_boxes": 200_000},
     # one robot, two obstacles: Lemma 5's eps_ij needs ~1e5 boxes for a sound side above 0
-    "paper-fig2": {"max_boxes": 200_000},
+    # NF needs ~250k boxes there (every critical point closed as a saddle)
+    "paper-fig2": {"max_boxes": 200_000, "navigation_max_boxes": 1_000_000},
     # the moving-target variants (issue 18): as their static worlds
     "ref-one-robot-certified-moving": {"max_boxes": 200_000},
+    # at kappa = 1500 NF stays undecided on half the root box after 1e6 boxes: the small budget
     "paper-fig2-moving": {"max_boxes": 200_000},
 }
 
 SKIPPED = {
-    "paper-fig4": "communication-noise receiver: eq 51 needs enclosures of log10 and erfc, which "
-                  "the interval engine does not have yet",
+    "paper-fig4": "communication-noise receiver: the engine encloses eq 51's log10 and erfc, but "
+                  "its goal set (inf J > 0) is not yet wired into the conditions",
 }
 
 

@@ -17,6 +17,7 @@ from canav_verify.errors import ArgumentError
 from canav_verify.symbolic import _checks_symbolic as A
 from canav_verify.symbolic.identities import check_identities
 from canav_verify.symbolic.model import build_model
+from canav_verify.symbolic.psi import check_psi_identities
 from canav_verify.symbolic.spec import ModelSpec
 
 _NAMES = {A.j: "J", A.b: r"\beta'", A.j1: "J_a", A.j2: "J_b", A.b1: r"\beta'_a",
@@ -195,6 +196,29 @@ def render_derivation(n_robots: int = 2, n_obstacles: int = 1) -> str:
             "eq 43):\n\n" + _block(quad), ["eq 43"])
     section("Target gradient (eq 47)", "SymPy's derivative along a coordinate of x "
             "($\\beta'$ independent of x):\n\n" + _block(ab["grad_x"]), ["eq 47"])
+    psi_rows = "".join(f"* **{c.name}**: {c.statement} ({c.method}): "
+                       f"{'holds' if c.holds else 'FAILS'}\n" for c in check_psi_identities())
+    section("The navigation-function route (DESIGN section 6)", "On the interior of F' "
+            "(J > 0, beta' > 0), with $\\psi = \\ln J - \\ln(\\beta')/\\kappa$:\n\n" + psi_rows
+            + "\nSo phi is a strictly increasing function of psi: both have the same critical "
+            "points, local minima, saddles and Morse index, and NF(kappa, delta) (every critical "
+            "point with J >= delta is a strict saddle) is proved on psi "
+            "(`canav_verify.navigation`). What NF implies for a static target: the gradient flow "
+            "$\\dot q = -\\mu \\nabla\\varphi$ (any mu > 0) stays in F' (Lemma 3); its limit set "
+            "consists of critical points (LaSalle), and the starts whose limit is a strict saddle "
+            "form a set of measure zero (stable-manifold theorem; Lee, Simchowitz, Jordan and "
+            "Recht 2016), so from almost every start the robots converge to critical points with "
+            "J < delta, as for the navigation functions of Koditschek and Rimon (1990).\n")
+    dbeta_dx = [sp.diff(m.beta, v) for v in m.x]
+    section("Moving target along psi (issue 18)", "beta' does not depend on x (SymPy: "
+            f"$\\partial \\beta' / \\partial x = {_tex(sp.Matrix(dbeta_dx))}$), so "
+            "$\\nabla_x \\psi = \\nabla_x J / J$ and every law $u = -\\mu c \\nabla_q \\psi$ "
+            "($c > 0$) with $\\dot x = \\Phi x$ gives\n\n$$\n\\dot\\psi = -\\mu c "
+            "\\|\\nabla_q\\psi\\|^2 + (\\nabla_x J)^T \\Phi x / J,\n$$\n\nwith $c = 1$ (psi law), "
+            "$c = \\varphi$ (footnote 3's gain) and $c = \\varphi (1 - w)$, $w = J^\\kappa / "
+            "(J^\\kappa + \\beta')$ (the paper's $u = -\\mu \\nabla\\varphi$, since $\\nabla\\varphi = "
+            "\\varphi (1 - w) \\nabla\\psi$). `certificates/conditions/moving_target.py` bounds the "
+            "smallest mu per law on F3.\n")
     noise = build_model(ModelSpec.symbolic(n_robots, n_obstacles, receiver="communication-noise"))
     section("Communication-noise receiver (eq 51)", "With $f(q_j) = \\alpha (\\|q_j - x\\| - "
             "r_s)^2 + \\sigma_j^2$ ($\\sigma_j^2 = 0$ here; pluggable in `ModelSpec.sigma2`):\n\n"
