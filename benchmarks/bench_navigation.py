@@ -16,7 +16,8 @@ import resource
 import sys
 import time
 
-from canav_verify.navigation import prove_navigation, recheck_navigation
+from canav_verify.checker.navigation_replay import recheck_navigation  # noqa: E402
+from canav_verify.navigation.prover import prove_navigation  # noqa: E402
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 

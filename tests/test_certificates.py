@@ -92,7 +92,7 @@ TAMPER = [
     ("tightened sup_beta", ("quantities", "sup_beta", "upper"), 360.9999),
     ("tightened inf_grad_J", ("quantities", "inf_grad_J", "lower"), 1.5),
     ("verdict flipped", ("conditions", "lemma4", "verdict"), "holds"),
-    ("overall flipped", ("verdict",), "holds"),
+    ("overall flipped", ("verdict",), "fails"),
     ("L changed", ("conditions", "lemma4", "T_eq36", "upper"), 1.0),
     ("gain changed", ("workspace", "navigation", "kappa"), 1e9),
     ("witness moved", ("quantities", "sup_J", "witness", "q"), [[0.0, 0.0]]),

@@ -121,10 +121,13 @@ def test_certify_writes_certificate_and_check_passes(tmp_path):
     out = tmp_path / "c"
     r = run("certify", "ref-one-robot-empty", "--out", str(out), "--budget-s", "20",
             "--max-boxes", "2000", "--no-report")
-    assert r.returncode == 1, r.stderr  # kappa = 4 is far below T: not certified
+    # kappa = 4 is far below T (Lemma 4 fails), but phi is proved a navigation function and the
+    # target is static: certified through the navigation route, exit 0
+    assert r.returncode == 0, r.stderr
     cert = json.loads((out / "certificate.json").read_text())
-    assert cert["schema"] == "canav-certificate/1" and cert["verdict"] == "fails"
-    assert "Lemma 4" in r.stdout
+    assert cert["schema"] == "canav-certificate/1" and cert["verdict"] == "holds"
+    assert cert["route"] == "navigation" and cert["conditions"]["lemma4"]["verdict"] == "fails"
+    assert r.stdout.startswith("navigation function certified") and "Lemma 4" in r.stdout
     r2 = run("check", str(out / "certificate.json"))
     assert r2.returncode == 0, r2.stdout + r2.stderr
     assert "check passed" in r2.stdout
@@ -136,8 +139,16 @@ def test_certify_writes_certificate_and_check_passes(tmp_path):
 
 def test_certify_json_on_stdout(tmp_path):
     r = run("certify", "ref-one-robot-empty", "--json", "--budget-s", "10", "--max-boxes", "500")
-    assert r.returncode == 1
-    assert json.loads(r.stdout)["schema"] == "canav-certificate/1"
+    cert = json.loads(r.stdout)
+    assert cert["schema"] == "canav-certificate/1"
+    assert r.returncode == (0 if cert["certified"] else 1)
+
+
+def test_find_kappa_bad_range_exits_2_with_one_line(tmp_path):
+    for bad in ("5:1", "0:3", "abc", "1:inf"):
+        r = run("certify", "ref-one-robot-empty", "--find-kappa", bad, "--out", str(tmp_path / "o"))
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--find-kappa" in r.stderr
+        assert not (tmp_path / "o").exists()
 
 
 def test_check_unreadable_certificate_exits_2(tmp_path):

@@ -38,9 +38,11 @@ def test_committed_certificate_is_current(name):
     assert budgets["max_boxes"] == expect["max_boxes"], HINT
 
 
-SLOW_CHECKS = {"paper-fig2", "paper-fig5"}
-"""Checked in the slow suite only: 115 s and 21 s on 2 cores; the other scenarios (paper-fig3
-among them, 8 s) are the fast representatives."""
+SLOW_CHECKS = {"paper-fig2", "paper-fig2-moving", "paper-fig5", "ref-three-robots"}
+"""Checked in the slow suite only: about 120 s (paper-fig2 and -fig2-moving, with their
+navigation-function records), 21 s and 20 s on 2 cores. The other scenarios are the fast
+representatives: paper-fig3 and ref-two-robots-one-obstacle for teams, the one-robot ones for a
+navigation-function record that holds, ref-one-robot-certified-moving for the moving target."""
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CHECKS

@@ -21,14 +21,12 @@ import sympy as sp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.navigation import (
-    compose,
-    find_kappa,
-    navigation_conditions,
-    prove_navigation,
-    recheck_navigation,
-)
+from canav_verify.navigation import compose
+from canav_verify.navigation.conditions import navigation_conditions
+from canav_verify.navigation.kappa import find_kappa
+from canav_verify.navigation.prover import prove_navigation
 from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, SADDLE, NavigationTree
 from canav_verify.navigation.region import navigation_region
 from canav_verify.pipeline import prepare
@@ -385,7 +383,7 @@ def test_find_kappa_brackets_fig2(fig2):
 
 
 def test_recheck_does_not_load_the_bound_engine():
-    code = ("import sys, canav_verify.navigation.recheck; "
+    code = ("import sys, canav_verify.checker.navigation_replay; "
             "print(','.join(m for m in sys.modules if m.startswith('canav_verify.bounds')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

@@ -28,6 +28,10 @@ def _conditions(**over):
                    "verdict": "fails"},
         "validity": {"entries": {"a": {"verdict": "holds"}, "b": {"verdict": "fails"}},
                      "verdict": "fails"},
+        "navigation": {"verdict": "holds", "status": "converged", "kappa": 5.0, "delta": 1.0,
+                       "leaf_counts": {"saddle": 3, "no_critical_point": 7}, "boxes": 19,
+                       "undecided_volume": 0.0, "undecided_fraction": 0.0, "statement": ""},
+        "moving_target": {"static": True, "law": "paper", "laws": {}, "verdict": "holds"},
     }
     for k, v in over.items():
         cond[k].update(v)
@@ -71,6 +75,15 @@ def test_hints_give_the_sound_side_that_would_make_a_failing_condition_hold():
     assert "b" in rows["validity"].hint and "a," not in rows["validity"].hint
 
 
+def test_navigation_and_static_target_rows():
+    rows = _rows(_conditions())
+    assert rows["navigation"].hint.startswith("certified: 3 saddle, 7 no-critical-point")
+    assert "static target" in rows["moving_target"].hint
+    rows = _rows(_conditions(navigation={"verdict": "inconclusive", "undecided_fraction": 0.25,
+                                         "status": "budget"}))
+    assert "0.25" in rows["navigation"].hint and "navigation_max_boxes" in rows["navigation"].hint
+
+
 def test_hints_for_infinite_sound_sides_say_that_no_gain_can_be_certified():
     cond = _conditions(lemma4={"T_eq32": {"lower": 196.0, "upper": "inf"}},
                        lemma6={"log10_S": {"lower": "-inf", "upper": "-inf"}})
@@ -96,7 +109,7 @@ def test_report_of_a_real_certificate():
     r = build_report(cert)
     assert r.verdict == cert["verdict"] and r.certified == cert["certified"]
     assert [v.key for v in r.verdict_rows] == ["lemma1", "lemma4", "lemma5", "lemma6",
-                                                "validity"]
+                                                "validity", "navigation", "moving_target"]
     for v in r.verdict_rows:
         assert v.verdict == (cert["conditions"][v.key]["verdict"])
     assert [q.name for q in r.quantities] == list(cert["quantities"])

@@ -33,7 +33,7 @@ def crafted(tmp_path_factory, request):
     ws_path.write_text(json.dumps(d))
     cert = json.loads((root / CERT).read_text())
     cert["workspace"] = Workspace.from_dict(d).to_dict()
-    cert["conditions"]["navigation"] = {"verdict": "holds", "kappa": 1.0, "delta": 1.0}
+    cert["conditions"]["navigation"].update({"verdict": "holds", "kappa": 1.0, "delta": 1.0})
     cert_path = tmp / "certificate.json"
     cert_path.write_text(json.dumps(cert))
     return ws_path, cert_path, tmp

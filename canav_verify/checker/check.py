@@ -42,6 +42,7 @@ from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.exact_witness import verify_exact_witness
 from canav_verify.checker.leaf_replay import replay_tree
+from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.checker.rebuilt_regions import quantity_region, validity_region
 from canav_verify.checker.tree_reader import TreeError, read_tree
 from canav_verify.errors import CanavError
@@ -270,7 +271,7 @@ def _check_witness(name, kind, expr, b, region, prepared, add):
 
 
 class _Tools:
-    """The checker's machinery for conditions with their own proof record (validity)."""
+    """The checker's machinery for conditions with their own proof record (validity, NF)."""
 
     def __init__(self, cm, prepared, prec):
         c = cm.workspace["certification"]
@@ -279,6 +280,11 @@ class _Tools:
 
     def _region(self, name):
         return validity_region(self.prepared, name, delta=self.delta, epsilon=self.epsilon)
+
+    def recheck_navigation(self, record) -> list[str]:
+        """Re-prove a navigation-function record (:mod:`.navigation_replay`, arb,
+        the checker's own printer); an empty list means verified."""
+        return recheck_navigation(record, self.prepared)
 
     def replay_empty(self, name, tree_d) -> Check:
         """Re-prove an emptiness tree over the region the checker builds from ``name``."""

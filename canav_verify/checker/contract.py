@@ -12,7 +12,7 @@ that matters:
 
 This module re-proves it without the engine's code: it walks the SymPy expressions itself,
 computes in arb (python-flint) with exact end points and outward rounding
-(:class:`~canav_verify.intervals.arb_interval.ArbInterval`), one box at a time. For each record
+(:class:`~canav_verify.checker.arb_endpoints.ArbInterval`), one box at a time. For each record
 it contracts ``B`` under the region's relational conjuncts and the cut ``f >= U`` (``f <= L``)
 at the *claim*, which is at least as strong as the engine's cut at its incumbent; the
 contraction is accepted when the result is empty or lies inside ``B'``. Failing that, each slab
@@ -20,7 +20,7 @@ of ``B - B'`` is contracted on its own (bisected a few times if needed) and must
 Every step drops only points that violate a constraint, so an accepted record is a proof.
 
 Trusted base of this check: SymPy's expression tree (the model), python-flint's arb operations,
-:mod:`canav_verify.intervals.arb_interval` (outward end points), this module's inverse rules, and
+:mod:`canav_verify.checker.arb_endpoints` (outward end points), this module's inverse rules, and
 the proof tree's box arithmetic (split points as IEEE doubles).
 """
 
@@ -35,9 +35,10 @@ import sympy as sp
 from flint import arb, ctx
 from sympy.logic.boolalg import to_nnf
 
-from canav_verify.intervals import arb_interval as ai
-from canav_verify.intervals.arb_interval import ArbInterval, as_ai
-from canav_verify.intervals.constants import exact_values
+from canav_verify.checker import arb_endpoints as ai
+from canav_verify.checker.arb_code import arb_code
+from canav_verify.checker.arb_endpoints import ArbInterval, as_ai
+from canav_verify.errors import CanavError
 from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["ContractionCheck", "check_contractions"]
@@ -84,9 +85,19 @@ def _conjuncts(constraint) -> list:
     return out
 
 
+def _exact_values(e) -> tuple[Fraction, ...]:
+    """The exact rationals a SymPy number stands for: an integer or rational exactly, a Float as
+    both its binary value and the decimal it prints as (as the checker's printer encloses it)."""
+    if isinstance(e, sp.Float):
+        return tuple(sorted({Fraction(int(sp.Rational(e).p), int(sp.Rational(e).q)),
+                             Fraction(str(e))}))
+    if isinstance(e, sp.Rational):
+        return (Fraction(int(e.p), int(e.q)),)
+    raise CanavError(f"constant: unsupported number {e!r}")
+
+
 def _exact(e) -> ArbInterval:
-    vals = [as_ai(q.numerator) / as_ai(q.denominator) if isinstance(q, Fraction) else as_ai(q)
-            for q in exact_values(e, name="constant")]
+    vals = [as_ai(q.numerator) / as_ai(q.denominator) for q in _exact_values(e)]
     out = vals[0]
     for v in vals[1:]:
         out = out.union(v)
@@ -141,11 +152,9 @@ class _Arb:
         return v
 
     def _opaque(self, e, env):
-        from canav_verify.intervals.arb_printer import arb_lambdify
-
         fn = self.opaque.get(e)
         if fn is None:
-            fn = self.opaque[e] = arb_lambdify(list(self.symbols), [e], arithmetic="interval")
+            fn = self.opaque[e] = arb_code(list(self.symbols), [e], name="opaque").interval
         return as_ai(fn(*(env[s] for s in self.symbols))[0])
 
     def backward(self, e, z, env, memo, nar) -> bool:

@@ -1,26 +1,10 @@
 """The navigation-function certificate NF(kappa, delta) (DESIGN section 6, issue 14).
 
-Public API (lazy imports, so that :mod:`.recheck` never loads the bound engine)::
+Import what you need from the submodules (this package imports none of them, so that the
+checker can use :mod:`.compose`, :mod:`.record` and :mod:`.region` without loading the search)::
 
-    prove_navigation(prepared, *, kappa, delta, max_boxes, budget_s, seed) -> NavigationResult
-    recheck_navigation(record, prepared_or_workspace) -> list[str]      # arb; [] = verified
-    find_kappa(prepared, *, delta, kappa_lo, kappa_hi, ...) -> KappaBracket
-    navigation_conditions(result, ...) -> dict                          # conditions.navigation
+    from canav_verify.navigation.prover import prove_navigation       # -> NavigationResult
+    from canav_verify.navigation.kappa import find_kappa              # -> KappaBracket
+    from canav_verify.navigation.conditions import navigation_conditions
+    from canav_verify.checker.navigation_replay import recheck_navigation   # arb; [] = verified
 """
-
-from __future__ import annotations
-
-import importlib
-
-__all__ = ["KappaBracket", "NavigationResult", "find_kappa", "navigation_conditions",
-           "prove_navigation", "recheck_navigation"]
-
-_WHERE = {"NavigationResult": "prover", "prove_navigation": "prover",
-          "recheck_navigation": "recheck", "KappaBracket": "kappa", "find_kappa": "kappa",
-          "navigation_conditions": "conditions"}
-
-
-def __getattr__(name):
-    if name in _WHERE:
-        return getattr(importlib.import_module(f"canav_verify.navigation.{_WHERE[name]}"), name)
-    raise AttributeError(f"module 'canav_verify.navigation' has no attribute {name!r}")

@@ -48,7 +48,7 @@ class NavigationResult:
         Boxes examined.
     seconds : float
     record : dict
-        The replayable record (:func:`~canav_verify.navigation.recheck.recheck_navigation`).
+        The replayable record (:func:`~canav_verify.checker.navigation_replay.recheck_navigation`).
     witness : dict or None
         The proved local minimum (file frame ``q``, ``x``, ``J``), when ``fails``.
     undecided_volume : float

@@ -113,6 +113,10 @@ the certificate holds the exact doubles.</p>
 <section id="landscape">
 <h2>3. φ landscape (single-robot slice, as in the paper's Fig. 2)</h2>
 {{ fig("landscape") }}
+{% if figures.get("trajectories") and not r.simulation %}
+<h3>Trajectories (as in the paper's Figs. 3-5)</h3>
+{{ fig("trajectories", narrow=True) }}
+{% endif %}
 </section>
 
 <section id="bounds">

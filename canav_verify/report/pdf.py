@@ -337,6 +337,10 @@ def report_pdf(report: Report, figures: dict, *, certificate_sha256: str | None 
     pdf.h2("3. φ landscape (single-robot slice, as in the paper's Fig. 2)",
            need=pdf.fig_height(figures.get("landscape"), 186) + 12)
     pdf.figure(figures.get("landscape"), 186)
+    if figures.get("trajectories") is not None and r.simulation is None:
+        pdf.h3("Trajectories (as in the paper's Figs. 3-5)",
+               need=pdf.fig_height(figures.get("trajectories"), 120) + 12)
+        pdf.figure(figures.get("trajectories"), 120)
     _bounds(pdf, r)
     _conditions(pdf, r)
     _findings(pdf, r, figures)

@@ -4,7 +4,8 @@ The repaired route: for every target position of the region, every critical poin
 ``psi = ln J - ln(beta') / kappa``, since ``phi^kappa = sigmoid(kappa psi)``) in the interior of F'
 with ``J >= delta`` is a strict saddle. The proof is :mod:`canav_verify.navigation`'s branch and
 bound over ``(q, x)``, recorded under ``certificate["proof"]["navigation"]``; the checker replays
-it with :func:`canav_verify.navigation.recheck.recheck_navigation` (arb, no bound engine).
+it through ``ctx.tools.recheck_navigation`` (:mod:`canav_verify.checker.navigation_replay`: arb, the
+checker's own printer, no bound engine).
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ import math
 from canav_verify.certificates.conditions._base import Advice, Check, Context, Derived, pair
 from canav_verify.certificates.schema import FindingModel, NavigationModel
 from canav_verify.navigation.conditions import STATEMENT
-from canav_verify.navigation.recheck import recheck_navigation
 
 KEY = "navigation"
 TITLE = "Navigation function NF(κ, δ)"
@@ -89,7 +89,9 @@ def recheck(ctx, model: NavigationModel) -> list[Check]:
     rec = ctx.proof.get(PROOF)
     if rec is None:
         return [Check("navigation:proof", False, "no proof record 'navigation'")]
-    problems = recheck_navigation(rec, ctx.prepared)
+    if ctx.tools is None:
+        return [Check("navigation:proof", False, "no checker tools to replay the record")]
+    problems = ctx.tools.recheck_navigation(rec)
     out = [Check("navigation:proof", not problems, "; ".join(problems[:5]) or
                  f"{sum(model.leaf_counts.values())} leaves re-proved")]
     ws = ctx.prepared.workspace
