@@ -192,7 +192,7 @@ class Certification(_Frozen):
     gap: Positive = 1e-2
     max_boxes: Count = 200_000
     seed: Seed = 0
-    navigation_max_boxes: Count = 1_000_000
+    navigation_max_boxes: Count = 300_000
     navigation_budget_s: Positive = 600.0
 
 
