@@ -156,3 +156,15 @@ def test_overall_verdict_takes_either_route(paper, nav, mt, want):
     conds["lemma1"] = v(verdict=paper)
     conds["navigation"], conds["moving_target"] = v(verdict=nav), v(verdict=mt)
     assert C.overall(conds) == want
+
+
+def test_a_team_has_no_positive_floor_of_phi_on_F3():
+    """F_d (eq 22) also asks every pair apart, so a team's F3 holds points with J < delta: the
+    scheduled and paper laws then have no finite sound side, the psi law still has one."""
+    team = prepare(load_scenario("ref-two-robots-one-obstacle"))
+    assert MT.J_floor(team, 1.0) == 0.0
+    assert MT.J_floor(prepare(load_scenario("ref-one-robot-empty")), 0.5) == 0.5
+    kw = {"delta": 0.0, "epsilon": 1.0, "sup_J": 100.0, "sup_beta": 1e6}
+    for law in ("scheduled", "paper"):
+        assert MT._log10_mu_min(team, law, (0.1, 1.0), None, **kw)[1] == math.inf
+    assert MT._log10_mu_min(team, "psi", (0.1, 1.0), None, **kw)[1] < 0.01

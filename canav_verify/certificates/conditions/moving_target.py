@@ -15,7 +15,8 @@ Hence ``d psi/dt < 0`` on F3 for every target position of the region when
 
 * ``psi``: ``c = 1``;
 * ``scheduled`` (the paper's footnote 3): ``c = phi``, and ``phi >= delta / ((sup J)^kappa +
-  sup beta')^(1/kappa)`` on F3;
+  sup beta')^(1/kappa)`` on F3 for one robot (for a team F3 holds points with ``J < delta``, so
+  only ``phi > 0`` is known and the sound side is infinite, see :func:`J_floor`);
 * ``paper`` (``u = -mu grad phi``): ``c = phi (1 - w)`` with ``1 - w = beta'/(J^kappa + beta')
   >= epsilon^P / ((sup J)^kappa + sup beta')`` on F3 (``P`` factors ``beta'_ij >= epsilon``).
 
@@ -147,6 +148,13 @@ def _n_pairs(prepared) -> int:
     return len(prepared.model.pair_keys)
 
 
+def J_floor(prepared, delta) -> float:
+    """A sound lower bound of J on F3: ``delta`` for one robot, where ``F_d = {J < delta}``; 0 for
+    a team, whose ``F_d`` (eq 22) also asks every pair to be apart, so that F3 holds points with
+    ``J < delta`` (a pair closer than ``d_ij``)."""
+    return float(delta) if prepared.model.N == 1 else 0.0
+
+
 def _log10_c_lower_mp(law, *, delta, epsilon, kappa, sup_J, sup_beta, n_pairs):
     """Sound lower side of ``log10 inf_F3 c`` (mpmath intervals at 113 bits)."""
     if law == "psi":
@@ -200,8 +208,8 @@ def _log10_mu_min(prepared, law, R, witness, *, delta, epsilon, sup_J,
     if R[1] <= 0:
         return (-math.inf, -math.inf)  # psi never increases: every mu > 0 works
     with mpmath.workprec(113):
-        if R[1] == math.inf:
-            hi = math.inf
+        if R[1] == math.inf or (law != "psi" and delta <= 0):
+            hi = math.inf  # no finite sup R, or no positive lower bound of phi on F3
         else:
             lc = _log10_c_lower_mp(law, delta=delta, epsilon=epsilon,
                                    kappa=ws.navigation.kappa, sup_J=sup_J, sup_beta=sup_beta,
@@ -213,8 +221,8 @@ def _log10_mu_min(prepared, law, R, witness, *, delta, epsilon, sup_J,
             lo = -math.inf
         else:
             lr = mpmath.iv.log(mpmath.iv.mpf(R[0])) / mpmath.iv.log(mpmath.iv.mpf(10))
-            lo = math.nextafter(float(mpmath.mpf(lr.a)) - _log10_c_at(prepared, law, witness),
-                                -math.inf)
+            lo = float(mpmath.mpf(lr.a)) - _log10_c_at(prepared, law, witness)
+            lo = math.nextafter(math.nextafter(lo, -math.inf), -math.inf)  # two roundings
     return (lo, hi)
 
 
@@ -247,7 +255,8 @@ def derive(ctx: Context) -> Derived:
     sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     laws = {}
     for name in LAWS:
-        mm = _log10_mu_min(prepared, name, R, witness, delta=c.delta, epsilon=c.epsilon,
+        mm = _log10_mu_min(prepared, name, R, witness, delta=J_floor(prepared, c.delta),
+                           epsilon=c.epsilon,
                            sup_J=sup_J, sup_beta=sup_beta)
         g = gain_of(ws, name)
         laws[name] = LawGainModel(
@@ -330,12 +339,14 @@ def recheck(ctx, model) -> list[Check]:
             ok = hi == -math.inf
         elif hi == math.inf:
             ok = True
-        elif R[1] == math.inf or not (sJ < math.inf and sb < math.inf):
+        elif R[1] == math.inf or not (sJ < math.inf and sb < math.inf) or (
+                name != "psi" and J_floor(ctx.prepared, c.delta) <= 0):
             ok = False
         else:
             with A._Prec():
                 rig = _arb_log10(R[1]) - _arb_log10_c_lower(
-                    name, delta=c.delta, epsilon=c.epsilon, kappa=ws.navigation.kappa,
+                    name, delta=J_floor(ctx.prepared, c.delta), epsilon=c.epsilon,
+                    kappa=ws.navigation.kappa,
                     sup_J=sJ, sup_beta=sb, n_pairs=len(ctx.prepared.model.pair_keys))
                 ok = A.hi_ok(hi, rig)
         v = law_verdict(gain_of(ws, name), (lo, hi))
