@@ -5,6 +5,12 @@ is the (outward rounded) value at a feasible witness and the upper side is sound
 and bound); for an ``inf`` it is the other way round. A sound side that could not be computed is
 ``-inf``/``+inf``, never a guess. An empty region has ``sup = -inf`` and ``inf = +inf`` by
 convention (both sides), with status ``"empty-region"``.
+
+The engine's statuses say whether it stopped on its target (``converged``), ran out of a budget
+(``budget``, with the budget in the message) or proved the region empty; ``skipped`` marks a
+bracket whose branch and bound was deliberately not run (the message says why). A certificate
+records the finer vocabulary of :data:`CERTIFICATE_STATUSES` (:func:`certificate_status`), which
+says which budget bound: the box budget (deterministic) or the time cap (the clock).
 """
 
 from __future__ import annotations
@@ -21,12 +27,31 @@ from canav_verify.errors import ArgumentError
 if TYPE_CHECKING:  # pragma: no cover
     from canav_verify.bounds.proof import ProofTree
 
-__all__ = ["Bracket", "KINDS", "STATUSES", "float_to_json", "float_from_json"]
+__all__ = ["Bracket", "CERTIFICATE_STATUSES", "KINDS", "STATUSES", "certificate_status",
+           "float_to_json", "float_from_json"]
 
 KINDS = ("sup", "inf")
-STATUSES = ("converged", "budget", "empty-region")
+STATUSES = ("converged", "budget", "empty-region", "skipped")
+CERTIFICATE_STATUSES = ("converged", "box budget", "time cap", "skipped", "empty region")
+"""What stopped a bracket, as a certificate records it: the gap target or a resolved region
+(``converged``), the box budget (``box budget``: also a full open list, a memory budget of
+boxes), the wall-clock safety cap (``time cap``: the result depends on the machine's speed),
+nothing attempted (``skipped``) or a region proved empty (``empty region``)."""
 _TINY = 1e-300
 _Q_NAME = re.compile(r"^q(\d+)([xy])$")
+
+
+def certificate_status(b: Bracket) -> str:
+    """The certificate's status of a bracket (:data:`CERTIFICATE_STATUSES`).
+
+    ``budget`` splits by the engine's message: ``time budget ...`` is the clock (``time cap``),
+    anything else (``box budget ...``, ``open list full ...``, boxes too small to split) is a
+    limit on boxes (``box budget``).
+    """
+    if b.status == "budget":
+        return "time cap" if b.message.startswith("time budget") else "box budget"
+    return {"converged": "converged", "empty-region": "empty region",
+            "skipped": "skipped"}[b.status]
 
 
 def float_to_json(v: float):
@@ -71,7 +96,7 @@ class Bracket:
         Number of boxes the branch and bound evaluated.
     seconds : float
         Wall-clock time spent.
-    status : {"converged", "budget", "empty-region"}
+    status : {"converged", "budget", "empty-region", "skipped"}
     message : str
         One line on why the engine stopped.
     proof : ProofTree or None

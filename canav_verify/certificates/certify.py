@@ -30,10 +30,13 @@ from canav_verify import __version__
 from canav_verify.bounds import _compile
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
+from canav_verify.bounds.bracket import certificate_status
 from canav_verify.bounds.options import SearchOptions
+from canav_verify.bounds.seeds import SeedGeometry, seed_points
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
 from canav_verify.certificates.conditions import CONDITIONS, Context, overall
+from canav_verify.certificates.exact_forms import SOURCES
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
@@ -135,23 +138,28 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     quantities, proofs, timings, brackets = {}, {}, {}, {}
     done_w = 0.0
     grad_floor = None
+    geometry = SeedGeometry.of(prepared, delta=delta, epsilon=eps)
     for spec in specs:
         report(spec.name, done_w / total_w)
         share = budget_s * spec.weight / total_w
         run = bound_sup if spec.kind == "sup" else bound_inf
         floor = grad_floor if spec.uses_floor else None
+        forms = spec.expression(floor)
         # every box dimension is a coordinate in metres: bisect the widest side as it is
         options = SearchOptions(budget_s=share, max_boxes=max_boxes, gap=gap, seed=seed,
                                 split="absolute")
         b = None
         if spec.name.startswith("inf_eps_ij:"):
             # Lemma 5 only asks whether eps_ij > epsilon: a witness at or below epsilon settles
-            # that no budget can prove it, so the branch and bound is skipped (one box)
-            probe = run(spec.expression(floor), spec.region, options=options.replace(max_boxes=1))
+            # that no budget can prove it, so the branch and bound is skipped
+            probe = run(forms, spec.region, options=options.replace(max_boxes=1))
+            probe = _seeded(probe, spec, forms, geometry)
             if probe.upper <= eps:
-                b = probe
+                b = _skipped(probe, f"skipped: a witness has eps_ij <= {probe.upper:.6g} <= "
+                             f"epsilon = {eps:g}, which settles Lemma 5 for this pair (no "
+                             "sound side could prove eps_ij > epsilon)")
         if b is None:
-            b = run(spec.expression(floor), spec.region, options=options)
+            b = _seeded(run(forms, spec.region, options=options), spec, forms, geometry)
         b = _widen_sound_side(b)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
@@ -161,7 +169,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         d["grad_floor"] = floor
         quantities[spec.name] = d
         if b.proof is not None and math.isfinite(b.sound):
-            tree = coarsen(b.proof, spec.region, spec.expression(floor), b.sound)
+            tree = coarsen(b.proof, spec.region, _last(forms), b.sound)
             proofs[spec.name] = tree.to_dict()
         timings[spec.name] = b.seconds
         done_w += spec.weight
@@ -171,8 +179,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         brackets[spec.name] = _snap_witness(brackets[spec.name], spec, prepared,
                                             grad_floor if spec.uses_floor else None)
     critical = _exact_critical_point(prepared, specs, brackets)
-    for name, b in brackets.items():
+    for spec in specs:
+        name, b = spec.name, brackets[spec.name]
         d = b.to_dict(offset=tuple(prepared.center))
+        d.update(status=certificate_status(b), message=b.message, source=_source(spec, b))
         quantities[name] = {**quantities[name], **d}
         if critical is not None and name in EXACT_WITNESS_SIDES:
             quantities[name]["exact_witness"] = critical
@@ -223,6 +233,71 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     return Certificate(CertificateModel.model_validate(cert))
 
 
+def _first(forms):
+    """The original expression (the first form): what witness sides are evaluated with."""
+    return forms[0] if isinstance(forms, tuple | list) else forms
+
+
+def _last(forms):
+    """The last form: the proved exact form where there is one (exact_forms), else the only."""
+    return forms[-1] if isinstance(forms, tuple | list) else forms
+
+
+def _source(spec, b) -> str:
+    """Where the sound side comes from (issue 16's "sound-side source")."""
+    if not math.isfinite(b.sound):
+        return "none"
+    exact_form = isinstance(spec.expr, tuple | list) and spec.name in SOURCES
+    return SOURCES[spec.name] if exact_form else "original: interval branch and bound"
+
+
+SEED_STARTS = 8
+"""Structured seeds polished per quantity (the best by the float objective)."""
+
+
+def _seeded(b, spec, forms, geometry):
+    """``b`` with its witness side improved from the structured seeds (:mod:`.bounds.seeds`).
+
+    The seeds that are certainly feasible are polished locally; the value at the best point is
+    the outward-rounded enclosure of the original form on ``[p, p]`` (a proved witness side).
+    Deterministic: no random samples, no deadline.
+    """
+    region = spec.region
+    try:
+        P = seed_points(geometry, region.names)
+    except CanavError:
+        return b
+    search = WitnessSearch(_first(forms), region, "max" if spec.kind == "sup" else "min")
+    ok = region.feasible(P)
+    if not ok.any():
+        return b
+    F = P[ok]
+    g = search.float_g(F)
+    g = np.where(np.isnan(g), -np.inf, g)
+    order = np.argsort(-g, kind="stable")[:SEED_STARTS]
+    p, r = search.best(search.polish(F[order]))
+    if p is None or not math.isfinite(r):
+        return b
+    value = r if spec.kind == "sup" else -r
+    better = value > b.lower if spec.kind == "sup" else value < b.upper
+    if not better:
+        return b
+    if (spec.kind == "sup" and value > b.upper) or (spec.kind == "inf" and value < b.lower):
+        raise CanavError(f"internal error: {spec.name}: a seeded witness value {value!r} lies "
+                         f"outside the sound bracket [{b.lower!r}, {b.upper!r}]")
+    w = dict(zip(region.names, (float(v) for v in p), strict=True))
+    side = {"lower": float(value)} if spec.kind == "sup" else {"upper": float(value)}
+    msg = (b.message + "; " if b.message else "") + "witness side from a structured seed"
+    return dataclasses.replace(b, witness=w, message=msg, **side)
+
+
+def _skipped(probe, why: str):
+    """A bracket whose branch and bound was not run: the witness side only, status skipped."""
+    lower, upper = (-math.inf, probe.upper) if probe.kind == "inf" else (probe.lower, math.inf)
+    return dataclasses.replace(probe, lower=lower, upper=upper, boxes=0, status="skipped",
+                               message=why, proof=None)
+
+
 SLACK = 2.0**-30
 """Relative outward widening of every recorded sound side. The checker re-proves the recorded
 side in arb ball arithmetic, whose radii are stored with 30-bit precision; a claim exactly at the
@@ -265,7 +340,7 @@ def _snap_witness(b, spec, prepared, floor):
         return dataclasses.replace(b, witness=None, **side,
                                    message=b.message + "; witness dropped (not certainly "
                                    "feasible once written in the file's frame)")
-    E = _compile.interval_evaluator(region.symbols, [spec.expression(floor)])
+    E = _compile.interval_evaluator(region.symbols, [_first(spec.expression(floor))])
     LO, HI = E(lo[None, :], hi[None, :])
     side = float(LO[0, 0]) if b.kind == "sup" else float(HI[0, 0])
     if (b.kind == "sup" and side > b.upper) or (b.kind == "inf" and side < b.lower):
@@ -319,7 +394,7 @@ def _share_witnesses(specs, brackets: dict, grad_floor) -> None:
         for spec in group:
             b = brackets[spec.name]
             floor = grad_floor if spec.uses_floor else None
-            search = WitnessSearch(spec.expression(floor), region,
+            search = WitnessSearch(_first(spec.expression(floor)), region,
                                    "max" if spec.kind == "sup" else "min")
             g = search.rounded_g(P)
             g = np.where(np.isfinite(g), g, -np.inf)

@@ -56,8 +56,10 @@ class BracketModel(_Strict):
     method: str
     boxes: int = Field(ge=0)
     seconds: float = Field(ge=0)
-    status: Literal["converged", "budget", "empty-region"]
+    # issue 16 (brackets): which budget bound, skipped with why, and the sound side's source
+    status: Literal["converged", "box budget", "time cap", "skipped", "empty region"]
     message: str = ""
+    source: str = ""
     expression: str = ""
     grad_floor: float | None = None
     exact_witness: dict[str, Any] | None = None

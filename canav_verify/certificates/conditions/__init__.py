@@ -97,6 +97,7 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     RegionRef,
 )
+from canav_verify.certificates.exact_forms import with_exact_forms
 from canav_verify.certificates.verdicts import HOLDS, combine
 
 __all__ = ["CONDITIONS", "NAVIGATION_ROUTE", "PAPER_ROUTE", "overall", "QUANTITY_ORDER", "Advice", "Check", "CheckContext", "Context",
@@ -149,6 +150,8 @@ def by_key(key: str):
 
 
 def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
-    """Every condition's quantities, in :data:`QUANTITY_ORDER`."""
-    return [q for c in QUANTITY_ORDER for q in c.quantities(prepared, delta=delta,
-                                                             epsilon=epsilon)]
+    """Every condition's quantities, in :data:`QUANTITY_ORDER` (with their proved exact forms,
+    :mod:`canav_verify.certificates.exact_forms`, issue 16)."""
+    # issue 16 (brackets): exact forms on the region, seen alike by certify and the checker
+    return [with_exact_forms(prepared, q, delta=delta, epsilon=epsilon)
+            for c in QUANTITY_ORDER for q in c.quantities(prepared, delta=delta, epsilon=epsilon)]

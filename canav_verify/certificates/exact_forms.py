@@ -1,0 +1,105 @@
+"""Proved closed forms of quantities on their regions, added as equivalent forms (issue 16).
+
+An interval enclosure of ``||grad_q J||`` or of eq 18's ``h`` on a box that straddles the
+region's boundary reaches far below the true infimum: the boxes next to ``J = delta`` (eq 22) or
+``||q_i - q_j|| = d_ij - delta`` (Lemma 1's ``D(q)``) are never decided, so the sound side
+converges only as fast as a 3-dimensional boundary can be tiled. Where the quantity has an exact
+structure, a second form that is equal to it *on the region* encloses the infimum at once:
+
+* one robot (``N = 1``, the packet-dropping ``J`` of eq 14): ``J = (||q - x|| - r_s)^2`` and
+  ``||grad_q J||^2 = 4 (||q - x|| - r_s)^2 = 4 J`` exactly (the model writes the direction as a
+  unit vector with ``|u|^2 = 1``, so ``q = x`` costs nothing). On ``F3`` the point is outside
+  ``F_d = {0 <= J < delta}`` (eq 22, no robot pairs) and ``J >= 0``, hence ``J >= delta`` and
+  ``||grad_q J|| = 2 sqrt(Max(J, delta))``, whose enclosure is ``>= 2 sqrt(delta)`` on every box;
+* two robots (``N = 2``): eq 18 sums one pair term per robot, ``h = 2 Max(0, d - r)^4`` with
+  ``r = ||q_0 - q_1||`` (active pairs; as printed the weight is ``Heaviside(d - delta - r, 1)``,
+  which is 1 on the region). Lemma 1's region asks ``r <= d - delta``, so
+  ``h = 2 Max(d - r, delta)^4 >= 2 delta^4`` there; ``r = 0`` is harmless for the same reason.
+
+Each identity is proved here by SymPy on the model's own expressions (an expanded difference that
+is exactly zero) before the form is added; a model where the proof fails (for example eq 51's
+noise terms in ``J``) keeps its original form only. The forms reach the engine and the checker
+through the condition's quantity (``conditions.quantities``): the checker replays a leaf with
+whichever form proves it, exactly as for the other equivalent forms. The first form stays the
+original expression, which is what the witness side is evaluated with.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import sympy as sp
+
+__all__ = ["SOURCES", "grad_J_form_one_robot", "h_form_two_robots", "with_exact_forms"]
+
+SOURCES = {
+    "inf_grad_J": "exact form: ||grad J|| = 2 sqrt(Max(J, delta)) on F3 (N = 1, J >= delta)",
+    "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
+    "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
+}
+"""What the added form is, by quantity (recorded as the bracket's sound-side source)."""
+
+
+def _zero(e) -> bool:
+    return sp.expand(e) == 0
+
+
+def grad_J_form_one_robot(model, delta):
+    """``2 sqrt(Max(J, delta))``, equal to ``||grad_q J||`` on F3 for one robot, or None.
+
+    None unless ``N = 1``, ``||grad_q J||^2 - 4 J`` expands to exactly 0 and ``J`` is proved
+    non-negative (SymPy's assumptions on the real symbols).
+    """
+    if model.N != 1:
+        return None
+    J = model.J
+    if not _zero(model.grad_q_J_norm2_engine - 4 * J) or not J.is_nonnegative:
+        return None
+    return 2 * sp.sqrt(sp.Max(J, delta))
+
+
+def h_form_two_robots(model, h, delta, *, printed: bool):
+    """``2 Max(d - r, delta)^4``, equal to ``h`` on Lemma 1's region for two robots, or None.
+
+    ``h`` is eq 18's expression over every active pair (``printed=False``) or as printed, with
+    the weight ``Heaviside(d - delta - r, 1)`` (``printed=True``), which is 1 where
+    ``r <= d - delta``. None unless ``N = 2`` and the identity expands to exactly 0.
+    """
+    if model.N != 2:
+        return None
+    (i, j), = model.robot_pairs
+    a, b = model.robot(i), model.robot(j)
+    r = sp.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2)
+    d = model.spec.d[(i, j)]
+    if printed:
+        on_region = h.replace(lambda e: isinstance(e, sp.Heaviside), lambda e: sp.Integer(1))
+        ok = _zero(on_region - 2 * (d - r) ** 4)
+    else:
+        ok = _zero(h - 2 * sp.Max(0, d - r) ** 4)
+    return 2 * sp.Max(d - r, delta) ** 4 if ok else None
+
+
+def with_exact_forms(prepared, quantity, *, delta, epsilon):
+    """``quantity`` with its proved exact form appended (a tuple of forms), or unchanged.
+
+    Parameters
+    ----------
+    prepared : canav_verify.pipeline.Prepared
+    quantity : canav_verify.certificates.conditions.Quantity
+    delta, epsilon : exact numbers
+        The regions' parameters (eqs 21-26).
+    """
+    del epsilon  # the forms above need delta only
+    m = prepared.model
+    name, expr = quantity.name, quantity.expr
+    if callable(expr) or isinstance(expr, tuple | list):
+        return quantity
+    if name == "inf_grad_J" and quantity.region.name == "F3(delta, epsilon)":
+        form = grad_J_form_one_robot(m, delta)
+    elif name in ("inf_h_printed", "inf_h_active") and quantity.region.name == "E & D(q) != {}":
+        form = h_form_two_robots(m, expr, delta, printed=name == "inf_h_printed")
+    else:
+        form = None
+    if form is None:
+        return quantity
+    return dataclasses.replace(quantity, expr=(expr, form))
