@@ -188,8 +188,9 @@ class Certification(_Frozen):
 
     delta: Positive
     epsilon: Positive
-    budget_s: Positive = 60.0
-    gap: Positive = 1e-2
+    # issue 16 (brackets): the box budget decides; budget_s is a safety cap far above a run
+    budget_s: Positive = 1800.0
+    gap: Positive = 1e-3
     max_boxes: Count = 200_000
     seed: Seed = 0
     navigation_max_boxes: Count = 300_000

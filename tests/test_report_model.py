@@ -57,7 +57,7 @@ def _complete(cond: dict) -> dict:
 
 def _bracket(d: dict) -> dict:
     return {"kind": "inf", "region": "F3(delta, epsilon)", "witness": None, "method": "",
-            "boxes": 0, "seconds": 0.0, "status": "budget", **d}
+            "boxes": 0, "seconds": 0.0, "status": "box budget", **d}
 
 
 def _rows(cond, quantities=None, n=2):

@@ -28,9 +28,9 @@ import sympy
 
 from canav_verify import __version__
 from canav_verify.bounds import _compile
+from canav_verify.bounds.bracket import certificate_status
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
-from canav_verify.bounds.bracket import certificate_status
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
 from canav_verify.bounds.witness import WitnessSearch
@@ -70,6 +70,17 @@ class Certificate:
 
     def to_dict(self) -> dict:
         return self.model.model_dump(mode="json", by_alias=True)
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """One line per bracket the wall-clock cap stopped (its result depends on the clock)."""
+        capped = [n for n, q in self.model.quantities.items() if q.status == "time cap"]
+        if not capped:
+            return ()
+        cap = self.model.provenance.get("budgets", {}).get("budget_s")
+        return (f"warning: the time cap (budget_s = {cap:g} s) bound before the box budget on "
+                f"{', '.join(capped)}: these brackets depend on the machine's speed; raise "
+                "budget_s (or lower max_boxes) for a reproducible certificate",)
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=1, sort_keys=False) + "\n"
@@ -182,7 +193,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for spec in specs:
         name, b = spec.name, brackets[spec.name]
         d = b.to_dict(offset=tuple(prepared.center))
-        d.update(status=certificate_status(b), message=b.message, source=_source(spec, b))
+        d.update(status=certificate_status(b), message=_why_not(b, gap),
+                 source=_source(spec, b))
         quantities[name] = {**quantities[name], **d}
         if critical is not None and name in EXACT_WITNESS_SIDES:
             quantities[name]["exact_witness"] = critical
@@ -251,8 +263,31 @@ def _source(spec, b) -> str:
     return SOURCES[spec.name] if exact_form else "original: interval branch and bound"
 
 
-SEED_STARTS = 8
-"""Structured seeds polished per quantity (the best by the float objective)."""
+def _why_not(b, gap: float) -> str:
+    """The bracket's message, with why the gap target is not met where it is not (issue 16)."""
+    msg = b.message
+    if b.status in ("converged", "empty-region", "skipped") or b.relative_gap <= gap:
+        return msg
+    sound, wit = b.sound, b.witness_value
+    if math.isinf(wit) and wit == sound:
+        why = ("unbounded above: the sup is +inf on this region (the witness side is +inf)"
+               if b.kind == "sup" else "unbounded below: the inf is -inf on this region")
+    elif math.isinf(sound):
+        why = ("no finite sound side within the box budget (the enclosure is unbounded on some "
+               "box left, e.g. a division by an enclosure that reaches 0)")
+    elif math.isinf(wit):
+        why = "no certainly feasible witness found"
+    elif b.gap < 1e-300:
+        why = f"the gap is {b.gap:.3g} in absolute terms (a value at 0)"
+    else:
+        why = (f"relative gap {b.relative_gap:.3g} > {gap:g}: the "
+               f"{certificate_status(b)} bound first")
+    return (msg + "; " if msg else "") + why
+
+
+SEED_STARTS = 2
+"""Structured seeds polished per quantity (the best by the float objective); the seeds sit on
+the boundaries where the extrema are, so a short polish of the best few is enough."""
 
 
 def _seeded(b, spec, forms, geometry):
@@ -263,6 +298,8 @@ def _seeded(b, spec, forms, geometry):
     Deterministic: no random samples, no deadline.
     """
     region = spec.region
+    if b.status in ("converged", "empty-region"):
+        return b
     try:
         P = seed_points(geometry, region.names)
     except CanavError:
@@ -275,7 +312,7 @@ def _seeded(b, spec, forms, geometry):
     g = search.float_g(F)
     g = np.where(np.isnan(g), -np.inf, g)
     order = np.argsort(-g, kind="stable")[:SEED_STARTS]
-    p, r = search.best(search.polish(F[order]))
+    p, r = search.best(np.concatenate([F, search.polish(F[order], maxiter=50)], axis=0))
     if p is None or not math.isfinite(r):
         return b
     value = r if spec.kind == "sup" else -r
