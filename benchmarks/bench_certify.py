@@ -1,7 +1,10 @@
-"""Benchmark: ``certify`` end to end with the default budget, and ``check`` of the result.
+"""Benchmark: ``certify`` end to end with the default budgets, bracket by bracket (issue 16).
 
-Targets (issue 5): paper-fig3 <= 120 s, a three-robot scenario <= 10 min, peak memory <= 2 GB,
-check time <= certify time. Prints the time and gap of every bracket.
+Per quantity: relative gap, boxes, seconds, status (which budget bound) and the sound side's
+source (the interval branch and bound on the original expression, or a proved exact form).
+Per scenario: certify seconds (wall and CPU) and how many finite brackets meet the gap target.
+Targets: every finite bracket within the gap target (1e-3) or saying why not; paper-fig3
+certify <= 120 s; peak memory <= 2 GB. The check/certify ratio is ``bench_check``'s.
 
     python benchmarks/bench_certify.py [SCENARIO ...]
 """
@@ -9,47 +12,57 @@ check time <= certify time. Prints the time and gap of every bracket.
 from __future__ import annotations
 
 import json
+import math
 import resource
 import sys
 import time
 
 from canav_verify.bounds.bracket import float_from_json
 from canav_verify.certificates.certify import certify
-from canav_verify.certificates.checker import check_certificate
 from canav_verify.scenarios import load_scenario
 
+DEFAULT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty",
+           "ref-two-robots-one-obstacle", "ref-three-robots", "paper-fig3"]
 
-def _gap(b) -> str:
+
+def _gap(b) -> float:
     lo, hi = float_from_json(b["lower"]), float_from_json(b["upper"])
-    if not (abs(lo) < float("inf") and abs(hi) < float("inf")):
-        return "inf"
-    return f"{(hi - lo) / max(abs(lo), abs(hi), 1e-300):.2e}"
+    if lo == hi:
+        return 0.0
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return math.inf
+    return (hi - lo) / max(abs(lo), abs(hi), 1e-300)
 
 
 def main(names) -> None:
     rows = []
     for name in names:
         ws = load_scenario(name)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         cert = certify(ws)
-        t_cert = time.perf_counter() - t0
+        t_cert, c_cert = time.perf_counter() - t0, time.process_time() - c0
         data = json.loads(cert.to_json())
-        t0 = time.perf_counter()
-        rep = check_certificate(data)
-        t_check = time.perf_counter() - t0
-        print(f"\n{name}: verdict {cert.verdict}, certify {t_cert:.1f} s, check {t_check:.1f} s "
-              f"({'passed' if rep.ok else 'FAILED'})")
-        print(f"  {'quantity':28s} {'seconds':>8s} {'boxes':>9s} {'rel. gap':>9s} status")
+        target = data["provenance"]["budgets"]["gap"]
+        print(f"\n{name}: verdict {cert.verdict}, certify {t_cert:.1f} s wall, {c_cert:.1f} s CPU")
+        for w in cert.warnings:
+            print(f"  {w}")
+        print(f"  {'quantity':30s} {'rel. gap':>9s} {'boxes':>8s} {'seconds':>8s} "
+              f"{'status':11s} sound-side source")
+        met = finite = 0
         for q, b in data["quantities"].items():
-            print(f"  {q:28s} {b['seconds']:8.2f} {b['boxes']:9d} {_gap(b):>9s} {b['status']}")
-        rows.append((name, t_cert, t_check))
+            g = _gap(b)
+            finite += math.isfinite(g) and b["status"] != "skipped"
+            met += g <= target and b["status"] != "skipped"
+            print(f"  {q:30s} {g:9.2e} {b['boxes']:8d} {b['seconds']:8.2f} {b['status']:11s} "
+                  f"{b.get('source', '')}")
+        rows.append((name, t_cert, c_cert, met, finite))
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print("\n== key figures ==")
-    for name, t_cert, t_check in rows:
-        print(f"certify {name}: {t_cert:.1f} s; check {t_check:.1f} s; check/certify ratio "
-              f"{t_check / t_cert:.2f}")
+    for name, t_cert, c_cert, met, finite in rows:
+        print(f"certify {name}: {t_cert:.1f} s wall ({c_cert:.1f} s CPU); {met} of {finite} "
+              "finite brackets within the gap target")
     print(f"peak memory {peak_mb:.0f} MB (target <= 2048 MB)")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["paper-fig3", "ref-three-robots"])
+    main(sys.argv[1:] or DEFAULT)

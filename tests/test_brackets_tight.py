@@ -31,7 +31,8 @@ from canav_verify.scenarios import load_scenario
 from canav_verify.symbolic.functions import expand_units
 from canav_verify.symbolic.spec import exact
 
-ONE_ROBOT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty"]
+ONE_ROBOT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty",
+             "ref-one-robot-certified-moving", "paper-fig2-moving"]
 
 
 def _specs(name, condition=lemma4):
@@ -200,3 +201,20 @@ def test_a_bracket_is_reproduced_byte_for_byte():
         d = {**b.to_dict(), "seconds": 0.0, "status": certificate_status(b)}
         texts.append(json.dumps(d) + json.dumps(b.proof.to_dict()))
     assert texts[0] == texts[1] and '"status": "box budget"' in texts[0]
+
+
+@pytest.mark.parametrize("name", ["ref-one-robot-certified", "ref-one-robot-empty"])
+def test_one_robot_without_obstacles_sup_grad_beta_over_beta_is_exact(name):
+    p, specs, c = _specs(name)
+    spec = specs["sup_grad_beta_over_beta"]
+    assert isinstance(spec.expr, tuple)
+    top = (float(p.model.spec.R) - float(p.model.spec.robot_radii[0])) ** 2
+    exact_value = 2 * math.sqrt(top - c.epsilon) / c.epsilon  # at beta' = epsilon (eq 34)
+    b = bound_sup(spec.expr, spec.region, max_boxes=200, gap=1e-6, budget_s=600)
+    assert b.upper >= exact_value and (b.upper - exact_value) / exact_value <= 1e-3
+    assert b.lower <= exact_value and (exact_value - b.lower) / exact_value <= 1e-3
+
+
+def test_the_boundary_form_is_refused_with_obstacles():
+    p, specs, _ = _specs("paper-fig2")
+    assert not isinstance(specs["sup_grad_beta_over_beta"].expr, tuple)

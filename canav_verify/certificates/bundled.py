@@ -15,7 +15,8 @@ from pathlib import Path
 
 __all__ = ["BUDGET_OVERRIDES", "BUNDLED_BUDGET", "SKIPPED", "bundled_names", "regenerate"]
 
-BUNDLED_BUDGET = {"budget_s": 900.0, "max_boxes": 20_000, "navigation_max_boxes": 30_000}
+BUNDLED_BUDGET = {"budget_s": 1800.0, "gap": 1e-3, "max_boxes": 20_000,
+                  "navigation_max_boxes": 30_000}
 """Budgets of the committed certificates: 20,000 boxes per bracket and 30,000 for the
 navigation-function proof keep every proof small enough for the checker to replay in seconds
 (the default budgets of ``canav certify`` are larger). The one-robot worlds get what they need

@@ -170,7 +170,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                              f"epsilon = {eps:g}, which settles Lemma 5 for this pair (no "
                              "sound side could prove eps_ij > epsilon)")
         if b is None:
-            b = _seeded(run(forms, spec.region, options=options), spec, forms, geometry)
+            b = _best_of([run(forms, spec.region, options=options.replace(
+                centered=kind == "centered")) for kind in spec.runs], spec.runs)
+            b = _seeded(b, spec, forms, geometry)
         b = _widen_sound_side(b)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
@@ -255,12 +257,39 @@ def _last(forms):
     return forms[-1] if isinstance(forms, tuple | list) else forms
 
 
+def _best_of(runs, kinds):
+    """The run with the tightest sound side, with the best witness side of all the runs.
+
+    Every run is over the same region, so each sound side is sound and each witness is a
+    certainly feasible point: the tightest of each is kept (the proof tree is the sound side's).
+    """
+    if len(runs) == 1:
+        return runs[0] if kinds[0] == "original" else dataclasses.replace(
+            runs[0], method=f"{runs[0].method} ({kinds[0]})")
+    sup = runs[0].kind == "sup"
+    k = min(range(len(runs)), key=lambda i: runs[i].sound if sup else -runs[i].sound)
+    w = max(range(len(runs)), key=lambda i: runs[i].lower if sup else -runs[i].upper)
+    b, bw = runs[k], runs[w]
+    side = {"lower": bw.lower} if sup else {"upper": bw.upper}
+    status = "converged" if any(r.status == "converged" for r in runs) else b.status
+    return dataclasses.replace(
+        b, **side, witness=bw.witness, boxes=sum(r.boxes for r in runs),
+        seconds=sum(r.seconds for r in runs), status=status,
+        method=f"{b.method} ({kinds[k]}; runs: {', '.join(kinds)})",
+        message=f"{b.message}; runs {', '.join(kinds)}: sound side from {kinds[k]}, witness "
+                f"side from {kinds[w]}")
+
+
 def _source(spec, b) -> str:
     """Where the sound side comes from (issue 16's "sound-side source")."""
     if not math.isfinite(b.sound):
         return "none"
     exact_form = isinstance(spec.expr, tuple | list) and spec.name in SOURCES
-    return SOURCES[spec.name] if exact_form else "original: interval branch and bound"
+    if exact_form:
+        return SOURCES[spec.name]
+    if "(centered" in b.method:
+        return "centred forms: mean-value enclosure and Lagrangian relaxation"
+    return "original: interval branch and bound"
 
 
 def _why_not(b, gap: float) -> str:

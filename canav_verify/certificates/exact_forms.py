@@ -11,6 +11,10 @@ structure, a second form that is equal to it *on the region* encloses the infimu
   unit vector with ``|u|^2 = 1``, so ``q = x`` costs nothing). On ``F3`` the point is outside
   ``F_d = {0 <= J < delta}`` (eq 22, no robot pairs) and ``J >= 0``, hence ``J >= delta`` and
   ``||grad_q J|| = 2 sqrt(Max(J, delta))``, whose enclosure is ``>= 2 sqrt(delta)`` on every box;
+* one robot and no obstacle: ``beta' = (R' - r)^2 - ||q||^2`` is the boundary term alone, so
+  ``||grad beta'|| / beta' = 2 ||q|| / beta' = 2 sqrt((R' - r)^2 - beta') / beta'``, decreasing
+  in ``beta'``; on F3 ``beta' >= epsilon``, so it equals the same with ``Max(beta', epsilon)``,
+  whose enclosure is ``<= 2 sqrt((R' - r)^2 - epsilon) / epsilon`` on every box;
 * two robots (``N = 2``): eq 18 sums one pair term per robot, ``h = 2 Max(0, d - r)^4`` with
   ``r = ||q_0 - q_1||`` (active pairs; as printed the weight is ``Heaviside(d - delta - r, 1)``,
   which is 1 on the region). Lemma 1's region asks ``r <= d - delta``, so
@@ -30,10 +34,13 @@ import dataclasses
 
 import sympy as sp
 
-__all__ = ["SOURCES", "grad_J_form_one_robot", "h_form_two_robots", "with_exact_forms"]
+__all__ = ["SOURCES", "grad_J_form_one_robot", "grad_beta_form_boundary_only",
+           "h_form_two_robots", "with_exact_forms"]
 
 SOURCES = {
     "inf_grad_J": "exact form: ||grad J|| = 2 sqrt(Max(J, delta)) on F3 (N = 1, J >= delta)",
+    "sup_grad_beta_over_beta": "exact form: ||grad beta'||/beta' = 2 sqrt((R' - r)^2 - beta') / "
+                               "beta' on F3 (one robot, no obstacle, beta' >= epsilon)",
     "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
     "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
 }
@@ -56,6 +63,29 @@ def grad_J_form_one_robot(model, delta):
     if not _zero(model.grad_q_J_norm2_engine - 4 * J) or not J.is_nonnegative:
         return None
     return 2 * sp.sqrt(sp.Max(J, delta))
+
+
+def grad_beta_form_boundary_only(model, expr, epsilon):
+    """``2 sqrt(Max((R' - r)^2 - B, 0)) / B`` with ``B = Max(beta', epsilon)``, equal to the
+    clamped ``||grad beta'|| / beta'`` (``expr``, :func:`~.conditions.lemma4.on_F3`) on F3 when
+    ``beta'`` is the boundary term alone, or None.
+
+    The identity is proved on the region, where ``Max(beta', epsilon) = beta'``: both sides with
+    that substitution, squared, cancel to exactly 0.
+    """
+    if model.N != 1 or len(model.beta_terms) != 1:
+        return None
+    (key, b), = model.beta_terms.items()
+    if key[1] != model.spec.boundary_index:
+        return None
+    top = (model.spec.R - model.spec.robot_radii[0]) ** 2
+    B = sp.Max(b, epsilon)
+    form = 2 * sp.sqrt(sp.Max(top - B, 0)) / B
+    on_region = {B: b, sp.Max(epsilon, b): b}
+    lhs, rhs = expr.xreplace(on_region), (2 * sp.sqrt(top - b) / b)
+    if lhs.atoms(sp.Max) or sp.cancel(sp.together(lhs**2 - rhs**2)) != 0:
+        return None
+    return form
 
 
 def h_form_two_robots(model, h, delta, *, printed: bool):
@@ -89,13 +119,14 @@ def with_exact_forms(prepared, quantity, *, delta, epsilon):
     delta, epsilon : exact numbers
         The regions' parameters (eqs 21-26).
     """
-    del epsilon  # the forms above need delta only
     m = prepared.model
     name, expr = quantity.name, quantity.expr
     if callable(expr) or isinstance(expr, tuple | list):
         return quantity
     if name == "inf_grad_J" and quantity.region.name == "F3(delta, epsilon)":
         form = grad_J_form_one_robot(m, delta)
+    elif name == "sup_grad_beta_over_beta" and quantity.region.name == "F3(delta, epsilon)":
+        form = grad_beta_form_boundary_only(m, expr, epsilon)
     elif name in ("inf_h_printed", "inf_h_active") and quantity.region.name == "E & D(q) != {}":
         form = h_form_two_robots(m, expr, delta, printed=name == "inf_h_printed")
     else:

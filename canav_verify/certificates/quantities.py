@@ -17,8 +17,22 @@ from canav_verify.certificates.conditions import lemma1, lemma4, lemma5
 from canav_verify.certificates.conditions.lemma5 import eps_s_of
 from canav_verify.certificates.paper_regions import region_of
 
-__all__ = ["QuantitySpec", "e_region", "eps_s_of", "f3_region", "lemma1_region",
-           "lemma5_quantities", "paper_quantities"]
+__all__ = ["ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_of", "f3_region",
+           "lemma1_region", "lemma5_quantities", "paper_quantities"]
+
+ENGINE_OPTIONS = {
+    # measured (issue 16, 200,000 boxes, gap 1e-3): paper-fig2 sup_beta 3.1e-2 -> 9.9e-4 in
+    # 31k boxes, sup_moving_target_R0 1.7e-2 -> 8.3e-4 in 40k boxes
+    "sup_beta": ("centered",),
+    "sup_moving_target_R0": ("centered",),
+    # ref-one-robot-certified 3.0e-3 -> 9.0e-4, but paper-fig2 1.2e-2 -> 2.1e-2: run both
+    "sup_beta_grad_x_J_norm_x": ("original", "centered"),
+}
+"""Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
+``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
+Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker). With two runs
+the tighter sound side and the better witness side are kept. The contractor
+(``contract=True``) is not used: the checker does not replay contraction records yet."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +60,11 @@ class QuantitySpec:
     expr: object
     weight: float
     description: str
+
+    @property
+    def runs(self) -> tuple:
+        """The engine runs for this quantity (:data:`ENGINE_OPTIONS`)."""
+        return ENGINE_OPTIONS.get(self.name, ("original",))
 
     def expression(self, grad_floor=None):
         """The SymPy expression (with the ``||grad J||`` floor where it applies)."""
