@@ -191,7 +191,7 @@ def seed_points(g: SeedGeometry, names, *, n_directions: int = 8) -> np.ndarray:
     for x in _targets(g):
         for k, u in enumerate(_directions(n_directions)):
             configs += [(p, x) for p in _chains(g, x, u)]
-            phase = np.pi * k / n_directions
+            phase = 2 * np.pi * k / n_directions
             configs += [(p, x) for p in _ring(g, x, phase) + _touching(g, x, phase)]
     out = np.empty((len(configs), len(names)))
     for row, (pos, x) in enumerate(configs):

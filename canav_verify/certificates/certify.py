@@ -164,7 +164,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             # Lemma 5 only asks whether eps_ij > epsilon: a witness at or below epsilon settles
             # that no budget can prove it, so the branch and bound is skipped
             probe = run(forms, spec.region, options=options.replace(max_boxes=1))
-            probe = _seeded(probe, spec, forms, geometry)
+            probe = _seeded(probe, spec, forms, geometry, gap)
             if probe.upper <= eps:
                 b = _skipped(probe, f"skipped: a witness has eps_ij <= {probe.upper:.6g} <= "
                              f"epsilon = {eps:g}, which settles Lemma 5 for this pair (no "
@@ -172,7 +172,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         if b is None:
             b = _best_of([run(forms, spec.region, options=options.replace(
                 centered=kind == "centered")) for kind in spec.runs], spec.runs)
-            b = _seeded(b, spec, forms, geometry)
+            b = _seeded(b, spec, forms, geometry, gap)
         b = _widen_sound_side(b)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
@@ -196,7 +196,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         name, b = spec.name, brackets[spec.name]
         d = b.to_dict(offset=tuple(prepared.center))
         d.update(status=certificate_status(b), message=_why_not(b, gap),
-                 source=_source(spec, b))
+                 source=_source(spec, spec.expression(grad_floor if spec.uses_floor
+                                                      else None), b))
         quantities[name] = {**quantities[name], **d}
         if critical is not None and name in EXACT_WITNESS_SIDES:
             quantities[name]["exact_witness"] = critical
@@ -280,11 +281,11 @@ def _best_of(runs, kinds):
                 f"side from {kinds[w]}")
 
 
-def _source(spec, b) -> str:
+def _source(spec, forms, b) -> str:
     """Where the sound side comes from (issue 16's "sound-side source")."""
     if not math.isfinite(b.sound):
         return "none"
-    exact_form = isinstance(spec.expr, tuple | list) and spec.name in SOURCES
+    exact_form = isinstance(forms, tuple | list) and spec.name in SOURCES
     if exact_form:
         return SOURCES[spec.name]
     if "(centered" in b.method:
@@ -319,12 +320,13 @@ SEED_STARTS = 2
 the boundaries where the extrema are, so a short polish of the best few is enough."""
 
 
-def _seeded(b, spec, forms, geometry):
+def _seeded(b, spec, forms, geometry, gap: float = 0.0):
     """``b`` with its witness side improved from the structured seeds (:mod:`.bounds.seeds`).
 
     The seeds that are certainly feasible are polished locally; the value at the best point is
     the outward-rounded enclosure of the original form on ``[p, p]`` (a proved witness side).
-    Deterministic: no random samples, no deadline.
+    Deterministic: no random samples, no deadline. A bracket the seeds bring within the
+    relative ``gap`` becomes ``converged``.
     """
     region = spec.region
     if b.status in ("converged", "empty-region"):
@@ -354,7 +356,11 @@ def _seeded(b, spec, forms, geometry):
     w = dict(zip(region.names, (float(v) for v in p), strict=True))
     side = {"lower": float(value)} if spec.kind == "sup" else {"upper": float(value)}
     msg = (b.message + "; " if b.message else "") + "witness side from a structured seed"
-    return dataclasses.replace(b, witness=w, message=msg, **side)
+    out = dataclasses.replace(b, witness=w, message=msg, **side)
+    if out.status == "budget" and out.relative_gap <= gap:
+        out = dataclasses.replace(out, status="converged",
+                                  message=msg + f" (relative gap <= {gap:g})")
+    return out
 
 
 def _skipped(probe, why: str):

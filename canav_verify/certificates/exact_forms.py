@@ -15,6 +15,10 @@ structure, a second form that is equal to it *on the region* encloses the infimu
   ``||grad beta'|| / beta' = 2 ||q|| / beta' = 2 sqrt((R' - r)^2 - beta') / beta'``, decreasing
   in ``beta'``; on F3 ``beta' >= epsilon``, so it equals the same with ``Max(beta', epsilon)``,
   whose enclosure is ``<= 2 sqrt((R' - r)^2 - epsilon) / epsilon`` on every box;
+* the same world, eq 32's ratio: with ``||grad J|| = 2 sqrt(J)`` (the floor ``Max(., floor)``
+  is inactive on F3, where ``||grad J|| >= floor`` is proved by ``inf_grad_J``) it is
+  ``sqrt(J) sqrt((R' - r)^2 - beta') / beta'`` on F3, written with ``Max(J, delta)`` and
+  ``Max(beta', epsilon)``;
 * two robots (``N = 2``): eq 18 sums one pair term per robot, ``h = 2 Max(0, d - r)^4`` with
   ``r = ||q_0 - q_1||`` (active pairs; as printed the weight is ``Heaviside(d - delta - r, 1)``,
   which is 1 on the region). Lemma 1's region asks ``r <= d - delta``, so
@@ -35,12 +39,14 @@ import dataclasses
 import sympy as sp
 
 __all__ = ["SOURCES", "grad_J_form_one_robot", "grad_beta_form_boundary_only",
-           "h_form_two_robots", "with_exact_forms"]
+           "h_form_two_robots", "ratio_form_boundary_only", "with_exact_forms"]
 
 SOURCES = {
     "inf_grad_J": "exact form: ||grad J|| = 2 sqrt(Max(J, delta)) on F3 (N = 1, J >= delta)",
     "sup_grad_beta_over_beta": "exact form: ||grad beta'||/beta' = 2 sqrt((R' - r)^2 - beta') / "
                                "beta' on F3 (one robot, no obstacle, beta' >= epsilon)",
+    "sup_ratio_eq32": "exact form: J ||grad beta'|| / (||grad J|| beta') = sqrt(J) sqrt((R' - "
+                      "r)^2 - beta') / beta' on F3 (one robot, no obstacle)",
     "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
     "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
 }
@@ -88,6 +94,35 @@ def grad_beta_form_boundary_only(model, expr, epsilon):
     return form
 
 
+def ratio_form_boundary_only(model, expr, delta, epsilon, floor):
+    """``sqrt(Max(J, delta)) sqrt(Max((R' - r)^2 - B, 0)) / B``, ``B = Max(beta', epsilon)``,
+    equal to eq 32's ratio ``expr`` (clamped and floored, :mod:`.conditions.lemma4`) on F3 for
+    one robot without obstacles, or None.
+
+    On F3: ``Max(beta', epsilon) = beta'``, ``Max(||grad J||, floor) = ||grad J||`` (the floor is
+    inf_grad_J's proved sound side) and ``||grad J||^2 = 4 J``; the squared difference then
+    cancels to exactly 0.
+    """
+    if grad_J_form_one_robot(model, delta) is None or len(model.beta_terms) != 1:
+        return None
+    (key, b), = model.beta_terms.items()
+    if key[1] != model.spec.boundary_index:
+        return None
+    top = (model.spec.R - model.spec.robot_radii[0]) ** 2
+    J = model.J
+    g = sp.sqrt(model.grad_q_J_norm2_engine)
+    on_region = {sp.Max(b, epsilon): b}
+    if floor is not None and floor > 0:
+        on_region[sp.Max(g, sp.Rational(floor))] = g
+    lhs = expr.xreplace(on_region)
+    rhs = J * sp.sqrt(top - b) / (b * sp.sqrt(J))
+    if lhs.atoms(sp.Max) or sp.cancel(sp.together(
+            (lhs**2 - rhs**2).xreplace({model.grad_q_J_norm2_engine: 4 * J}))) != 0:
+        return None
+    B = sp.Max(b, epsilon)
+    return sp.sqrt(sp.Max(J, delta)) * sp.sqrt(sp.Max(top - B, 0)) / B
+
+
 def h_form_two_robots(model, h, delta, *, printed: bool):
     """``2 Max(d - r, delta)^4``, equal to ``h`` on Lemma 1's region for two robots, or None.
 
@@ -121,6 +156,12 @@ def with_exact_forms(prepared, quantity, *, delta, epsilon):
     """
     m = prepared.model
     name, expr = quantity.name, quantity.expr
+    if callable(expr) and name == "sup_ratio_eq32" \
+            and ratio_form_boundary_only(m, expr(None), delta, epsilon, None) is not None:
+        def both(floor, _expr=expr):
+            form = ratio_form_boundary_only(m, _expr(floor), delta, epsilon, floor)
+            return _expr(floor) if form is None else (_expr(floor), form)
+        return dataclasses.replace(quantity, expr=both)
     if callable(expr) or isinstance(expr, tuple | list):
         return quantity
     if name == "inf_grad_J" and quantity.region.name == "F3(delta, epsilon)":
