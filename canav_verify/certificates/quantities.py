@@ -45,9 +45,11 @@ class QuantitySpec:
         Canonical name.
     kind : {"sup", "inf"}
     region : Region
-    expr : sympy.Expr or callable
+    expr : sympy.Expr, tuple of sympy.Expr or callable
         The bounded expression, or ``floor -> expr`` for quantities that use the proved
-        ``inf ||grad J||`` (its sound lower side) as a floor of ``||grad J||``.
+        ``inf ||grad J||`` (its sound lower side) as a floor of ``||grad J||``. A tuple is the
+        original expression followed by a proved exact form on the region
+        (:mod:`canav_verify.certificates.exact_forms`); the witness side uses the first.
     weight : float
         Share of the time budget.
     description : str
