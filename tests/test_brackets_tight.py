@@ -218,3 +218,29 @@ def test_one_robot_without_obstacles_sup_grad_beta_over_beta_is_exact(name):
 def test_the_boundary_form_is_refused_with_obstacles():
     p, specs, _ = _specs("paper-fig2")
     assert not isinstance(specs["sup_grad_beta_over_beta"].expr, tuple)
+
+
+def test_skipped_and_why_not_messages():
+    from canav_verify.certificates.certify import _best_of, _skipped, _why_not
+
+    probe = Bracket(kind="inf", region="r", lower=-3.0, upper=1.0, witness={"q0x": 0.0},
+                    method="interval-bnb", boxes=1, seconds=0.1, status="budget",
+                    message="box budget 1")
+    s = _skipped(probe, "skipped: a witness settles it")
+    assert (s.status, s.boxes, s.lower, s.upper, s.proof) == ("skipped", 0, -math.inf, 1.0, None)
+    assert certificate_status(s) == "skipped" and _why_not(s, 1e-3) == s.message
+    assert "relative gap 1.33 > 0.001: the box budget bound first" in _why_not(probe, 1e-3)
+    unbounded = Bracket(kind="sup", region="r", lower=math.inf, upper=math.inf, witness=None,
+                        method="m", boxes=5, seconds=0.0, status="budget", message="box budget 5")
+    assert "unbounded above" in _why_not(unbounded, 1e-3)
+    no_sound = Bracket(kind="sup", region="r", lower=2.0, upper=math.inf, witness=None,
+                       method="m", boxes=5, seconds=0.0, status="budget", message="box budget 5")
+    assert "no finite sound side" in _why_not(no_sound, 1e-3)
+    # two runs: the tighter sound side and the better witness side are kept
+    a = Bracket(kind="sup", region="r", lower=1.0, upper=3.0, witness={"q0x": 1.0},
+                method="interval-bnb", boxes=4, seconds=0.0, status="budget")
+    b = Bracket(kind="sup", region="r", lower=0.5, upper=2.0, witness={"q0x": 2.0},
+                method="interval-bnb", boxes=6, seconds=0.0, status="budget")
+    c = _best_of([a, b], ("original", "centered"))
+    assert (c.lower, c.upper, c.witness["q0x"], c.boxes) == (1.0, 2.0, 1.0, 10)
+    assert "sound side from centered" in c.message and "(centered;" in c.method

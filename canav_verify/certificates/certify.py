@@ -296,9 +296,12 @@ def _source(spec, forms, b) -> str:
 def _why_not(b, gap: float) -> str:
     """The bracket's message, with why the gap target is not met where it is not (issue 16)."""
     msg = b.message
-    if b.status in ("converged", "empty-region", "skipped") or b.relative_gap <= gap:
-        return msg
     sound, wit = b.sound, b.witness_value
+    if b.status in ("empty-region", "skipped"):
+        return msg
+    if b.status == "converged" or b.relative_gap <= gap:
+        if not (math.isinf(wit) and wit == sound):
+            return msg
     if math.isinf(wit) and wit == sound:
         why = ("unbounded above: the sup is +inf on this region (the witness side is +inf)"
                if b.kind == "sup" else "unbounded below: the inf is -inf on this region")
