@@ -25,6 +25,8 @@ to decide NF (below)."""
 BUDGET_OVERRIDES = {
     # one robot, 4-D regions: the ring where ||grad J|| is smallest needs ~1e5 boxes to separate
     "ref-one-robot-certified": {"max_boxes": 200_000},
+    # the same world at kappa = 4: 200,000 boxes bring every bracket within the 1e-3 gap
+    "ref-one-robot-empty": {"max_boxes": 200_000},
     # one robot, two obstacles: Lemma 5's eps_ij needs ~1e5 boxes for a sound side above 0
     # NF needs ~250k boxes there (every critical point closed as a saddle)
     "paper-fig2": {"max_boxes": 200_000, "navigation_max_boxes": 1_000_000},
