@@ -244,3 +244,23 @@ def test_skipped_and_why_not_messages():
     c = _best_of([a, b], ("original", "centered"))
     assert (c.lower, c.upper, c.witness["q0x"], c.boxes) == (1.0, 2.0, 1.0, 10)
     assert "sound side from centered" in c.message and "(centered;" in c.method
+
+
+@pytest.mark.parametrize("name, condition", [("ref-one-robot-certified", lemma4),
+                                             ("ref-two-robots-one-obstacle", lemma1)])
+def test_exact_forms_agree_with_the_original_on_sampled_points_of_the_region(name, condition):
+    p, specs, _ = _specs(name, condition)
+    rng = np.random.default_rng(7)
+    checked = 0
+    for spec in specs.values():
+        forms = spec.expression(1.0) if spec.uses_floor else spec.expr
+        if not isinstance(forms, tuple):
+            continue
+        reg = spec.region
+        P = rng.uniform(reg.lo, reg.hi, size=(4000, reg.dim))
+        F = P[reg.feasible(P)]
+        assert len(F) > 20
+        vals = [sp.lambdify(reg.symbols, expand_units(f), "numpy")(*F.T) for f in forms]
+        assert np.allclose(vals[0], vals[1], rtol=1e-9, atol=0.0)
+        checked += 1
+    assert checked >= 2
