@@ -260,7 +260,7 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, find_kappa, as_j
         cert = certify(ws, budget_s=budget_s, gap=gap, seed=seed, max_boxes=max_boxes,
                        find_kappa=find_kappa, progress=cb)
     text = cert.to_json()
-    for line in cert.warnings:  # issue 16 (brackets): the time cap bound
+    for line in () if _QUIET.get() else cert.warnings:  # issue 16 (brackets): the cap bound
         click.echo(line, err=True)
     if out:
         with staged_folder(out) as tmp:
