@@ -266,8 +266,9 @@ def provenance_extras(workspace_path=None, *, repo=None) -> dict[str, Any]:
 
     Parameters
     ----------
-    workspace_path : path-like, optional
-        The workspace file read (``None`` for a bundled scenario or an in-memory workspace).
+    workspace_path : path-like or bytes, optional
+        The workspace file read, or its bytes (a bundled scenario's text); ``None`` for an
+        in-memory workspace.
     repo : path-like, optional
         Folder of the git checkout (default: the package's folder).
 
@@ -289,6 +290,8 @@ def provenance_extras(workspace_path=None, *, repo=None) -> dict[str, Any]:
         dirty = None
     return {
         "created_utc": now.isoformat().replace("+00:00", "Z"),
-        "workspace_sha256": None if workspace_path is None else sha256_file(workspace_path),
+        "workspace_sha256": (None if workspace_path is None else
+                             hashlib.sha256(workspace_path).hexdigest()
+                             if isinstance(workspace_path, bytes) else sha256_file(workspace_path)),
         "git_dirty": dirty,
     }

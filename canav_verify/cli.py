@@ -16,6 +16,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import signal
 import sys
 from pathlib import Path
@@ -44,6 +45,17 @@ def _load(workspace: str):
         return load_scenario(workspace)
     raise CanavError(f"workspace: no such file or bundled scenario {workspace!r} (bundled: "
                      f"{', '.join(names)})")
+
+
+def _source(workspace: str):
+    """The bytes behind ``workspace`` for its provenance SHA-256: a file's path, or a bundled
+    scenario's text."""
+    from canav_verify.scenarios import list_scenarios, scenario_text
+
+    p = Path(workspace)
+    if p.is_file():
+        return p
+    return scenario_text(workspace).encode("utf-8") if workspace in list_scenarios() else None
 
 
 def _out_dir(ctx, param, value):
@@ -258,7 +270,7 @@ def certify_cmd(workspace, out, budget_s, gap, seed, max_boxes, find_kappa, as_j
     ws = _load(workspace)
     with _progress_bar(_interactive() and not as_json) as cb:
         cert = certify(ws, budget_s=budget_s, gap=gap, seed=seed, max_boxes=max_boxes,
-                       find_kappa=find_kappa, progress=cb)
+                       find_kappa=find_kappa, progress=cb, workspace_source=_source(workspace))
     text = cert.to_json()
     if out:
         with staged_folder(out) as tmp:
@@ -385,7 +397,30 @@ def check_cmd(certificate, prec, as_json):
         n_bad = len(rep.failures)
         click.echo(f"{'check passed' if rep.ok else 'check FAILED'}: {len(rep.items) - n_bad} "
                    f"of {len(rep.items)} items verified in {rep.seconds:.1f} s")
+        if not _QUIET.get():
+            click.echo(_verified_summary(rep))
     sys.exit(EXIT_OK if rep.ok else EXIT_NOT_CERTIFIED)
+
+
+def _verified_summary(rep) -> str:
+    """What the check vouches for (issue 20): trees and leaves, witnesses, derived numbers,
+    verdicts and findings re-derived; and the metadata it leaves unchecked."""
+    from canav_verify.checker import UNCHECKED
+
+    ok = [i for i in rep.items if i.ok]
+    trees = [i for i in ok if i.name.endswith(":sound-side") or i.name.endswith(":proof")
+             or i.name.startswith("validity:") and not i.name.endswith(":verdict")]
+    leaves = sum(int(m.group(1)) for i in trees
+                 for m in [re.match(r"(\d+) leaves", i.message)] if m)
+    witnesses = sum(i.name.endswith(":witness") or i.name.endswith(":failure_witness")
+                    for i in ok)
+    verdicts = sum(i.name.endswith(":verdict") or i.name == "verdict" for i in ok)
+    numbers = len(ok) - len(trees) - witnesses - verdicts - sum(
+        i.name in ("schema", "findings", "quantities:names") for i in ok)
+    found = next((i.message for i in ok if i.name == "findings"), "findings not verified")
+    return (f"verified: {len(trees)} proof trees ({leaves:,} leaves), {witnesses} witnesses, "
+            f"{numbers} recorded numbers, {verdicts} verdicts, {found}; not re-checked "
+            f"(metadata): {', '.join(UNCHECKED)}")
 
 
 @cli.command("derive")

@@ -50,11 +50,12 @@ def regenerate(out_dir="certificates", names=None, *, echo=print) -> list[Path]:
     """Certify the bundled scenarios and write their certificates."""
     from canav_verify._io import atomic_write_text
     from canav_verify.certificates.certify import certify
-    from canav_verify.scenarios import load_scenario
+    from canav_verify.scenarios import load_scenario, scenario_text
 
     out = []
     for name in names or bundled_names():
-        cert = certify(load_scenario(name), **{**BUNDLED_BUDGET, **BUDGET_OVERRIDES.get(name, {})})
+        cert = certify(load_scenario(name), **{**BUNDLED_BUDGET, **BUDGET_OVERRIDES.get(name, {})},
+                       workspace_source=scenario_text(name).encode("utf-8"))
         path = Path(out_dir) / name / "certificate.json"
         atomic_write_text(path, cert.to_json())
         echo(f"{name}: {cert.verdict} -> {path}")

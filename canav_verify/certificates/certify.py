@@ -27,6 +27,7 @@ import scipy
 import sympy
 
 from canav_verify import __version__
+from canav_verify._input import provenance_extras
 from canav_verify.bounds import _compile
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
@@ -37,6 +38,7 @@ from canav_verify.certificates.conditions import CONDITIONS, Context, overall
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
+from canav_verify.checker.check import UNCHECKED
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.spec import exact
@@ -91,7 +93,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             seed: int | None = None, max_boxes: int | None = None,
             find_kappa: tuple[float, float] | None = None,
             navigation_max_boxes: int | None = None,
-            progress: Callable[[str, float], None] | None = None) -> Certificate:
+            progress: Callable[[str, float], None] | None = None,
+            workspace_source=None) -> Certificate:
     """Certify (or refute) the paper's sufficient conditions for a workspace.
 
     Parameters
@@ -106,6 +109,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         certificate NF holds (bisection in log kappa, :func:`canav_verify.navigation.find_kappa`).
     progress : callable ``(stage: str, fraction: float)``, optional
         Called as the work advances.
+    workspace_source : path-like or bytes, optional
+        The workspace file (or its bytes) read: its SHA-256 goes into the provenance.
 
     Returns
     -------
@@ -217,6 +222,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             "dependencies": _versions(), "seed": seed,
             "budgets": {"budget_s": budget_s, "gap": gap, "max_boxes": max_boxes},
             "timings_s": {**timings, "total": time.perf_counter() - t0},
+            # report (issue 19/20): UTC time, workspace SHA-256, dirty flag; unchecked metadata
+            **provenance_extras(workspace_source), "unchecked": list(UNCHECKED),
         },
     }
     report("done", 1.0)

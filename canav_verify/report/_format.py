@@ -12,7 +12,8 @@ from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 from canav_verify.bounds.bracket import float_from_json
 
-__all__ = ["to_float", "fmt_point", "fmt_down", "fmt_up", "fmt_bracket", "fmt_gap",
+__all__ = ["to_float", "fmt_point", "fmt_down", "fmt_up", "fmt_bracket", "fmt_member",
+           "clamp_nonnegative", "fmt_gap",
            "relative_gap", "fmt_seconds", "fmt_xy"]
 
 INF, NEG_INF = "inf", "-inf"
@@ -48,10 +49,17 @@ def _render(d: Decimal, sig: int) -> str:
     return f"{mant}e{int(exp):+d}"
 
 
+TINY = 2.2250738585072014e-308  # the smallest normal double
+
+
 def _directed(v: float, sig: int, rounding: str) -> str:
     sp = _special(v)
     if sp is not None:
         return sp
+    if abs(v) < TINY:  # a subnormal is printed as the nearest normal number outward
+        v = (TINY if v > 0 else 0.0) if rounding == ROUND_CEILING else (-TINY if v < 0 else 0.0)
+        if v == 0.0:
+            return "0"
     d = Decimal(v)  # exact value of the double
     q = Decimal(1).scaleb(d.adjusted() - (sig - 1))
     return _render(d.quantize(q, rounding=rounding), sig)
@@ -83,8 +91,28 @@ def fmt_point(v, sig: int = 4) -> str:
 
 
 def fmt_bracket(lo, hi, sig: int = 4) -> str:
-    """``[lower, upper]`` rounded outward."""
+    """``[lower, upper]`` rounded outward; a bracket whose two sides are the same infinity is
+    a proved value, printed ``+∞ (proved)`` or ``−∞ (proved)``."""
+    lo, hi = to_float(lo), to_float(hi)
+    if lo == hi and math.isinf(lo):
+        return f"{'+' if lo > 0 else '−'}∞ (proved)"
     return f"[{fmt_down(lo, sig)}, {fmt_up(hi, sig)}]"
+
+
+def fmt_member(label: str, lo, hi, sig: int = 4) -> str:
+    """``label ∈ [lower, upper]``, or ``label = +∞ (proved)`` when both sides are that
+    infinity."""
+    lo, hi = to_float(lo), to_float(hi)
+    if lo == hi and math.isinf(lo):
+        return f"{label} = {fmt_bracket(lo, hi, sig)}"
+    return f"{label} ∈ {fmt_bracket(lo, hi, sig)}"
+
+
+def clamp_nonnegative(lo, hi) -> tuple[float, float, bool]:
+    """``(max(lo, 0), max(hi, 0), clamped)`` for a quantity that is never negative (a norm, a
+    sum of squares): a negative side is outward rounding, and 0 is the proved bound."""
+    lo, hi = to_float(lo), to_float(hi)
+    return max(lo, 0.0), max(hi, 0.0), lo < 0.0 or hi < 0.0
 
 
 def relative_gap(lo, hi) -> float:

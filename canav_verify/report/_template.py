@@ -10,7 +10,8 @@ body { font-family: "DejaVu Sans", "Segoe UI", Helvetica, Arial, sans-serif; col
 header { background: var(--soft); border-bottom: 1px solid var(--line); padding: 18px 28px; }
 header h1 { margin: 0 0 6px 0; font-size: 24px; }
 header p { margin: 4px 0; color: var(--muted); }
-nav { padding: 8px 28px; border-bottom: 1px solid var(--line); font-size: 13px; }
+nav { padding: 8px 28px; border-bottom: 1px solid var(--line); font-size: 13px;
+      position: sticky; top: 0; z-index: 10; background: #fff; }
 nav a { margin-right: 14px; color: #0550ae; text-decoration: none; }
 main { padding: 8px 28px 40px 28px; max-width: 1180px; }
 h2 { font-size: 20px; border-bottom: 1px solid var(--line); padding-bottom: 4px;
@@ -29,6 +30,10 @@ td.small { font-size: 11.5px; color: var(--muted); }
 .verdict.holds { background: var(--holds); }
 .verdict.fails { background: var(--fails); }
 .verdict.inconclusive { background: var(--inconclusive); }
+.verdict.impossible { background: #7b1fa2; }
+.unchecked { color: var(--muted); font-size: 11px; }
+section { scroll-margin-top: 40px; }
+.finding, h3 { scroll-margin-top: 40px; }
 .badge { font-size: 18px; padding: 4px 12px; }
 .facts { width: auto; }
 .facts th { width: 260px; }
@@ -44,7 +49,19 @@ figcaption { color: var(--muted); font-size: 13px; margin-top: 4px; }
            margin: 14px 0; }
 pre.cmd { background: #0d1117; color: #e6edf3; padding: 10px 14px; border-radius: 6px;
           font-size: 14px; }
-@media print { nav { display: none; } figure { break-inside: avoid; } }
+@media (max-width: 900px) {
+  body { font-size: 14px; } main, header, nav { padding-left: 12px; padding-right: 12px; }
+  table { font-size: 12px; } td.num { white-space: normal; overflow-wrap: anywhere; }
+  th, td { padding: 3px 4px; } .facts th { width: auto; } }
+@media print {
+  @page { size: A4; margin: 14mm; }
+  body { font-size: 10pt; } nav { display: none; } header { background: none; }
+  main { max-width: none; padding: 0; }
+  figure, .finding, tr, .formula { break-inside: avoid; }
+  h2, h3 { break-after: avoid; }
+  table { font-size: 8pt; } td.small { min-width: 16ch; overflow-wrap: anywhere; }
+  td.num { white-space: normal; }
+  a { color: inherit; text-decoration: none; } }
 """
 
 TEMPLATE = r"""<!DOCTYPE html>
@@ -58,6 +75,9 @@ TEMPLATE = r"""<!DOCTYPE html>
 <style>{{ css }}</style>
 </head>
 <body>
+{% macro mark(field) -%}
+{% if r.is_unchecked(field) %}<sup class="unchecked" title="metadata: not re-checked by canav check">†</sup>{% endif %}
+{%- endmacro %}
 {% macro verdict(v, cls="") -%}
 <span class="verdict {{ v }} {{ cls }}">{{ v }}</span>
 {%- endmacro %}
@@ -72,12 +92,12 @@ TEMPLATE = r"""<!DOCTYPE html>
 {%- endmacro %}
 <header>
 <h1>{{ r.title }}</h1>
-<p>{{ r.description }}</p>
+<p>{{ r.description }}{% if r.description %}{{ mark("workspace.description") }}{% endif %}</p>
 <p>Overall verdict: {{ verdict(r.verdict, "badge") }}
 &nbsp; {{ r.verdict_text }}</p>
 </header>
 <nav>
-<a href="#summary">Summary</a><a href="#workspace">Workspace</a>{% if figures.get("snr") %}<a href="#snr">SNR map</a>{% endif %}<a href="#landscape">φ landscape</a><a href="#bounds">Bounds</a><a href="#conditions">Conditions</a><a href="#findings">Findings</a>{% if r.simulation %}<a href="#simulation">Simulation</a>{% endif %}{% if r.sweep %}<a href="#sweeps">Sweeps</a>{% endif %}<a href="#provenance">Provenance</a>
+<a href="#summary">Summary</a><a href="#geometry">Geometry</a><a href="#workspace">Workspace</a>{% if figures.get("snr") %}<a href="#snr">SNR map</a>{% endif %}<a href="#landscape">φ landscape</a><a href="#bounds">Bounds</a><a href="#conditions">Conditions</a><a href="#findings">Findings</a>{% if r.simulation %}<a href="#simulation">Simulation</a>{% endif %}{% if r.sweep %}<a href="#sweeps">Sweeps</a>{% endif %}<a href="#provenance">Provenance</a>
 </nav>
 <main>
 <section id="summary">
@@ -85,15 +105,16 @@ TEMPLATE = r"""<!DOCTYPE html>
 <table>
 <tr><th>condition</th><th>requirement</th><th>verdict</th><th>bracket</th><th>gain</th><th>what would make it hold</th></tr>
 {% for row in r.verdict_rows %}
-<tr><td>{{ row.condition }}</td><td>{{ row.requirement }}</td><td>{{ verdict(row.verdict) }}</td>
-<td class="num">{{ row.bracket_text }}</td><td class="num">{{ row.gain_label }} = {{ row.gain }}</td><td>{{ row.hint }}</td></tr>
+<tr><td><a href="#cond-{{ row.key }}">{{ row.condition }}</a></td><td>{{ row.requirement }}</td><td>{{ verdict(row.verdict_label) }}</td>
+<td class="num">{{ row.bracket_text }}</td><td class="num">{{ row.gain_label }} = {{ row.gain }}</td><td>{{ row.hint }}{% if row.findings %}<br><span class="note">See {% for i, k in row.findings %}<a href="#finding-{{ i }}">finding {{ i }}</a> ({{ k }}){% if not loop.last %}, {% endif %}{% endfor %}.</span>{% endif %}</td></tr>
 {% endfor %}
 </table>
 <p class="note">A condition <b>holds</b> when the sound side of its bracket proves it,
-<b>fails</b> when the witness side disproves it, and is <b>inconclusive</b> otherwise.
+<b>fails</b> when the witness side disproves it, and is <b>inconclusive</b> otherwise;
+<b>impossible</b> marks a failure that a finding proves for every gain and budget.
 Printed brackets are rounded outward (lower side down, upper side up) to 4 significant digits;
 the certificate holds the exact doubles.</p>
-<h3>Deployment and gains</h3>
+<h3 id="deployment">Deployment and gains</h3>
 <table class="facts">
 {% for k, v in r.facts %}<tr><th>{{ k }}</th><td>{{ v }}</td></tr>
 {% endfor %}</table>
@@ -108,6 +129,17 @@ the certificate holds the exact doubles.</p>
 {% elif not r.channel_enabled %}
 <p class="note">The channel is disabled (perfect link): no SNR map, no virtual obstacles.</p>
 {% endif %}
+<h3 id="geometry">Geometry and channel</h3>
+<p class="note">As the workspace file names them; the certificate's keys <code>robot&lt;i&gt;</code>
+and <code>obstacle&lt;k&gt;</code> are given for reading <code>certificate.json</code>. Coordinates and
+radii in metres, the workspace file's frame.</p>
+<table>
+<tr><th>what</th><th>name</th><th>centre</th><th>radius</th><th>note</th></tr>
+{% for g in r.geometry %}<tr><td>{{ g.what }}</td><td>{{ g.name }}</td><td class="num">{{ g.center }}</td><td class="num">{{ g.radius }}</td><td>{{ g.note }}</td></tr>
+{% endfor %}</table>
+<table class="facts">
+{% for k, v in r.channel %}<tr><th>{{ k }}</th><td>{{ v }}</td></tr>
+{% endfor %}</table>
 </section>
 
 <section id="landscape">
@@ -125,15 +157,15 @@ the certificate holds the exact doubles.</p>
 for an inf the other way round. Gap: (upper − lower) / max(|lower|, |upper|).
 Witness coordinates in the workspace file's frame.</p>
 <table>
-<tr><th>quantity</th><th>region</th><th>bracket</th><th>gap</th><th>method</th><th>boxes</th><th>time</th><th>status</th><th>witness</th></tr>
+<tr><th>quantity</th><th>region</th><th>bracket</th><th>gap</th><th>method{{ mark("quantities.*.method") }}</th><th>boxes{{ mark("quantities.*.boxes") }}</th><th>time{{ mark("quantities.*.seconds") }}</th><th>status{{ mark("quantities.*.status") }}</th><th>witness</th></tr>
 {% for q in r.quantities %}
-<tr><td><code>{{ q.name }}</code><br><span class="note">{{ q.kind }}; sound: {{ q.sound_side }}</span></td>
-<td>{{ q.region }}</td><td class="num">{{ q.bracket_text }}</td><td class="num">{{ q.gap_text }}</td>
-<td>{{ q.method }}</td><td class="num">{{ q.boxes }}</td><td class="num">{{ fmt_seconds(q.seconds) }}</td><td>{{ q.status }}</td>
+<tr><td><code>{{ q.display_name }}</code><br><span class="note">{{ q.kind }}; sound: {{ q.sound_side }}</span></td>
+<td>{{ q.region }}</td><td class="num">{{ q.bracket_text }}{% if q.clamp %}<br><span class="note">{{ q.clamp }}</span>{% endif %}</td><td class="num">{{ q.gap_text }}</td>
+<td>{{ q.method }}</td><td class="num">{{ q.boxes }}</td><td class="num">{{ fmt_seconds(q.seconds) }}</td><td>{{ q.status_label }}</td>
 <td class="small">{% if q.witness %}{{ q.witness.text(r.robot_names) }}{% else %}—{% endif %}</td></tr>
 {% endfor %}
 </table>
-<p class="note">{% for q in r.quantities %}<code>{{ q.name }}</code>: {{ q.expression }}{% if q.message %} ({{ q.message }}){% endif %}{% if not loop.last %}; {% endif %}{% endfor %}.</p>
+<p class="note">{% for q in r.quantities %}<code>{{ q.display_name }}</code>: {{ q.expression }}{% if q.message %} ({{ q.message }}){% endif %}{% if not loop.last %}; {% endif %}{% endfor %}.</p>
 </section>
 
 <section id="conditions">
@@ -156,7 +188,8 @@ Witness coordinates in the workspace file's frame.</p>
 <td>{{ e.detail }}{% if e.witness %}<br><span class="note">witness: {{ e.witness.text(r.robot_names) }}</span>{% endif %}</td></tr>
 {% endfor %}</table>
 {% endif %}
-{% if c.note %}<p class="note">Note: {{ c.note }}</p>{% endif %}
+{% if c.note %}<p class="note">Note{{ mark("conditions.*.note") }}: {{ c.note }}</p>{% endif %}
+{% set fs = r.findings_of(c.key) %}{% if fs %}<p class="note">Findings: {% for f in fs %}<a href="#finding-{{ f.index }}">finding {{ f.index }}</a> ({{ f.kind }}){% if not loop.last %}, {% endif %}{% endfor %}.</p>{% endif %}
 {% endfor %}
 </section>
 
@@ -164,8 +197,8 @@ Witness coordinates in the workspace file's frame.</p>
 <h2>6. Findings</h2>
 {% if not r.findings %}<p>No findings: no printed claim was contradicted by a computed result.</p>{% endif %}
 {% for f in r.findings %}
-<div class="finding">
-<h3>Finding {{ f.index }}: <code>{{ f.kind }}</code></h3>
+<div class="finding" id="finding-{{ f.index }}">
+<h3>Finding {{ f.index }}: <code>{{ f.kind }}</code>{% if f.condition %} <span class="note">(<a href="#cond-{{ f.condition }}">{{ condition_title(f.condition) }}</a>)</span>{% endif %}</h3>
 <p>{{ f.text }}</p>
 {% if f.quantities %}<p class="note">Quantities: {{ f.quantities | join(", ") }}</p>{% endif %}
 {% if f.witness %}<p class="note">Witness: {{ f.witness.text(r.robot_names) }}</p>{% endif %}
@@ -217,9 +250,13 @@ Witness coordinates in the workspace file's frame.</p>
 {% endif %}
 
 <section id="provenance">
-<h2>{% if r.simulation and r.sweep %}9{% elif r.simulation or r.sweep %}8{% else %}7{% endif %}. Provenance</h2>
-<p>Re-check this certificate independently (a different arithmetic, python-flint arb balls, on the same SymPy model):</p>
+<h2>{% if r.simulation and r.sweep %}9{% elif r.simulation or r.sweep %}8{% else %}7{% endif %}. Provenance{{ mark("provenance") }}</h2>
+<p>Re-check this certificate independently (the checker's own arb code, python-flint balls and
+exact end-point intervals, on the same SymPy model; none of the engine's code), with the path of the
+<code>certificate.json</code> this report renders (its SHA-256 is below):</p>
 <pre class="cmd">{{ r.provenance.command }}</pre>
+<p class="unchecked">{{ mark("provenance") }} Metadata: the checker does not re-check these fields
+(listed as unchecked: {{ r.unchecked | join(", ") }}); marked {{ mark("provenance") }} where the report shows them.</p>
 <table class="facts">
 {% if certificate_sha256 %}<tr><th>certificate SHA-256</th><td class="mono">{{ certificate_sha256 }}</td></tr>{% endif %}
 {% for k, v in r.provenance.items %}<tr><th>{{ k }}</th><td class="mono">{{ v }}</td></tr>{% endfor %}

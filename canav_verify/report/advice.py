@@ -10,11 +10,12 @@ Printed numbers of sound sides are rounded outward (:mod:`._format`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from canav_verify.certificates.conditions import CONDITIONS
 from canav_verify.certificates.schema import BracketModel, ConditionsModel
-from canav_verify.report._format import fmt_bracket, fmt_down, fmt_point, fmt_up
+from canav_verify.report._format import fmt_bracket, fmt_down, fmt_member, fmt_point, fmt_up
 
 __all__ = ["VerdictRow", "verdict_rows"]
 
@@ -39,6 +40,10 @@ class VerdictRow:
         The gain the condition constrains and its value as text.
     hint : str
         What would make it hold.
+    findings : tuple of (int, str)
+        The findings that concern the condition: ``(index, kind)``.
+    impossible : bool
+        A finding proves that the condition cannot be met (whatever the budget).
     """
 
     key: str
@@ -50,13 +55,26 @@ class VerdictRow:
     gain_label: str
     gain: str
     hint: str
+    findings: tuple[tuple[int, str], ...] = ()
+    impossible: bool = False
 
     @property
     def bracket_text(self) -> str:
-        """The bracket rounded outward, or a dash."""
+        """The bracket rounded outward (``T = +∞ (proved)`` when both sides are infinite), or
+        a dash."""
         if self.bracket is None:
             return "—"
-        return f"{self.bracket_label} ∈ {fmt_bracket(*self.bracket)}"
+        return fmt_member(self.bracket_label, *self.bracket)
+
+    @property
+    def verdict_label(self) -> str:
+        """The verdict, or ``impossible`` when a finding proves it cannot hold."""
+        return "impossible" if self.impossible and self.verdict == "fails" else self.verdict
+
+    @property
+    def findings_text(self) -> str:
+        """``finding 2 (condition-unmeetable)`` for each finding, or empty."""
+        return ", ".join(f"finding {i} ({k})" for i, k in self.findings)
 
 
 class _Fmt:
@@ -68,7 +86,8 @@ class _Fmt:
     bracket = staticmethod(fmt_bracket)
 
 
-def verdict_rows(conditions, quantities, *, n_robots: int) -> tuple[VerdictRow, ...]:
+def verdict_rows(conditions, quantities, *, n_robots: int,
+                 findings=()) -> tuple[VerdictRow, ...]:
     """The summary verdict table of a certificate's ``conditions``, one row per condition.
 
     Parameters
@@ -79,6 +98,10 @@ def verdict_rows(conditions, quantities, *, n_robots: int) -> tuple[VerdictRow, 
         ``certificate.quantities``.
     n_robots : int
         N (Lemma 1 is vacuous for N = 1).
+    findings : sequence of FindingView, optional
+        The report's findings: each row links those of its condition; a condition that fails
+        and has a finding proving it cannot be met (``FindingView.impossible``) is stated as
+        proved impossible.
     """
     if not isinstance(conditions, ConditionsModel):
         conditions = ConditionsModel.model_validate(conditions)
@@ -89,7 +112,17 @@ def verdict_rows(conditions, quantities, *, n_robots: int) -> tuple[VerdictRow, 
     for cond in CONDITIONS:
         model = getattr(conditions, cond.KEY)
         a = cond.advice(model, quantities, _Fmt, n_robots=n_robots, epsilon=epsilon)
+        mine = [f for f in findings if f.condition == cond.KEY]
+        if cond.KEY == "lemma6" and a.bracket and a.bracket[0] == a.bracket[1] == -math.inf:
+            # S = 0 is proved when T = +inf is: Lemma 4's impossibility is Lemma 6's too
+            mine += [f for f in findings if f.condition == "lemma4" and f.impossible]
+        proof = [f for f in mine if f.impossible]
+        impossible = bool(proof) and model.verdict == "fails"
+        hint = a.hint
+        if impossible:
+            hint = (f"proved impossible (finding {', '.join(str(f.index) for f in proof)}): "
+                    f"{hint}")
         rows.append(VerdictRow(cond.KEY, a.condition, a.requirement, model.verdict,
                                a.bracket_label, a.bracket, a.gain_label, fmt_point(a.gain),
-                               a.hint))
+                               hint, tuple((f.index, f.kind) for f in mine), impossible))
     return tuple(rows)

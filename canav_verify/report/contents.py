@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,8 +19,17 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from canav_verify.certificates.schema import SCHEMA_ID, CertificateModel
+from canav_verify.checker import UNCHECKED
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.report._format import fmt_bracket, fmt_down, fmt_gap, fmt_point, fmt_up, to_float
+from canav_verify.report._format import (
+    clamp_nonnegative,
+    fmt_bracket,
+    fmt_down,
+    fmt_gap,
+    fmt_point,
+    fmt_up,
+    to_float,
+)
 from canav_verify.report.advice import VerdictRow, verdict_rows
 from canav_verify.report.paper import CONDITION_ORDER, CONDITION_TEXT, ConditionText
 from canav_verify.report.scene import Scene, Witness
@@ -28,10 +38,85 @@ from canav_verify.report.sweeps import SweepTable, sweep_table
 from canav_verify.workspace import Workspace
 
 __all__ = ["QuantityRow", "ValueLine", "ValidityRow", "ConditionView", "FindingView",
-           "Provenance", "Report", "build_report", "load_certificate", "kappa_comparison",
-           "needed_log10_S", "CHECK_COMMAND"]
+           "GeometryRow", "Provenance", "Report", "build_report", "load_certificate",
+           "kappa_comparison", "needed_log10_S", "status_text", "Names", "CHECK_COMMAND",
+           "NONNEGATIVE", "QUANTITY_CONDITION", "KIND_CONDITION", "IMPOSSIBLE_KINDS"]
 
 CHECK_COMMAND = "canav check certificate.json"
+
+NONNEGATIVE = {
+    "inf_h_printed": "h (eq 18) is a sum of squared norms",
+    "inf_h_active": "h (eq 18) is a sum of squared norms",
+    "sup_A_norm2": "a squared norm",
+    "sup_J": "J (eq 14) is a sum of squares",
+    "inf_grad_J": "a norm",
+    "sup_grad_beta_over_beta": "a norm over β′ > 0 (F′)",
+    "sup_ratio_eq32": "a ratio of norms and J ≥ 0 over β′ > 0",
+    "inf_beta_grad_J": "β′ > 0 on F′ times a norm",
+    "sup_beta": "β′ > 0 on F′",
+    "sup_beta_grad_x_J_norm_x": "β′ > 0 times norms",
+}
+"""Quantities that are never negative by their definition, and why: a negative side of their
+bracket is outward rounding (e.g. ``-9.882e-324``), and the report clamps it at the proved bound
+0, saying so (issue 19)."""
+
+QUANTITY_CONDITION = {
+    "inf_h_printed": "lemma1", "inf_h_active": "lemma1", "sup_A_norm2": "lemma1",
+    "sup_J": "lemma4", "inf_grad_J": "lemma4", "sup_grad_beta_over_beta": "lemma4",
+    "sup_ratio_eq32": "lemma4", "inf_eps_ij": "lemma5", "inf_beta_grad_J": "lemma6",
+    "sup_beta": "lemma6", "sup_beta_grad_x_J_norm_x": "lemma6",
+    "sup_moving_target_R0": "moving_target",
+}
+"""The condition a quantity belongs to (the part of a name before ``:``)."""
+
+KIND_CONDITION = {
+    "assumption-fails": "validity", "navigation-certified-beyond-lemmas": "navigation",
+    "spurious-local-minimum": "navigation", "critical-point-candidate": "navigation",
+    "gain-unrealistic": "moving_target",
+}
+"""The condition of a finding that names no quantity (or whose kind decides it)."""
+
+IMPOSSIBLE_KINDS = ("condition-unmeetable", "gain-unrealistic", "spurious-local-minimum")
+"""Findings that prove a condition (or a law's gain) cannot be met, whatever the budget."""
+
+_STATUS = {"budget": "budget", "empty-region": "empty region", "converged": "converged"}
+
+
+def status_text(status: str, boxes: int, *, name: str = "", message: str = "") -> str:
+    """A bracket's status for a reader: the certificate's own string (the newer vocabulary
+    ``box budget``, ``time cap``, ``converged``, ``skipped``, ``empty region`` as it is), the
+    older ones mapped; a one-box ``inf_eps_ij`` under the older vocabulary was skipped."""
+    s = _STATUS.get(status, status.replace("_", " ").replace("-", " "))
+    if status == "budget" and boxes <= 1 and name.startswith("inf_eps_ij:"):
+        return ("skipped (a witness at or below ε settles that ε_ij > ε cannot be proved: no "
+                "branch and bound)")
+    if s.startswith("skipped") and message and "(" not in s:
+        return f"skipped ({message})"
+    return s
+
+
+@dataclass(frozen=True)
+class Names:
+    """The workspace file's names for the certificate's ``robot<i>`` / ``obstacle<k>`` keys."""
+
+    robots: tuple[str, ...]
+    obstacles: tuple[str, ...]
+
+    def text(self, s: str) -> str:
+        """``s`` with every ``robot<i>`` and ``obstacle<k>`` replaced by the file's name."""
+        def sub(m):
+            names = self.robots if m.group(1) == "robot" else self.obstacles
+            k = int(m.group(2))
+            return names[k] if k < len(names) and names[k] else m.group(0)
+        return _KEY.sub(sub, s)
+
+    def pairs(self) -> tuple[tuple[str, str], ...]:
+        """``(key, name)`` for every robot and model obstacle."""
+        return (tuple((f"robot{i}", n) for i, n in enumerate(self.robots))
+                + tuple((f"obstacle{k}", n) for k, n in enumerate(self.obstacles)))
+
+
+_KEY = re.compile(r"\b(robot|obstacle)(\d+)\b")
 
 
 @dataclass(frozen=True)
@@ -50,11 +135,19 @@ class QuantityRow:
     witness: Witness | None
     expression: str
     message: str
+    label: str = ""
+    status_label: str = ""
+    clamp: str = ""
 
     @property
     def bracket_text(self) -> str:
-        """``[lower, upper]`` rounded outward."""
+        """``[lower, upper]`` rounded outward (clamped at 0 when ``clamp`` says why)."""
         return fmt_bracket(self.lower, self.upper)
+
+    @property
+    def display_name(self) -> str:
+        """The name with the workspace file's robot and obstacle names."""
+        return self.label or self.name
 
     @property
     def gap_text(self) -> str:
@@ -110,6 +203,28 @@ class FindingView:
     text: str
     witness: Witness | None
     quantities: tuple[str, ...]
+    condition: str = ""
+
+    @property
+    def anchor(self) -> str:
+        """The HTML id (and PDF link name) of the finding."""
+        return f"finding-{self.index}"
+
+    @property
+    def impossible(self) -> bool:
+        """Whether the finding proves a condition cannot be met."""
+        return self.kind in IMPOSSIBLE_KINDS
+
+
+@dataclass(frozen=True)
+class GeometryRow:
+    """One row of the geometry-and-channel table: what, its name, centre, radius, notes."""
+
+    what: str
+    name: str
+    center: str
+    radius: str
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -166,6 +281,22 @@ class Report:
     certificate: CertificateModel
     simulation: SimulationView | None = None
     sweep: SweepTable | None = None
+    geometry: tuple[GeometryRow, ...] = ()
+    channel: tuple[tuple[str, str], ...] = ()
+    names: Names = Names((), ())
+    unchecked: tuple[str, ...] = UNCHECKED
+
+    def is_unchecked(self, field: str) -> bool:
+        """Whether ``field`` (``"provenance"``, ``"quantities.*.boxes"``, ...) is metadata the
+        checker does not vouch for: listed in the certificate's ``provenance.unchecked`` or in
+        the checker's :data:`~canav_verify.checker.UNCHECKED` (the union: a certificate cannot
+        make the report claim more than the checker re-checks)."""
+        return any(u == field or u.startswith(field + "/") or field.startswith(u + ".")
+                   for u in self.unchecked)
+
+    def findings_of(self, key: str) -> tuple[FindingView, ...]:
+        """The findings that concern condition ``key``."""
+        return tuple(f for f in self.findings if f.condition == key)
 
     @property
     def verdict_text(self) -> str:
@@ -226,18 +357,38 @@ def load_certificate(certificate) -> CertificateModel:
                             "certificate)") from None
 
 
-def _quantity(name: str, b) -> QuantityRow:
-    return QuantityRow(name, b.kind, b.region, to_float(b.lower), to_float(b.upper), b.method,
+def _quantity(name: str, b, names: Names) -> QuantityRow:
+    lo, hi, clamp = to_float(b.lower), to_float(b.upper), ""
+    why = NONNEGATIVE.get(name)
+    if why is not None:
+        lo, hi, clamped = clamp_nonnegative(lo, hi)
+        if clamped:
+            side = ("a tiny negative side" if abs(to_float(b.lower)) < 1e-290
+                    else f"the negative side {fmt_down(b.lower)}")
+            clamp = f"{side} (outward rounding) clamped at 0, the proved bound: {why}"
+    return QuantityRow(name, b.kind, names.text(b.region), lo, hi, b.method,
                        b.boxes, b.seconds, b.status,
                        Witness.from_dict(b.witness.model_dump()) if b.witness else None,
-                       b.expression, b.message)
+                       b.expression, names.text(b.message), label=names.text(name),
+                       status_label=status_text(b.status, b.boxes, name=name, message=b.message),
+                       clamp=clamp)
+
+
+def _finding_condition(kind: str, quantities) -> str:
+    if kind in KIND_CONDITION:
+        return KIND_CONDITION[kind]
+    for q in quantities:
+        key = QUANTITY_CONDITION.get(q.partition(":")[0])
+        if key:
+            return key
+    return ""
 
 
 def _derived(label: str, d) -> ValueLine:
     return ValueLine(label, fmt_bracket(d.lower, d.upper), d.formula, tuple(d.inputs))
 
 
-def _conditions(cm: CertificateModel) -> tuple[ConditionView, ...]:
+def _conditions(cm: CertificateModel, names: Names) -> tuple[ConditionView, ...]:
     c = cm.conditions
     l1, l4, l5, l6 = c.lemma1, c.lemma4, c.lemma5, c.lemma6
     values = {
@@ -249,8 +400,7 @@ def _conditions(cm: CertificateModel) -> tuple[ConditionView, ...]:
                    _derived("T by eq 36", l4.T_eq36), ValueLine("κ", fmt_point(l4.kappa))),
         "lemma5": (_derived("ε_s", l5.eps_s),
                    *(() if l5.eps_1_lower is None else
-                     (ValueLine("ε_1 ≥ (sound side, from ε_ij and ε_s)",
-                                fmt_down(to_float(l5.eps_1_lower))),)),
+                     (_eps_1_line(to_float(l5.eps_1_lower)),)),
                    ValueLine("ε", fmt_point(l5.epsilon))),
         "lemma6": (_derived("log10 S(δ, ε, κ)", l6.log10_S),
                    _derived("σ_max(Φ)", l6.sigma_max_Phi),
@@ -265,12 +415,21 @@ def _conditions(cm: CertificateModel) -> tuple[ConditionView, ...]:
     verdicts = {"lemma1": l1.verdict, "lemma4": l4.verdict, "lemma5": l5.verdict,
                 "lemma6": l6.verdict, "validity": c.validity.verdict,
                 "navigation": c.navigation.verdict, "moving_target": c.moving_target.verdict}
-    rows = tuple(ValidityRow(n, e.statement, e.verdict, e.method, e.detail,
+    rows = tuple(ValidityRow(names.text(n), names.text(e.statement), e.verdict, e.method,
+                             names.text(e.detail),
                              Witness.from_dict(e.witness.model_dump()) if e.witness else None)
                  for n, e in c.validity.entries.items())
-    return tuple(ConditionView(k, CONDITION_TEXT[k], verdicts[k], values[k], notes[k],
+    return tuple(ConditionView(k, CONDITION_TEXT[k], verdicts[k], values[k],
+                               names.text(notes[k] or ""),
                                rows if k == "validity" else ())
                  for k in CONDITION_ORDER)
+
+
+def _eps_1_line(lower: float) -> ValueLine:
+    if lower == -math.inf:
+        return ValueLine("ε_1 (from ε_ij and ε_s)", "no finite lower side proved (some ε_ij "
+                         "was skipped or is unbounded below)")
+    return ValueLine("ε_1 ≥ (sound side, from ε_ij and ε_s)", fmt_down(lower))
 
 
 def _navigation_lines(n) -> tuple[ValueLine, ...]:
@@ -315,8 +474,12 @@ def _pairs(d: Mapping | None) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
+_PROVENANCE_KEYS = ("package", "version", "git_revision", "git_dirty", "created_utc",
+                    "workspace_sha256", "seed")
+
+
 def _provenance(p: dict) -> Provenance:
-    items = tuple((k, str(p.get(k))) for k in ("package", "version", "git_revision", "seed")
+    items = tuple((k, _prov_value(k, p.get(k))) for k in _PROVENANCE_KEYS
                   if p.get(k) is not None)
     timings = p.get("timings_s") or {}
     total = timings.get("total")
@@ -325,6 +488,73 @@ def _provenance(p: dict) -> Provenance:
         timings=tuple((k, float(v)) for k, v in timings.items()
                       if k != "total" and isinstance(v, (int, float))),
         total_seconds=float(total) if isinstance(total, (int, float)) else None)
+
+
+def _prov_value(key: str, v) -> str:
+    if key == "git_dirty":
+        return "yes: uncommitted changes in the checkout" if v else "no (a clean checkout)"
+    return str(v)
+
+
+def _xy(p) -> str:
+    return f"({fmt_point(p[0])}, {fmt_point(p[1])})"
+
+
+def _geometry(ws: Workspace, cm: CertificateModel) -> tuple[GeometryRow, ...]:
+    """Robots, obstacles (real and model discs, virtual or not), boundary, base station and
+    target region, named as in the workspace file, with the certificate's keys."""
+    eff = cm.effective_workspace
+    rows = [GeometryRow("workspace disc", "W", _xy(ws.workspace.center),
+                        fmt_point(ws.workspace.radius)),
+            GeometryRow("effective disc R′ (eq 13's boundary)", "R′", _xy(eff["center"]),
+                        fmt_point(eff["radius"]), str(eff.get("radius_limited_by") or ""))]
+    for i, r in enumerate(ws.robots):
+        rows.append(GeometryRow("robot (start)", r.name, _xy(r.start), fmt_point(r.radius),
+                                f"certificate key robot{i}"))
+    model = eff.get("obstacles", ())
+    for k, o in enumerate(model):
+        src = str(o.get("source", ""))
+        virtual = src not in ("", "real")
+        att = o.get("attenuation_db_per_m")
+        note = [f"certificate key obstacle{k}",
+                f"virtual ({src}: unsafe SNR cells)" if virtual else "real"]
+        if att is not None and not virtual:
+            note.append(f"attenuation {fmt_point(att)} dB/m")
+        rows.append(GeometryRow("model obstacle disc (M′, eq 13)", str(o.get("name") or k),
+                                _xy(o["center"]), fmt_point(o["radius"]), "; ".join(note)))
+    names = {str(o.get("name")) for o in model}
+    for o in ws.obstacles:
+        if o.name not in names:
+            rows.append(GeometryRow("real obstacle (not a model disc)", o.name, _xy(o.center),
+                                    fmt_point(o.radius), "absorbed into another disc or "
+                                    "outside R′"))
+    rows.append(GeometryRow("base station", "", _xy(ws.base_station.position), "—"))
+    reg = ws.target.region
+    rows.append(GeometryRow("target region (every x in it)", "", _xy(reg.center),
+                            fmt_point(reg.radius), f"target start {_xy(ws.target.start)}"))
+    return tuple(rows)
+
+
+def _channel_rows(ws: Workspace) -> tuple[tuple[str, str], ...]:
+    ch = ws.channel
+    if not ch.enabled:
+        return (("channel", "disabled (perfect link): no virtual obstacles, R′ = R"),)
+    pl, sh, fa = ch.path_loss, ch.shadowing, ch.fading
+    rows = [("receiver", ch.receiver), ("threshold (eq 10)", f"{fmt_point(ch.threshold_db)} dB"),
+            ("transmit power, noise floor", f"{fmt_point(ch.transmit_power_dbm)} dBm, "
+                                            f"{fmt_point(ch.noise_floor_dbm)} dBm"),
+            ("path loss K, exponent, near field",
+             f"{fmt_point(pl.K_db)} dB, {fmt_point(pl.exponent)}, {fmt_point(pl.near_field_m)} m"),
+            ("shadowing", f"variance {fmt_point(sh.variance_db2)} dB², decorrelation "
+                          f"{fmt_point(sh.decorrelation_m)} m, seed {sh.seed}"
+             if sh.enabled else "off"),
+            ("multipath fading", f"Rician K {fmt_point(fa.rician_k)}, wavelength "
+                                 f"{fmt_point(fa.wavelength_m)} m, seed {fa.seed}"
+             if fa.enabled else "off"),
+            ("grid resolution", f"{fmt_point(ch.grid_resolution_m)} m")]
+    if ch.receiver != "packet-dropping":
+        rows.append(("margin, bits", f"{fmt_point(ch.margin_db)} dB, {ch.bits}"))
+    return tuple(rows)
 
 
 def _facts(ws: Workspace, cm: CertificateModel) -> tuple[tuple[str, str], ...]:
@@ -379,19 +609,29 @@ def build_report(certificate, *, simulation=None, sweep=None) -> Report:
         raise ArgumentError(f"certificate.workspace: {exc}") from None
     scene = Scene.from_certificate(ws, cm.effective_workspace)
     name = ws.name or "workspace"
-    findings = tuple(FindingView(k + 1, f.kind, f.text,
+    names = Names(tuple(r.name for r in ws.robots),
+                  tuple(str(o.get("name") or "")
+                        for o in cm.effective_workspace.get("obstacles", ())))
+    findings = tuple(FindingView(k + 1, f.kind, names.text(f.text),
                                  Witness.from_dict(f.witness.model_dump()) if f.witness else None,
-                                 tuple(f.quantities)) for k, f in enumerate(cm.findings))
+                                 tuple(names.text(q) for q in f.quantities),
+                                 _finding_condition(f.kind, f.quantities))
+                     for k, f in enumerate(cm.findings))
+    listed = cm.provenance.get("unchecked")
+    unchecked = tuple(dict.fromkeys((*UNCHECKED, *(str(u) for u in listed or ()
+                                                   if isinstance(listed, list)))))
     return Report(
         title=f"canav-verify report: {name}", name=name, description=ws.description,
         verdict=cm.verdict, certified=cm.certified, facts=_facts(ws, cm),
-        verdict_rows=verdict_rows(cm.conditions, cm.quantities,
-                                  n_robots=ws.n_robots),
-        quantities=tuple(_quantity(n, b) for n, b in cm.quantities.items()),
-        conditions=_conditions(cm), findings=findings, provenance=_provenance(cm.provenance),
+        verdict_rows=verdict_rows(cm.conditions, cm.quantities, n_robots=ws.n_robots,
+                                  findings=findings),
+        quantities=tuple(_quantity(n, b, names) for n, b in cm.quantities.items()),
+        conditions=_conditions(cm, names), findings=findings,
+        provenance=_provenance(cm.provenance),
         workspace=ws, scene=scene, certificate=cm,
         simulation=None if simulation is None else simulation_view(simulation),
-        sweep=None if sweep is None else sweep_table(sweep))
+        sweep=None if sweep is None else sweep_table(sweep),
+        geometry=_geometry(ws, cm), channel=_channel_rows(ws), names=names, unchecked=unchecked)
 
 
 def needed_log10_S(report: Report) -> float | None:

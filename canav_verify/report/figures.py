@@ -25,7 +25,11 @@ from canav_verify.report.scene import (
     robot_color,
 )
 
-__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr"]
+__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr", "LEGEND_PT"]
+
+LEGEND_PT = 9
+"""Legend size (pt): figures are sized so that the PDF draws them at least at their own width
+(:data:`canav_verify.report.pdf.FIGURE_WIDTH_MM`), and the HTML at least at 100 %."""
 
 
 def _figure(figsize) -> Figure:
@@ -34,7 +38,7 @@ def _figure(figsize) -> Figure:
     return fig
 
 
-def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(6.6, 6.6)) -> Figure:
+def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(5.6, 6.2)) -> Figure:
     """The deployment: robots at their starts, obstacles and their model discs, base station,
     target region, effective boundary."""
     fig = _figure(figsize)
@@ -44,7 +48,7 @@ def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(6.6, 6.6)
     ax.set_title(plain(title) if title else
                  f"{plain(scene.name)}: N = {len(scene.robots)} robot(s), "
                  f"M' = {len(scene.model_obstacles)} obstacle disc(s)", fontsize=10)
-    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
+    fig.legend(handles=h, loc="outside lower center", ncol=2, fontsize=LEGEND_PT, frameon=False)
     return fig
 
 
@@ -79,7 +83,7 @@ def _zoom_box(scene: Scene, w: Witness) -> tuple[float, float, float]:
 
 
 def plot_witness(scene: Scene, w: Witness, *, title: str = "",
-                 figsize=(10.0, 5.0)) -> Figure:
+                 figsize=(7.3, 4.6)) -> Figure:
     """A witness configuration: whole workspace (left) and a zoom on it (right).
 
     Robots at ``w.q`` with their discs, the target ``w.x`` (a cross) with its sweet-spot ring.
@@ -106,12 +110,12 @@ def plot_witness(scene: Scene, w: Witness, *, title: str = "",
               Line2D([], [], color="crimson", lw=0.9, ls="-.", label="r_s ring around x")]
     if title:
         fig.suptitle(plain(title), fontsize=10)
-    fig.legend(handles=h, loc="outside lower center", ncol=4, fontsize=7, frameon=False)
+    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=LEGEND_PT, frameon=False)
     return fig
 
 
 def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str = "",
-                           figsize=(6.6, 6.6)) -> Figure:
+                           figsize=(5.6, 6.2)) -> Figure:
     """Robot and target paths from sampled trajectories (file frame): empty squares at the
     starts, filled ones at the ends (the paper's Figs. 3-5)."""
     fig = _figure(figsize)
@@ -139,7 +143,7 @@ def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str
           Line2D([], [], color="red", lw=0.9, label="target path")]
     finish_axes(ax, scene)
     ax.set_title(plain(title or f"{n} of {q.shape[0]} run(s)"), fontsize=10)
-    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
+    fig.legend(handles=h, loc="outside lower center", ncol=2, fontsize=LEGEND_PT, frameon=False)
     return fig
 
 
@@ -161,4 +165,4 @@ def plot_snr(ws, effective: dict) -> Figure:
              "effective workspace")
     if not same:
         title += "\n(recomputed: differs from the certificate's effective workspace)"
-    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(7.0, 6.4))
+    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(6.4, 6.2))

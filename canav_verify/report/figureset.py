@@ -12,6 +12,7 @@ import io
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from html import escape
 
 import matplotlib
 import numpy as np
@@ -83,7 +84,8 @@ def _trajectory_figure(report: Report):
         try:
             from canav_verify.simulate import build_system, plot_trajectories
 
-            return plot_trajectories(s.result, build_system(report.workspace))
+            return plot_trajectories(s.result, build_system(report.workspace),
+                                     figsize=(7.3, 5.1))
         except CanavError:
             pass
     return plot_trajectories_data(report.scene, s.trajectories,
@@ -147,7 +149,7 @@ def _quiet():
     return np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore")
 
 
-def _svg(fig) -> str:
+def _svg(fig, title: str = "", desc: str = "") -> str:
     buf = io.StringIO()
     with matplotlib.rc_context(_SVG_RC), _quiet():
         fig.savefig(buf, format="svg", metadata={"Date": None})
@@ -156,6 +158,11 @@ def _svg(fig) -> str:
     s = re.sub(r"<!--.*?-->", "", s, flags=re.S)
     s = re.sub(r"<metadata>.*?</metadata>", "", s, count=1, flags=re.S)
     s = re.sub(r'(<svg[^>]*?) width="[^"]*" height="[^"]*"', r'\1 width="100%"', s, count=1)
+    if title or desc:  # accessible name and description (the text is data: escaped)
+        head = s.index(">", s.index("<svg")) + 1
+        label = escape(title, quote=True)
+        s = (s[:head - 1] + f' role="img" aria-label="{label}"' + s[head - 1:head]
+             + f"<title>{label}</title><desc>{escape(desc, quote=True)}</desc>" + s[head:])
     return s
 
 
@@ -183,7 +190,7 @@ def render_figures(report: Report, *, svg: bool = True, png: bool = True, dpi: i
             continue
         if fig is None:
             continue
-        svg_text = _svg(fig) if svg else None
+        svg_text = _svg(fig, f"Figure: {spec.title}", spec.caption) if svg else None
         if svg:
             fig.set_layout_engine("none")  # keep the layout just computed: faster second save
         out[spec.key] = RenderedFigure(spec.key, spec.title, spec.caption, svg_text,

@@ -15,6 +15,7 @@ from markupsafe import Markup
 from canav_verify.report._format import fmt_bracket, fmt_point, fmt_seconds
 from canav_verify.report._template import CSS, TEMPLATE
 from canav_verify.report.contents import Report, kappa_comparison
+from canav_verify.report.paper import CONDITION_TEXT
 
 __all__ = ["report_html"]
 
@@ -23,7 +24,8 @@ __all__ = ["report_html"]
 def _template():
     env = Environment(autoescape=True, undefined=StrictUndefined, trim_blocks=True,
                       lstrip_blocks=True, keep_trailing_newline=True)
-    env.globals.update(fmt_point=fmt_point, fmt_bracket=fmt_bracket, fmt_seconds=fmt_seconds)
+    env.globals.update(fmt_point=fmt_point, fmt_bracket=fmt_bracket, fmt_seconds=fmt_seconds,
+                       condition_title=lambda key: CONDITION_TEXT[key].title.split(":")[0])
     return env.from_string(TEMPLATE)
 
 

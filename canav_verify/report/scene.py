@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from matplotlib import patheffects
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
@@ -168,8 +169,7 @@ def draw_scene(ax, scene: Scene, *, robots: bool = True, labels: bool = True,
         ax.add_patch(Circle(o.center, o.radius, facecolor=(0.45, 0.45, 0.45, alpha),
                             edgecolor="black", lw=0.6))
         if labels and o.name:
-            ax.annotate(plain(o.name), o.center, ha="center", va="center", fontsize=7,
-                        color="white", annotation_clip=True)
+            _label_under(ax, o, scene)
     if scene.real_obstacles:
         h.append(Patch(facecolor=(0.45, 0.45, 0.45, alpha), edgecolor="black",
                        label="real obstacles"))
@@ -210,6 +210,19 @@ def draw_scene(ax, scene: Scene, *, robots: bool = True, labels: bool = True,
                             va="bottom", fontsize=8, color=col)
         h.append(Patch(facecolor="0.6", alpha=0.5, edgecolor="0.3", label="robots at start"))
     return h
+
+
+def _label_under(ax, o: Disc, scene: Scene) -> None:
+    """An obstacle's name in dark text under its disc (above it when the target's ring is
+    below), with a white halo: never white text spilling past a small disc."""
+    below = (o.center[0], o.center[1] - o.radius)
+    tx, ty = scene.target_start
+    under_ring = (abs(below[0] - tx) < scene.r_s + o.radius
+                  and 0 < ty - (below[1] - 2 * scene.r_s) < 3 * scene.r_s)
+    y, va, dy = ((o.center[1] + o.radius, "bottom", 2) if under_ring else (below[1], "top", -2))
+    ax.annotate(plain(o.name), (o.center[0], y), xytext=(0, dy), textcoords="offset points",
+                ha="center", va=va, fontsize=8, color="0.1", annotation_clip=True,
+                path_effects=[patheffects.withStroke(linewidth=2.2, foreground="white")])
 
 
 def finish_axes(ax, scene: Scene, *, pad: float = 0.04) -> None:

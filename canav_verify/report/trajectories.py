@@ -102,4 +102,4 @@ def simulated_trajectories(ws: Workspace, *, runs: int = 6, seed: int | None = N
 def plot_report_trajectories(ws: Workspace, *, runs: int = 6, seed: int | None = None):
     """The trajectory figure of :func:`simulated_trajectories` (the paper's Figs. 3-5)."""
     res, system = simulated_trajectories(ws, runs=runs, seed=seed)
-    return plot_trajectories(res, system)
+    return plot_trajectories(res, system, figsize=(7.3, 5.1))  # legible at the PDF's width

@@ -180,6 +180,8 @@ def advice(model: Lemma4Model, quantities, fmt, *, n_robots: int, epsilon: float
     v = model.verdict
     if v == "holds":
         hint = f"holds: κ = {fmt.point(k)} > {fmt.up(hi)}, the sound upper side of T"
+    elif math.isinf(lo) and lo > 0:  # report (issue 19): an infinite witness side is a proof
+        hint = (f"no κ meets it: T = +∞ is proved ({why}, attained at an exact point)")
     elif math.isinf(hi):
         hint = (f"κ must exceed T ≥ {fmt.down(lo)} (witness side of eq 32); T has no finite "
                 f"sound upper side ({why}): no κ can be certified with these bounds")

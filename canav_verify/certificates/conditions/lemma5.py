@@ -203,6 +203,10 @@ def advice(model: Lemma5Model, quantities, fmt, *, n_robots: int, epsilon: float
     elif e < lo:
         hint = (f"ε < ε_s is met (sound side), but the proved ε_1 ≥ {fmt.down(e1)} does not "
                 "exceed ε: lower ε, or raise the box budget to tighten ε_ij" if e1 is not None
+                and e1 > -math.inf else  # report (issue 19): no "ε_1 ≥ -inf"
+                "ε < ε_s is met (sound side), but no lower side of min ε_ij is proved (an ε_ij "
+                "at or below ε has a witness, so its branch and bound was skipped): lower ε, or "
+                "a layout where Γ < 0 on B′_ij" if e1 is not None
                 else "ε < ε_s is met (sound side), but ε_s ≤ 0 leaves no ε_ij region")
     else:
         hint = (f"inconclusive: ε = {fmt.point(e)} lies in the gap {fmt.bracket(lo, hi)}; "
