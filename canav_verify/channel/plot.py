@@ -98,8 +98,11 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
                             edgecolor="black", lw=0.8, hatch="///" if out else None))
         name = getattr(o, "name", "")
         if name:
-            ax.annotate(plain(name), o.center, ha="center", va="center", fontsize=7, color="white",
-                        path_effects=outline)
+            # report (issue 19): the name under the disc, dark on a white halo (no spill)
+            ax.annotate(plain(name), (o.center[0], o.center[1] - o.radius), xytext=(0, -2),
+                        textcoords="offset points", ha="center", va="top", fontsize=8,
+                        color="0.1",
+                        path_effects=[patheffects.withStroke(linewidth=2.2, foreground="white")])
     if len(real) > len(excluded):
         handles.append(Patch(facecolor=(0.45, 0.45, 0.45, 0.85), edgecolor="black",
                              label="real obstacles"))

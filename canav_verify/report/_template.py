@@ -22,6 +22,7 @@ th, td { border: 1px solid var(--line); padding: 4px 7px; text-align: left;
          vertical-align: top; }
 th { background: var(--soft); font-weight: 600; }
 td.num { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; white-space: nowrap; }
+td.num .note { white-space: normal; display: block; min-width: 14em; font-family: inherit; }
 td.mono, code, .formula { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; }
 td.small { font-size: 11.5px; color: var(--muted); }
 .verdict { font-weight: 700; text-transform: uppercase; font-size: 12px; letter-spacing: .03em;
@@ -147,7 +148,7 @@ radii in metres, the workspace file's frame.</p>
 {{ fig("landscape") }}
 {% if figures.get("trajectories") and not r.simulation %}
 <h3>Trajectories (as in the paper's Figs. 3-5)</h3>
-{{ fig("trajectories", narrow=True) }}
+{{ fig("trajectories") }}
 {% endif %}
 </section>
 
@@ -188,6 +189,13 @@ Witness coordinates in the workspace file's frame.</p>
 <td>{{ e.detail }}{% if e.witness %}<br><span class="note">witness: {{ e.witness.text(r.robot_names) }}</span>{% endif %}</td></tr>
 {% endfor %}</table>
 {% endif %}
+{% if c.table %}
+<table>
+<tr>{% for h in c.table[0] %}<th>{{ h }}</th>{% endfor %}</tr>
+{% for row in c.table[1:] %}<tr>{% for v in row %}<td{% if loop.index in (3, 4) %} class="num"{% endif %}>{{ v }}</td>{% endfor %}</tr>
+{% endfor %}</table>
+{% endif %}
+{% if c.key == "navigation" %}{{ fig("nf-critical") }}{% endif %}
 {% if c.note %}<p class="note">Note{{ mark("conditions.*.note") }}: {{ c.note }}</p>{% endif %}
 {% set fs = r.findings_of(c.key) %}{% if fs %}<p class="note">Findings: {% for f in fs %}<a href="#finding-{{ f.index }}">finding {{ f.index }}</a> ({{ f.kind }}){% if not loop.last %}, {% endif %}{% endfor %}.</p>{% endif %}
 {% endfor %}
@@ -213,7 +221,7 @@ Witness coordinates in the workspace file's frame.</p>
 <p class="note">A simulation is evidence, not proof: a finite run can refute a claim with a witness
 (a collision, a spurious minimum) but cannot confirm an asymptotic one.</p>
 {% if s.settings %}<table class="facts">{% for k, v in s.settings %}<tr><th>{{ k }}</th><td>{{ v }}</td></tr>{% endfor %}</table>{% endif %}
-{{ fig("trajectories", narrow=True) }}
+{{ fig("trajectories") }}
 {% if s.summary %}<h3>Statistics</h3>
 <table class="facts">{% for k, v in s.summary %}<tr><th>{{ k }}</th><td class="num">{{ v }}</td></tr>{% endfor %}</table>{% endif %}
 <h3>Certified against empirical κ</h3>

@@ -15,7 +15,14 @@ from dataclasses import dataclass
 
 from canav_verify.certificates.conditions import CONDITIONS
 from canav_verify.certificates.schema import BracketModel, ConditionsModel
-from canav_verify.report._format import fmt_bracket, fmt_down, fmt_member, fmt_point, fmt_up
+from canav_verify.report._format import (
+    fmt_bracket,
+    fmt_down,
+    fmt_member,
+    fmt_point,
+    fmt_up,
+    to_float,
+)
 
 __all__ = ["VerdictRow", "verdict_rows"]
 
@@ -119,6 +126,12 @@ def verdict_rows(conditions, quantities, *, n_robots: int,
         proof = [f for f in mine if f.impossible]
         impossible = bool(proof) and model.verdict == "fails"
         hint = a.hint
+        if (cond.KEY == "lemma6" and model.verdict == "holds"
+                and float(to_float(model.sigma_max_Phi.upper)) == 0.0):
+            s_hi = to_float(model.log10_S.upper)
+            hint = (f"static target (Φ = 0): Lemma 6 holds trivially; with log10 S ≤ "
+                    f"{fmt_up(s_hi)}, a moving target would need log10 μ > log10 σ_max(Φ) + "
+                    f"{fmt_down(-s_hi)}")
         if impossible:
             hint = (f"proved impossible (finding {', '.join(str(f.index) for f in proof)}): "
                     f"{hint}")

@@ -192,6 +192,8 @@ class ConditionView:
     values: tuple[ValueLine, ...]
     note: str
     validity: tuple[ValidityRow, ...] = ()
+    table: tuple[tuple[str, ...], ...] = ()
+    """An extra table, its first row the headings (the moving target's laws side by side)."""
 
 
 @dataclass(frozen=True)
@@ -303,7 +305,9 @@ class Report:
         """Why the deployment is (not) certified, by the route that decides it."""
         route = self.certificate.route
         if route == "paper":
-            return "certified: every sufficient condition of the paper holds"
+            static = to_float(self.certificate.conditions.lemma6.sigma_max_Phi.upper) == 0.0
+            return ("certified: every sufficient condition of the paper holds"
+                    + (" (Lemma 6 trivially: the target is static, Φ = 0)" if static else ""))
         if route == "navigation":
             static = self.certificate.conditions.moving_target.static
             return ("certified: phi is a navigation function for every target position in the "
@@ -406,7 +410,8 @@ def _conditions(cm: CertificateModel, names: Names) -> tuple[ConditionView, ...]
                    _derived("σ_max(Φ)", l6.sigma_max_Phi),
                    ValueLine("log10 μ", fmt_point(l6.log10_mu))),
         "validity": (),
-        "navigation": _navigation_lines(c.navigation),
+        "navigation": tuple(ValueLine(v.label, names.text(v.text), v.formula, v.inputs)
+                            for v in _navigation_lines(c.navigation)),
         "moving_target": _moving_target_lines(c.moving_target),
     }
     notes = {"lemma1": l1.note, "lemma4": l4.note, "lemma5": l5.note, "lemma6": l6.note,
@@ -419,10 +424,26 @@ def _conditions(cm: CertificateModel, names: Names) -> tuple[ConditionView, ...]
                              names.text(e.detail),
                              Witness.from_dict(e.witness.model_dump()) if e.witness else None)
                  for n, e in c.validity.entries.items())
+    tables = {"moving_target": _laws_table(c.moving_target)}
     return tuple(ConditionView(k, CONDITION_TEXT[k], verdicts[k], values[k],
                                names.text(notes[k] or ""),
-                               rows if k == "validity" else ())
+                               rows if k == "validity" else (), tables.get(k, ()))
                  for k in CONDITION_ORDER)
+
+
+def _laws_table(m) -> tuple[tuple[str, ...], ...]:
+    """The three laws' gains side by side (issue 18 item 3): none for a static target."""
+    if m.static or not m.laws:
+        return ()
+    rows = [("law", "c in u = −μ c ∇_q ψ", "log10 μ_min (witness, sound side)", "log10 μ used",
+             "verdict")]
+    for name in ("paper", "scheduled", "psi"):
+        law = m.laws.get(name)
+        if law is not None:
+            lo, hi = law.log10_mu_min.lower, law.log10_mu_min.upper
+            rows.append((name + (" (simulated)" if name == m.law else ""), law.c,
+                         fmt_bracket(lo, hi), fmt_point(law.log10_mu), law.verdict))
+    return tuple(rows)
 
 
 def _eps_1_line(lower: float) -> ValueLine:
@@ -452,7 +473,19 @@ def _navigation_lines(n) -> tuple[ValueLine, ...]:
     for cp in n.critical_points[:6]:
         lines.append(ValueLine("critical point found (Morse index)",
                                f"index {cp['index']} at J = {cp['J']:.4g}"))
+    for k, b in enumerate(n.undecided_boxes[:5], start=1):
+        lines.append(ValueLine(f"undecided box {k} (of the largest recorded)", _box_text(b)))
     return tuple(lines)
+
+
+def _box_text(b: dict) -> str:
+    """``q_0 [a, b] × [c, d], ..., x [e, f] × [g, h]`` of an undecided ``(q, x)`` box."""
+    lo, hi = b.get("lo") or (), b.get("hi") or ()
+    parts = []
+    for i, (l_, h_) in enumerate(zip(lo, hi, strict=False)):
+        label = "x" if i == len(lo) - 1 else f"robot{i}"
+        parts.append(f"{label} {fmt_bracket(l_[0], h_[0])} × {fmt_bracket(l_[1], h_[1])}")
+    return ", ".join(parts)
 
 
 def _moving_target_lines(m) -> tuple[ValueLine, ...]:

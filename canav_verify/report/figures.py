@@ -34,11 +34,12 @@ LEGEND_PT = 9
 
 def _figure(figsize) -> Figure:
     fig = Figure(figsize=figsize, layout="constrained")
+    fig.get_layout_engine().set(h_pad=0.08, w_pad=0.06)  # room around titles and legends
     FigureCanvasAgg(fig)
     return fig
 
 
-def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(5.6, 6.2)) -> Figure:
+def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(6.3, 6.8)) -> Figure:
     """The deployment: robots at their starts, obstacles and their model discs, base station,
     target region, effective boundary."""
     fig = _figure(figsize)
@@ -47,7 +48,7 @@ def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(5.6, 6.2)
     finish_axes(ax, scene)
     ax.set_title(plain(title) if title else
                  f"{plain(scene.name)}: N = {len(scene.robots)} robot(s), "
-                 f"M' = {len(scene.model_obstacles)} obstacle disc(s)", fontsize=10)
+                 f"M' = {len(scene.model_obstacles)} obstacle disc(s)", fontsize=10, pad=8)
     fig.legend(handles=h, loc="outside lower center", ncol=2, fontsize=LEGEND_PT, frameon=False)
     return fig
 
@@ -60,7 +61,8 @@ def _draw_witness(ax, scene: Scene, w: Witness) -> None:
         ax.plot([p[0]], [p[1]], marker="+", color="black", ms=6)
         name = scene.robots[i].name if i < len(scene.robots) else f"q{i}"
         ax.annotate(plain(name), (p[0], p[1] + r), xytext=(0, 2), textcoords="offset points",
-                    ha="center", va="bottom", fontsize=8, color=col)
+                    ha="center", va="bottom", fontsize=8, color=col,
+                    annotation_clip=True).set_in_layout(False)  # a long name: no layout collapse
         if w.x is not None:
             ax.plot([p[0], w.x[0]], [p[1], w.x[1]], color=col, lw=0.6, ls=":")
     if w.x is not None:
@@ -115,7 +117,7 @@ def plot_witness(scene: Scene, w: Witness, *, title: str = "",
 
 
 def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str = "",
-                           figsize=(5.6, 6.2)) -> Figure:
+                           figsize=(6.3, 6.8)) -> Figure:
     """Robot and target paths from sampled trajectories (file frame): empty squares at the
     starts, filled ones at the ends (the paper's Figs. 3-5)."""
     fig = _figure(figsize)
@@ -165,4 +167,4 @@ def plot_snr(ws, effective: dict) -> Figure:
              "effective workspace")
     if not same:
         title += "\n(recomputed: differs from the certificate's effective workspace)"
-    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(6.4, 6.2))
+    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(7.0, 6.4))

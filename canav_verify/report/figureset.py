@@ -19,6 +19,7 @@ import numpy as np
 
 from canav_verify.errors import CanavError
 from canav_verify.report.contents import Report, needed_log10_S
+from canav_verify.report.critical_points import plot_critical_points
 from canav_verify.report.figures import (
     plot_snr,
     plot_trajectories_data,
@@ -110,6 +111,15 @@ def figure_specs(report: Report, *, landscape_resolution: int = 161) -> list[Fig
         landscape_caption(ws, ring_workspace(ws, report.effective)[1]),
         lambda: plot_phi_slice(ring_phi_slice(ws, report.effective,
                                               resolution=landscape_resolution)[0], sc)))
+    nav = report.certificate.conditions.navigation
+    if nav.critical_points or nav.failure_witness:
+        specs.append(FigureSpec(
+            "nf-critical", "critical points found",
+            "critical points of φ(·, x) found by the NF search (seeded multi-start descent and "
+            "Newton steps on ψ: numerical witnesses, not proofs), one marker per robot by Morse "
+            "index, for up to three target positions x; a proved local minimum when NF fails; "
+            "hatched: each robot's range in the undecided boxes whose target range holds x",
+            lambda: plot_critical_points(sc, nav)))
     for f in report.findings:
         if f.witness is not None:
             specs.append(FigureSpec(

@@ -99,7 +99,7 @@ def phi_slice(ws, effective: dict, *, resolution: int = 161) -> PhiSlice:
                     tuple(map(float, ws.target.start)), fixed)
 
 
-def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.2)) -> Figure:
+def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.9)) -> Figure:
     """Surface (left) and top view (right) of a :class:`PhiSlice`.
 
     The colour scale spans the values present (phi lies in [0, 1]; with other robots away from
@@ -120,9 +120,9 @@ def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.2)) -> Figure:
     ax3.set_zlim(vmin, vmax)
     ax3.set_xlabel("x (m)", fontsize=9)
     ax3.set_ylabel("y (m)", fontsize=9)
-    ax3.set_zlabel("φ (eq 27)", fontsize=9, labelpad=12)
-    ax3.set_box_aspect(None, zoom=0.82)  # room for the z-axis label inside the figure
-    ax3.tick_params(labelsize=7)
+    ax3.set_zlabel("φ", fontsize=10, labelpad=2)
+    ax3.set_box_aspect(None, zoom=0.8)  # room for the z-axis label inside the figure
+    ax3.tick_params(labelsize=7, pad=0)
     ax3.zaxis.set_major_formatter(ScalarFormatter(useOffset=False))
     ax3.view_init(elev=38, azim=-120)
     ax3.set_title("φ(q, x) for robot 0 (eq 27)", fontsize=9)
@@ -144,5 +144,5 @@ def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.2)) -> Figure:
     ax.set_facecolor("0.85")
     ax.set_title(f"top view: κ = {sl.kappa:g}, target at ({sl.target[0]:g}, {sl.target[1]:g})",
                  fontsize=9)
-    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=9, frameon=False)
+    fig.legend(handles=h, loc="outside lower center", ncol=2, fontsize=9, frameon=False)
     return fig

@@ -23,8 +23,8 @@ __all__ = ["report_pdf"]
 
 _COLORS = {"holds": (26, 127, 55), "fails": (198, 40, 40), "inconclusive": (178, 106, 0),
            "impossible": (123, 31, 162)}
-FIGURE_WIDTH_MM = {"wide": 186.0, "square": 142.0}
-"""PDF widths of the figures: the wide ones (7.3 in) and the square ones (5.6 in) are drawn at
+FIGURE_WIDTH_MM = {"wide": 186.0, "square": 160.0}
+"""PDF widths of the figures: the wide ones (7.3 in) and the square ones (6.3 in) are drawn at
 least at their own size, so their 9 pt legends stay at least 9 pt on the page."""
 MARK = "†"
 """Marks metadata the checker does not re-check."""
@@ -276,7 +276,7 @@ def _bounds(pdf: _Doc, r: Report):
     pdf.para(f"{MARK} metadata: not re-checked by canav check.", 7, "I", 90)
 
 
-def _conditions(pdf: _Doc, r: Report):
+def _conditions(pdf: _Doc, r: Report, figures: dict):
     pdf.h2("5. Conditions", anchor="conditions")
     for c in r.conditions:
         pdf.h3(f"{c.text.title} ({c.text.equations})", c.verdict, anchor=f"cond-{c.key}")
@@ -293,6 +293,10 @@ def _conditions(pdf: _Doc, r: Report):
                       [(e.name, e.statement, e.verdict, e.method, e.detail
                         + (f"\nwitness: {e.witness.text(r.robot_names)}" if e.witness else ""))
                        for e in c.validity], (24, 62, 20, 28, 56), size=6.8, verdict_col=2)
+        if c.table:
+            pdf.table(c.table[0], c.table[1:], (30, 62, 40, 24, 34), size=7, mono_cols=(2, 3))
+        if c.key == "navigation":
+            pdf.figure(figures.get("nf-critical"), FIGURE_WIDTH_MM["wide"])
         if c.note:
             mark = MARK if r.is_unchecked("conditions.*.note") else ""
             pdf.para(f"Note{mark}: {c.note}", 7.5, "I", 90)
@@ -439,7 +443,7 @@ def report_pdf(report: Report, figures: dict, *, certificate_sha256: str | None 
                need=0.9 * pdf.fig_height(figures.get("trajectories"), wide) + 12)
         pdf.figure(figures.get("trajectories"), wide)
     _bounds(pdf, r)
-    _conditions(pdf, r)
+    _conditions(pdf, r, figures)
     _findings(pdf, r, figures)
     number = 7
     if r.simulation is not None:

@@ -207,7 +207,8 @@ def draw_scene(ax, scene: Scene, *, robots: bool = True, labels: bool = True,
             if labels:
                 ax.annotate(plain(r.name), (r.center[0], r.center[1] + r.radius),
                             xytext=(0, 2), textcoords="offset points", ha="center",
-                            va="bottom", fontsize=8, color=col)
+                            va="bottom", fontsize=8, color=col,
+                            annotation_clip=True).set_in_layout(False)
         h.append(Patch(facecolor="0.6", alpha=0.5, edgecolor="0.3", label="robots at start"))
     return h
 
@@ -222,7 +223,8 @@ def _label_under(ax, o: Disc, scene: Scene) -> None:
     y, va, dy = ((o.center[1] + o.radius, "bottom", 2) if under_ring else (below[1], "top", -2))
     ax.annotate(plain(o.name), (o.center[0], y), xytext=(0, dy), textcoords="offset points",
                 ha="center", va=va, fontsize=8, color="0.1", annotation_clip=True,
-                path_effects=[patheffects.withStroke(linewidth=2.2, foreground="white")])
+                path_effects=[patheffects.withStroke(linewidth=2.2, foreground="white")]
+                ).set_in_layout(False)  # names never squeeze the axes
 
 
 def finish_axes(ax, scene: Scene, *, pad: float = 0.04) -> None:
