@@ -511,14 +511,14 @@ _PROVENANCE_KEYS = ("package", "version", "git_revision", "git_dirty", "created_
                     "workspace_sha256", "seed")
 
 
-def _provenance(p: dict) -> Provenance:
+def _provenance(p: dict, names: Names) -> Provenance:
     items = tuple((k, _prov_value(k, p.get(k))) for k in _PROVENANCE_KEYS
                   if p.get(k) is not None)
     timings = p.get("timings_s") or {}
     total = timings.get("total")
     return Provenance(
         items=items, dependencies=_pairs(p.get("dependencies")), budgets=_pairs(p.get("budgets")),
-        timings=tuple((k, float(v)) for k, v in timings.items()
+        timings=tuple((names.text(k), float(v)) for k, v in timings.items()
                       if k != "total" and isinstance(v, (int, float))),
         total_seconds=float(total) if isinstance(total, (int, float)) else None)
 
@@ -660,7 +660,7 @@ def build_report(certificate, *, simulation=None, sweep=None) -> Report:
                                   findings=findings),
         quantities=tuple(_quantity(n, b, names) for n, b in cm.quantities.items()),
         conditions=_conditions(cm, names), findings=findings,
-        provenance=_provenance(cm.provenance),
+        provenance=_provenance(cm.provenance, names),
         workspace=ws, scene=scene, certificate=cm,
         simulation=None if simulation is None else simulation_view(simulation),
         sweep=None if sweep is None else sweep_table(sweep),
