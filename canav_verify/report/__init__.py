@@ -9,6 +9,21 @@ and the provenance with the re-check command.
 Layers (computing apart from drawing): :func:`build_report` makes the frozen :class:`Report`
 from the certificate; :func:`render_figures` draws its figures (SVG and PNG);
 :func:`report_html` and :func:`report_pdf` lay it out.
+
+The report renders (issue 13 item 5). Every number, verdict, finding, witness, critical point
+and undecided box it prints is the certificate's; ``R'`` and the ``M'`` discs (real and virtual)
+are the certificate's ``effective_workspace`` in every figure, the SNR map's included. What it
+still computes is what a certificate does not store, each through a public function of the
+layer that owns it:
+
+* the SNR at the grid nodes: :func:`canav_verify.channel.compute_snr_map` (seeded);
+* the phi slice of the landscape figure: :func:`canav_verify.report.trajectories.ring_phi_slice`,
+  the one slice of the report and ``canav simulate``, evaluated by the
+  :class:`~canav_verify.symbolic.logphi.LogPhiEvaluator` generated from the SymPy model of the
+  certificate's effective workspace;
+* the trajectories figure when no simulation is given: six seeded runs through
+  :func:`canav_verify.simulate.monte_carlo` (``build_system`` recomputes the channel step for
+  the simulator's own collision and SNR checks).
 """
 
 from canav_verify.report.contents import Report, build_report, load_certificate

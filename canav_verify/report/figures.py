@@ -9,6 +9,7 @@ Computing and plotting are separate: every function takes data and returns a
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -25,7 +26,8 @@ from canav_verify.report.scene import (
     robot_color,
 )
 
-__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr", "LEGEND_PT"]
+__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr", "LEGEND_PT",
+           "effective_view"]
 
 LEGEND_PT = 9
 """Legend size (pt): figures are sized so that the PDF draws them at least at their own width
@@ -149,22 +151,34 @@ def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str
     return fig
 
 
+def effective_view(effective: dict) -> SimpleNamespace:
+    """The certificate's ``effective_workspace`` with the attributes the channel's figure
+    reads (``center``, ``radius``, ``receiver``, real and virtual discs, ``excluded_real``,
+    ``feasible``): the report draws the certified ``R'`` and ``M'``, it does not recompute
+    them."""
+    def discs(key):
+        return tuple(SimpleNamespace(center=tuple(float(c) for c in o["center"]),
+                                     radius=float(o["radius"]), name=str(o.get("name") or ""))
+                     for o in effective.get(key, ()))
+    return SimpleNamespace(
+        center=tuple(float(c) for c in effective["center"]), radius=float(effective["radius"]),
+        receiver=str(effective.get("receiver", "")), real_obstacles=discs("real_obstacles"),
+        virtual_obstacles=discs("virtual_obstacles"),
+        excluded_real=tuple(int(k) for k in effective.get("excluded_real", ())),
+        feasible=bool(effective.get("feasible", True)))
+
+
 def plot_snr(ws, effective: dict) -> Figure:
-    """The SNR map of ``ws`` with its threshold contour and effective workspace (the channel's
-    own figure, :func:`~canav_verify.channel.plot_snr_map`).
+    """The SNR map of ``ws`` with its threshold contour and the certificate's effective
+    workspace (the channel's own figure, :func:`~canav_verify.channel.plot_snr_map`).
 
-    The map and the effective workspace are recomputed from the workspace (seeded, so
-    deterministic); when they no longer match the certificate's ``effective`` (R' or M'), the
-    title says so.
+    Only the SNR at the grid nodes is computed here, by the channel's public
+    :func:`~canav_verify.channel.compute_snr_map` (seeded, so deterministic; the certificate does
+    not store the grid); ``R'`` and the virtual discs are the certificate's.
     """
-    from canav_verify.channel import compute_snr_map, effective_workspace, plot_snr_map
+    from canav_verify.channel import compute_snr_map, plot_snr_map
 
-    snr_map = compute_snr_map(ws)
-    eff = effective_workspace(ws, snr_map, check_feasible=False)
-    same = (math.isclose(eff.radius, float(effective["radius"]), rel_tol=1e-9, abs_tol=1e-9)
-            and len(eff.obstacles) == len(effective.get("obstacles", ())))
     title = (f"SNR map ({ws.channel.receiver}, threshold {ws.channel.threshold_db:g} dB) and "
              "effective workspace")
-    if not same:
-        title += "\n(recomputed: differs from the certificate's effective workspace)"
-    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(7.0, 6.4))
+    return plot_snr_map(compute_snr_map(ws), effective_view(effective), ws, title=title,
+                        figsize=(7.0, 6.4))
