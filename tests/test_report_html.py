@@ -61,7 +61,7 @@ def test_html_parses_and_names_every_verdict_and_quantity():
         assert name in text
     for entry in cert["conditions"]["validity"]["entries"]:
         assert entry in text
-    assert "canav check certificate.json" in text
+    assert "canav check FOLDER/certificate.json" in text
     with_witness = {f"fig-finding-{i}" for i, f in enumerate(cert["findings"], 1)
                     if f.get("witness")}
     assert with_witness  # the variant adds one finding with a witness

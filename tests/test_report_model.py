@@ -116,7 +116,7 @@ def test_report_of_a_real_certificate():
     for q in r.quantities:
         b = cert["quantities"][q.name]
         assert q.sound_side == ("upper" if b["kind"] == "sup" else "lower")
-    assert r.provenance.command == "canav check certificate.json"
+    assert r.provenance.command == "canav check FOLDER/certificate.json"
     assert [f.kind for f in r.findings] == [f["kind"] for f in cert["findings"]]
     assert not r.scene.model_obstacles
     with pytest.raises(dataclasses.FrozenInstanceError):

@@ -35,7 +35,7 @@ def test_pdf_text_holds_the_verdict_table():
     assert pos == sorted(pos)
     for name in cert["quantities"]:
         assert name in flat.replace(" ", "") or name in text.replace("\n", "")
-    assert "canav check certificate.json" in flat
+    assert "canav check FOLDER/certificate.json" in flat
     assert "Finding 1" in flat
 
 

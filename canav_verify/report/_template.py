@@ -166,7 +166,7 @@ Witness coordinates in the workspace file's frame.</p>
 <td class="small">{% if q.witness %}{{ q.witness.text(r.robot_names) }}{% else %}—{% endif %}</td></tr>
 {% endfor %}
 </table>
-<p class="note">{% for q in r.quantities %}<code>{{ q.display_name }}</code>: {{ q.expression }}{% if q.message %} ({{ q.message }}){% endif %}{% if not loop.last %}; {% endif %}{% endfor %}.</p>
+<p class="note">Expressions{{ mark("quantities.*.expression") }}: {% for q in r.quantities %}<code>{{ q.display_name }}</code>: {{ q.expression }}{% if q.message %} ({{ q.message }}){% endif %}{% if not loop.last %}; {% endif %}{% endfor %}.</p>
 </section>
 
 <section id="conditions">
@@ -178,13 +178,13 @@ Witness coordinates in the workspace file's frame.</p>
 {% endfor %}
 {% if c.values %}
 <table>
-<tr><th>value</th><th>bracket / value</th><th>how it is computed</th><th>from</th></tr>
+<tr><th>value</th><th>bracket / value</th><th>how it is computed{{ mark("conditions.*.*.formula") }}</th><th>from</th></tr>
 {% for v in c.values %}<tr><td>{{ v.label }}</td><td class="num">{{ v.text }}</td><td>{{ v.formula }}</td><td class="mono">{{ v.inputs | join(", ") }}</td></tr>
 {% endfor %}</table>
 {% endif %}
 {% if c.validity %}
 <table>
-<tr><th>assumption</th><th>statement</th><th>verdict</th><th>method</th><th>detail</th></tr>
+<tr><th>assumption</th><th>statement{{ mark("conditions.validity.entries.*.statement/method/detail") }}</th><th>verdict</th><th>method{{ mark("conditions.validity.entries.*.statement/method/detail") }}</th><th>detail{{ mark("conditions.validity.entries.*.statement/method/detail") }}</th></tr>
 {% for e in c.validity %}<tr><td class="mono">{{ e.name }}</td><td>{{ e.statement }}</td><td>{{ verdict(e.verdict) }}</td><td>{{ e.method }}</td>
 <td>{{ e.detail }}{% if e.witness %}<br><span class="note">witness: {{ e.witness.text(r.robot_names) }}</span>{% endif %}</td></tr>
 {% endfor %}</table>
@@ -263,6 +263,7 @@ Witness coordinates in the workspace file's frame.</p>
 exact end-point intervals, on the same SymPy model; none of the engine's code), with the path of the
 <code>certificate.json</code> this report renders (its SHA-256 is below):</p>
 <pre class="cmd">{{ r.provenance.command }}</pre>
+<p class="note">FOLDER: the folder of this report; <code>canav certify --out</code> writes the certificate and its reports there.</p>
 <p class="unchecked">{{ mark("provenance") }} Metadata: the checker does not re-check these fields
 (listed as unchecked: {{ r.unchecked | join(", ") }}); marked {{ mark("provenance") }} where the report shows them.</p>
 <table class="facts">

@@ -42,7 +42,8 @@ __all__ = ["QuantityRow", "ValueLine", "ValidityRow", "ConditionView", "FindingV
            "kappa_comparison", "needed_log10_S", "status_text", "Names", "CHECK_COMMAND",
            "NONNEGATIVE", "QUANTITY_CONDITION", "KIND_CONDITION", "IMPOSSIBLE_KINDS"]
 
-CHECK_COMMAND = "canav check certificate.json"
+CHECK_COMMAND = "canav check FOLDER/certificate.json"
+"""FOLDER: the folder of this report (``canav certify --out`` writes both there)."""
 
 NONNEGATIVE = {
     "inf_h_printed": "h (eq 18) is a sum of squared norms",

@@ -272,7 +272,8 @@ def _bounds(pdf: _Doc, r: Report):
                "boxes" + m["boxes"], "time" + m["seconds"], "status" + m["status"],
                "witness"), rows, (30, 17, 27, 8, 16, 10, 9, 17, 36), size=6.5,
               mono_cols=(3, 5, 6))
-    pdf.para("; ".join(f"{q.display_name}: {q.expression}" for q in r.quantities), 7, "", 90)
+    pdf.para(f"Expressions{MARK}: "
+             + "; ".join(f"{q.display_name}: {q.expression}" for q in r.quantities), 7, "", 90)
     pdf.para(f"{MARK} metadata: not re-checked by canav check.", 7, "I", 90)
 
 
@@ -285,11 +286,12 @@ def _conditions(pdf: _Doc, r: Report, figures: dict):
             pdf.formula(f)
         pdf.ln(1)
         if c.values:
-            pdf.table(("value", "bracket / value", "how it is computed", "from"),
+            pdf.table(("value", "bracket / value", "how it is computed" + MARK, "from"),
                       [(v.label, v.text, v.formula, ", ".join(v.inputs)) for v in c.values],
                       (38, 30, 82, 40), size=7, mono_cols=(1,))
         if c.validity:
-            pdf.table(("assumption", "statement", "verdict", "method", "detail"),
+            pdf.table(("assumption", "statement" + MARK, "verdict", "method" + MARK,
+                       "detail" + MARK),
                       [(e.name, e.statement, e.verdict, e.method, e.detail
                         + (f"\nwitness: {e.witness.text(r.robot_names)}" if e.witness else ""))
                        for e in c.validity], (24, 62, 20, 28, 56), size=6.8, verdict_col=2)
@@ -389,7 +391,9 @@ def _provenance(pdf: _Doc, r: Report, number: int, sha: str | None = None):
     pdf.cell(0, 8, "  " + p.command, fill=True, new_x="LMARGIN", new_y="NEXT")
     pdf.set_text_color(0)
     pdf.set_fill_color(255, 255, 255)
-    pdf.ln(2)
+    pdf.ln(1)
+    pdf.para("FOLDER: the folder of this report; canav certify --out writes the certificate and "
+             "its reports there.", 7.5, "I", 90)
     rows = list(p.items) + list(p.dependencies) + [(f"budget: {k}", v) for k, v in p.budgets]
     if sha:
         rows.insert(0, ("certificate SHA-256", sha))
