@@ -23,7 +23,7 @@ from canav_verify.report.critical_points import critical_positions, plot_critica
 from canav_verify.report.figureset import _svg
 
 ROOT = Path(__file__).resolve().parents[1] / "certificates"
-FORBIDDEN = ("[inf, inf]", "[-inf, -inf]", "≥ -inf", "T ≥ inf", "≥ inf (")
+FORBIDDEN = ("[inf, inf]", "[-inf, -inf]", "≥ -inf", "T ≥ inf", "≥ inf (", "μ > inf")
 SUBNORMAL = re.compile(r"\d(?:\.\d+)?e-3(?:0[89]|[1-9]\d)\b")  # |v| < 1e-307
 
 
@@ -197,3 +197,28 @@ def test_critical_points_figure_by_morse_index(fig3):
     assert ("undecided boxes (each robot's range)" in labels) == bool(nav.undecided_boxes)
     none = build_report(_cert("ref-one-robot-certified"))
     assert plot_critical_points(none.scene, none.certificate.conditions.navigation) is None
+
+
+def test_certify_records_the_provenance_extras_and_the_unchecked_list():
+    from test_report_support import base_certificate
+
+    p = base_certificate()["provenance"]
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", p["created_utc"])
+    assert "git_dirty" in p and "workspace_sha256" in p
+    assert p["unchecked"] == list(UNCHECKED)
+
+
+def test_the_check_summary_says_what_was_verified():
+    from canav_verify.checker import CheckItem, CheckReport
+    from canav_verify.cli import _verified_summary
+
+    rep = CheckReport((CheckItem("schema", True), CheckItem("sup_J:sound-side", True,
+                                                             "1200 leaves re-proved in arb"),
+                       CheckItem("sup_J:witness", True), CheckItem("lemma4:T_eq32", True),
+                       CheckItem("lemma4:verdict", True),
+                       CheckItem("navigation:proof", True, "30 leaves re-proved"),
+                       CheckItem("findings", True, "2 finding(s) re-derived")), 1.0)
+    s = _verified_summary(rep)
+    assert s.startswith("verified: 2 proof trees (1,230 leaves), 1 witnesses, 1 recorded "
+                        "numbers, 1 verdicts, 2 finding(s) re-derived")
+    assert all(u in s for u in UNCHECKED)

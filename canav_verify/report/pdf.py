@@ -270,7 +270,7 @@ def _bounds(pdf: _Doc, r: Report):
              q.witness.text(r.robot_names) if q.witness else "—") for q in r.quantities]
     pdf.table(("quantity", "region", "bracket", "gap", "method" + m["method"],
                "boxes" + m["boxes"], "time" + m["seconds"], "status" + m["status"],
-               "witness"), rows, (30, 17, 27, 8, 16, 10, 9, 17, 36), size=6.5,
+               "witness"), rows, (30, 24, 27, 8, 14, 10, 9, 17, 31), size=6.5,
               mono_cols=(3, 5, 6))
     pdf.para(f"Expressions{MARK}: "
              + "; ".join(f"{q.display_name}: {q.expression}" for q in r.quantities), 7, "", 90)

@@ -367,7 +367,8 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
     rec = model.laws[model.law]
     lo, hi = pair(rec.log10_mu_min)
     others = ", ".join(f"{n}: log10 μ > {fmt.up(pair(r.log10_mu_min)[1])}"
-                       for n, r in model.laws.items())
+                       if math.isfinite(pair(r.log10_mu_min)[1])  # report (issue 19): no "> inf"
+                       else f"{n}: no finite gain proved" for n, r in model.laws.items())
     if rec.verdict == HOLDS:
         hint = f"holds for the {model.law} law ({others})"
     elif hi == math.inf:
