@@ -92,7 +92,7 @@ TEMPLATE = r"""<!DOCTYPE html>
 {% endif %}
 {%- endmacro %}
 <header>
-<h1>{{ r.title }}</h1>
+<h1>{{ r.title }}{{ mark("workspace.name") }}</h1>
 <p>{{ r.description }}{% if r.description %}{{ mark("workspace.description") }}{% endif %}</p>
 <p>Overall verdict: {{ verdict(r.verdict, "badge") }}
 &nbsp; {{ r.verdict_text }}</p>

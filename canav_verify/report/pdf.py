@@ -416,7 +416,7 @@ def report_pdf(report: Report, figures: dict, *, certificate_sha256: str | None 
     if certificate_sha256:
         pdf.set_keywords(f"canav-certificate-sha256:{certificate_sha256}")
     pdf.add_page()
-    pdf.h1(r.title)
+    pdf.h1(r.title + (f" {MARK}" if r.is_unchecked("workspace.name") else ""))
     if r.description:
         pdf.para(r.description + (f" {MARK}" if r.is_unchecked("workspace.description") else ""),
                  9.5, "", 80)
