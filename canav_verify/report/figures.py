@@ -9,6 +9,7 @@ Computing and plotting are separate: every function takes data and returns a
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -25,16 +26,22 @@ from canav_verify.report.scene import (
     robot_color,
 )
 
-__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr"]
+__all__ = ["plot_workspace", "plot_witness", "plot_trajectories_data", "plot_snr", "LEGEND_PT",
+           "effective_view"]
+
+LEGEND_PT = 9
+"""Legend size (pt): figures are sized so that the PDF draws them at least at their own width
+(:data:`canav_verify.report.pdf.FIGURE_WIDTH_MM`), and the HTML at least at 100 %."""
 
 
 def _figure(figsize) -> Figure:
     fig = Figure(figsize=figsize, layout="constrained")
+    fig.get_layout_engine().set(h_pad=0.08, w_pad=0.06)  # room around titles and legends
     FigureCanvasAgg(fig)
     return fig
 
 
-def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(6.6, 6.6)) -> Figure:
+def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(6.3, 6.8)) -> Figure:
     """The deployment: robots at their starts, obstacles and their model discs, base station,
     target region, effective boundary."""
     fig = _figure(figsize)
@@ -43,8 +50,8 @@ def plot_workspace(scene: Scene, *, title: str | None = None, figsize=(6.6, 6.6)
     finish_axes(ax, scene)
     ax.set_title(plain(title) if title else
                  f"{plain(scene.name)}: N = {len(scene.robots)} robot(s), "
-                 f"M' = {len(scene.model_obstacles)} obstacle disc(s)", fontsize=10)
-    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
+                 f"M' = {len(scene.model_obstacles)} obstacle disc(s)", fontsize=10, pad=8)
+    fig.legend(handles=h, loc="outside lower center", ncol=2, fontsize=LEGEND_PT, frameon=False)
     return fig
 
 
@@ -56,7 +63,8 @@ def _draw_witness(ax, scene: Scene, w: Witness) -> None:
         ax.plot([p[0]], [p[1]], marker="+", color="black", ms=6)
         name = scene.robots[i].name if i < len(scene.robots) else f"q{i}"
         ax.annotate(plain(name), (p[0], p[1] + r), xytext=(0, 2), textcoords="offset points",
-                    ha="center", va="bottom", fontsize=8, color=col)
+                    ha="center", va="bottom", fontsize=8, color=col,
+                    annotation_clip=True).set_in_layout(False)  # a long name: no layout collapse
         if w.x is not None:
             ax.plot([p[0], w.x[0]], [p[1], w.x[1]], color=col, lw=0.6, ls=":")
     if w.x is not None:
@@ -79,7 +87,7 @@ def _zoom_box(scene: Scene, w: Witness) -> tuple[float, float, float]:
 
 
 def plot_witness(scene: Scene, w: Witness, *, title: str = "",
-                 figsize=(10.0, 5.0)) -> Figure:
+                 figsize=(7.3, 4.6)) -> Figure:
     """A witness configuration: whole workspace (left) and a zoom on it (right).
 
     Robots at ``w.q`` with their discs, the target ``w.x`` (a cross) with its sweet-spot ring.
@@ -106,12 +114,12 @@ def plot_witness(scene: Scene, w: Witness, *, title: str = "",
               Line2D([], [], color="crimson", lw=0.9, ls="-.", label="r_s ring around x")]
     if title:
         fig.suptitle(plain(title), fontsize=10)
-    fig.legend(handles=h, loc="outside lower center", ncol=4, fontsize=7, frameon=False)
+    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=LEGEND_PT, frameon=False)
     return fig
 
 
 def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str = "",
-                           figsize=(6.6, 6.6)) -> Figure:
+                           figsize=(6.3, 6.8)) -> Figure:
     """Robot and target paths from sampled trajectories (file frame): empty squares at the
     starts, filled ones at the ends (the paper's Figs. 3-5)."""
     fig = _figure(figsize)
@@ -139,26 +147,38 @@ def plot_trajectories_data(scene: Scene, traj, *, max_runs: int = 20, title: str
           Line2D([], [], color="red", lw=0.9, label="target path")]
     finish_axes(ax, scene)
     ax.set_title(plain(title or f"{n} of {q.shape[0]} run(s)"), fontsize=10)
-    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
+    fig.legend(handles=h, loc="outside lower center", ncol=2, fontsize=LEGEND_PT, frameon=False)
     return fig
 
 
+def effective_view(effective: dict) -> SimpleNamespace:
+    """The certificate's ``effective_workspace`` with the attributes the channel's figure
+    reads (``center``, ``radius``, ``receiver``, real and virtual discs, ``excluded_real``,
+    ``feasible``): the report draws the certified ``R'`` and ``M'``, it does not recompute
+    them."""
+    def discs(key):
+        return tuple(SimpleNamespace(center=tuple(float(c) for c in o["center"]),
+                                     radius=float(o["radius"]), name=str(o.get("name") or ""))
+                     for o in effective.get(key, ()))
+    return SimpleNamespace(
+        center=tuple(float(c) for c in effective["center"]), radius=float(effective["radius"]),
+        receiver=str(effective.get("receiver", "")), real_obstacles=discs("real_obstacles"),
+        virtual_obstacles=discs("virtual_obstacles"),
+        excluded_real=tuple(int(k) for k in effective.get("excluded_real", ())),
+        feasible=bool(effective.get("feasible", True)))
+
+
 def plot_snr(ws, effective: dict) -> Figure:
-    """The SNR map of ``ws`` with its threshold contour and effective workspace (the channel's
-    own figure, :func:`~canav_verify.channel.plot_snr_map`).
+    """The SNR map of ``ws`` with its threshold contour and the certificate's effective
+    workspace (the channel's own figure, :func:`~canav_verify.channel.plot_snr_map`).
 
-    The map and the effective workspace are recomputed from the workspace (seeded, so
-    deterministic); when they no longer match the certificate's ``effective`` (R' or M'), the
-    title says so.
+    Only the SNR at the grid nodes is computed here, by the channel's public
+    :func:`~canav_verify.channel.compute_snr_map` (seeded, so deterministic; the certificate does
+    not store the grid); ``R'`` and the virtual discs are the certificate's.
     """
-    from canav_verify.channel import compute_snr_map, effective_workspace, plot_snr_map
+    from canav_verify.channel import compute_snr_map, plot_snr_map
 
-    snr_map = compute_snr_map(ws)
-    eff = effective_workspace(ws, snr_map, check_feasible=False)
-    same = (math.isclose(eff.radius, float(effective["radius"]), rel_tol=1e-9, abs_tol=1e-9)
-            and len(eff.obstacles) == len(effective.get("obstacles", ())))
     title = (f"SNR map ({ws.channel.receiver}, threshold {ws.channel.threshold_db:g} dB) and "
              "effective workspace")
-    if not same:
-        title += "\n(recomputed: differs from the certificate's effective workspace)"
-    return plot_snr_map(snr_map, eff, ws, title=title, figsize=(7.0, 6.4))
+    return plot_snr_map(compute_snr_map(ws), effective_view(effective), ws, title=title,
+                        figsize=(7.0, 6.4))
