@@ -26,6 +26,7 @@ from canav_verify.errors import ArgumentError
 from canav_verify.simulate.crosscheck import cross_check
 from canav_verify.simulate.metrics import MonteCarloResult
 from canav_verify.simulate.montecarlo import monte_carlo
+from canav_verify.simulate.movingcheck import moving_check, moving_target_of
 from canav_verify.simulate.navcheck import navigation_check, plot_kappa_scan, workspace_differences
 from canav_verify.simulate.options import SimOptions
 from canav_verify.simulate.system import build_system
@@ -176,8 +177,11 @@ def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: st
 
     Refuses (:class:`ArgumentError`, exit 2) a certificate whose embedded workspace differs
     from ``ws`` (naming the fields) and starts that are not spread through F'. A certificate
-    with ``conditions.navigation`` gets :func:`~.navcheck.navigation_check` (``ok`` is False on
-    a contradiction); an older one the claims cross-check of :mod:`.crosscheck`.
+    of a moving target (``conditions.moving_target.static`` false) gets
+    :func:`~.movingcheck.moving_check` (psi decreases in F3 at the certified gain, tracking at a
+    hundred times less); one with ``conditions.navigation`` gets
+    :func:`~.navcheck.navigation_check`; an older one the claims cross-check of
+    :mod:`.crosscheck`. ``ok`` is False on a contradiction.
     """
     diffs = workspace_differences(ws, certificate)
     if diffs:
@@ -190,7 +194,14 @@ def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: st
     kappas = _parse_kappas(kappa_scan)
     written: dict[str, Path] = {}
     out = None if out_dir is None else Path(out_dir)
-    if "navigation" in (certificate.get("conditions") or {}):
+    if moving_target_of(certificate) is not None:
+        if kappas:
+            raise ArgumentError("--kappa-scan: the scan is for a static target; this "
+                                "certificate's target moves (conditions.moving_target)")
+        mc = moving_check(ws, certificate, runs=runs, seed=seed, starts=starts,
+                          integrator=integrator, law=law)
+        summary, lines, ok = mc.to_dict(), mc.lines(), not mc.contradicts
+    elif "navigation" in (certificate.get("conditions") or {}):
         nc = navigation_check(ws, certificate, runs=runs, seed=seed, starts=starts,
                               integrator=integrator, law=law, kappa_scan=kappas)
         summary, lines, ok = nc.to_dict(), nc.lines(), not nc.contradicts
