@@ -183,6 +183,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         module, _, func = cond.PROVER.partition(":")
         extra = {"find_kappa": find_kappa, "max_boxes": navigation_max_boxes} \
             if cond.KEY == "navigation" else {}
+        if cond.KEY == "moving_target":  # issue 18: its prover reads the navigation record
+            extra = {"records": dict(records)}
         rec = getattr(importlib.import_module(module), func)(
             prepared, delta=delta, epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
             seed=seed, **extra)

@@ -157,6 +157,10 @@ class MovingTargetModel(_Strict):
     sup_R: DerivedModel | None = None
     verdict: Verdict
     note: str = ""
+    # issue 18 (moving): a proved critical point of psi in F3 where d psi/dt > 0 for every mu
+    # (re-proved by the checker), and the navigation record's saddle boxes
+    unmeetable: dict[str, Any] | None = None
+    nf_saddle: dict[str, Any] | None = None
 
 
 class ValidityEntry(_Strict):

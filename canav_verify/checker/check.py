@@ -42,6 +42,7 @@ from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.exact_witness import verify_exact_witness
 from canav_verify.checker.leaf_replay import replay_tree
+from canav_verify.checker.moving_replay import recheck_moving_witness
 from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.checker.rebuilt_regions import quantity_region, validity_region
 from canav_verify.checker.tree_reader import TreeError, read_tree
@@ -285,6 +286,10 @@ class _Tools:
         """Re-prove a navigation-function record (:mod:`.navigation_replay`, arb,
         the checker's own printer); an empty list means verified."""
         return recheck_navigation(record, self.prepared)
+
+    def recheck_moving_witness(self, witness) -> str:
+        """Re-prove the moving-target condition's critical point (:mod:`.moving_replay`)."""
+        return recheck_moving_witness(witness, self.prepared)
 
     def replay_empty(self, name, tree_d) -> Check:
         """Re-prove an emptiness tree over the region the checker builds from ``name``."""

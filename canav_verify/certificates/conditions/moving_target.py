@@ -28,8 +28,19 @@ Hence ``d psi/dt < 0`` on F3 for every target position of the region when
 and the witness lower side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R0``
 (evaluated at 60 digits). This is a statement about
 where the Lyapunov function decreases while the target is in the region, not a convergence
-theorem; the speed cap ``simulation.v_max`` is not covered (it lowers the effective gain).
+theorem. It assumes the uncapped law: with the speed cap ``simulation.v_max``, ``u`` is
+``-min(mu c ||grad psi||, v_max) grad psi / ||grad psi||`` and the bound holds only where the
+cap does not bind (``mu c ||grad psi|| <= v_max``); where it binds psi decreases only if
+``v_max > (grad_x J)^T Phi x / ||grad_q psi|| / J``, which is not certified.
 The paper's Lemma 6 stays as printed, in :mod:`.lemma6`.
+
+Where no gain works (item 2 of issue 18): at a critical point ``q*`` of ``psi(., x)`` every law
+has ``u = 0``, so ``d psi/dt = (grad_x J)^T Phi x / J`` whatever ``mu``. The condition's own
+prover (:data:`PROVER`, :mod:`.moving_witness`) proves such a point in F3 with
+``(grad_x J)^T Phi x > 0`` from the navigation record's numerical critical points (Krawczyk,
+interval enclosures); then every law's ``log10 mu_min`` is ``[+inf, +inf]`` and fails, with an
+``unmeetable`` finding, and the checker re-proves the box in arb. Without a proof the sound side
+stays what it is (``+inf`` for a team: T is infinite) and the finding says inconclusive.
 """
 
 from __future__ import annotations
@@ -58,15 +69,19 @@ from canav_verify.certificates.verdicts import FAILS, HOLDS, decide
 from canav_verify.symbolic.spec import exact
 
 KEY = "moving_target"
+PROVER = "canav_verify.certificates.conditions.moving_witness:prove"
+WEIGHT = 0.0
+"""The prover takes no share of the time budget (a few interval evaluations)."""
 TITLE = "Moving target (psi decreases on F3)"
 LAWS = ("psi", "scheduled", "paper")
 LAW_C = {"psi": "c = 1", "scheduled": "c = phi (footnote 3)",
          "paper": "c = phi (1 - w), w = J^kappa / (J^kappa + beta') (u = -mu grad phi)"}
 RATIO = "sup_moving_target_R0"
+STATIC_TEXT = "static target: Lemma 6 holds trivially"
 UNREALISTIC_LOG10_MU = 12.0
 """A gain above ``10^12`` is reported as one no robot has."""
 
-__all__ = ["KEY", "LAWS", "MODEL", "TITLE", "advice", "derive", "findings", "quantities",
+__all__ = ["KEY", "LAWS", "MODEL", "PROVER", "TITLE", "WEIGHT", "advice", "derive", "findings", "quantities",
            "recheck", "static"]
 
 
@@ -245,19 +260,22 @@ def derive(ctx: Context) -> Derived:
     law = ws.simulation.law
     if static(ws):
         model = MODEL(static=True, law=law, laws={}, verdict=HOLDS,
-                      note="static target (Phi = 0): d psi/dt = -mu c ||grad psi||^2 <= 0 for "
-                           "every law, so the moving-target condition (and Lemma 6) holds "
-                           "trivially")
-        return Derived(model, ())
+                      note=f"{STATIC_TEXT} (Phi = 0): d psi/dt = -mu c ||grad psi||^2 <= 0 "
+                           "for every law, so the moving-target condition holds trivially too")
+        return Derived(model, findings(ctx, model))
     c = ws.certification
+    own = ctx.own
+    unmeetable = None if own is None else own.witness
     witness = ctx.quantities[RATIO].witness
     R = ratio_bracket(prepared, ctx.bracket(RATIO), _T(ctx), witness, epsilon=c.epsilon)
+    if unmeetable is not None:
+        R = (math.inf, math.inf)  # R -> +inf at the proved critical point
     sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     laws = {}
     for name in LAWS:
-        mm = _log10_mu_min(prepared, name, R, witness, delta=J_floor(prepared, c.delta),
-                           epsilon=c.epsilon,
-                           sup_J=sup_J, sup_beta=sup_beta)
+        mm = (math.inf, math.inf) if unmeetable is not None else _log10_mu_min(
+            prepared, name, R, witness, delta=J_floor(prepared, c.delta), epsilon=c.epsilon,
+            sup_J=sup_J, sup_beta=sup_beta)
         g = gain_of(ws, name)
         laws[name] = LawGainModel(
             law=name, c=LAW_C[name], log10_mu=g, verdict=law_verdict(g, mm),
@@ -270,27 +288,86 @@ def derive(ctx: Context) -> Derived:
                                      formula="max(0, sup R0) / (1 - T/kappa)^2 (sound); R(w) "
                                              "at the witness of sup R0"),
                   note="d psi/dt < 0 on F3 while the target is in the region (x_dot = Phi x), "
-                       "for the uncapped law; a Lyapunov decrease, not a convergence theorem")
+                       "for the uncapped law (with a speed cap: only where the cap does not "
+                       "bind); a statement about where the Lyapunov function decreases, not a "
+                       "convergence theorem",
+                  unmeetable=unmeetable, nf_saddle=_nf_saddle(own))
     return Derived(model, findings(ctx, model))
 
 
+def _nf_saddle(own) -> dict | None:
+    """The navigation record's saddle boxes with the statement the report shows."""
+    sad = None if own is None else own.saddle
+    if sad is None:
+        return None
+    if sad["boxes"] == 0:
+        text = ("the navigation certificate needed no saddle claim: every critical point of psi "
+                "with J >= delta was excluded by its no-critical-point claims")
+    else:
+        text = (f"the navigation certificate needed its saddle claim on {sad['boxes']} boxes "
+                f"(total volume {sad['volume']:.4g} over (q, x), {sad['fraction']:.3g} of its "
+                "root box): the critical points of psi with J >= delta lie there. On F3 minus "
+                "these boxes grad psi != 0; the moving-target bound is certified over all of F3 "
+                "(its sup over F3 minus the boxes is not computed). This is a statement about "
+                "where the Lyapunov function decreases, not a convergence theorem")
+    return {**sad, "statement": text}
+
+
 def findings(ctx, model) -> tuple:
-    """A gain no robot has: the paper's law's ``mu_min`` beyond ``10^12`` (witness side)."""
+    """Static target: holds trivially. Moving: no gain works at a proved critical point of psi
+    (``unmeetable``), or, for a team without that proof, the numerical evidence; a gain no robot
+    has (the paper's law's ``mu_min`` beyond ``10^12``, witness side)."""
     if model.static:
-        return ()
+        return (FindingModel(kind="static-target", text=f"{STATIC_TEXT}: Phi = 0, so "
+                             "d psi/dt = -mu c ||grad psi||^2 <= 0 for every law and every "
+                             "mu > 0", witness=None, quantities=[]),)
+    w = model.unmeetable
+    if w is not None:
+        f = w["file"]
+        pts = ", ".join(f"({p[0]:.6g}, {p[1]:.6g})" for p in f["q"])
+        return (FindingModel(
+            kind="moving-target-unmeetable",
+            text=f"no gain works: F3 holds a critical point of psi(., x) (proved: Krawczyk's "
+                 f"test, a unique zero of grad psi in a box of half-width "
+                 f"{_half_width(w):.2g} m around q = {pts}, x = ({f['x'][0]:.6g}, "
+                 f"{f['x'][1]:.6g}), Morse index {w.get('index')} numerically) where "
+                 f"(grad_x J)^T Phi x / J >= {w['psi_dot_lower']:.4g} 1/s > 0; there u = 0 for "
+                 f"every law, so d psi/dt > 0 whatever mu: log10 mu_min = +inf for the psi, "
+                 f"scheduled and paper laws",
+            witness={"q": f["q"], "x": f["x"]}, quantities=[]),)
+    out = ()
+    if ctx.prepared.model.N >= 2 and pair(model.sup_R)[1] == math.inf:
+        out += (FindingModel(
+            kind="moving-target-unmeetable-unproved",
+            text="inconclusive: for a team F3 holds J's collinear critical points and psi's "
+                 "saddles, where no gain can make psi decrease if the target moves away; no "
+                 "such point was proved here (the navigation record lists "
+                 f"{_n_critical(ctx)} numerical critical point(s) of psi), so the sound side "
+                 "of sup R stays +inf",
+            witness=None, quantities=[RATIO]),)
     p = model.laws["paper"]
     lo = pair(p.log10_mu_min)[0]
     if lo <= UNREALISTIC_LOG10_MU:
-        return ()
+        return out
     psi_hi = pair(model.laws["psi"].log10_mu_min)[1]
     psi = f"; the psi law needs log10 mu > {psi_hi:.4g} (sound side)" if math.isfinite(
         psi_hi) else ""
-    return (FindingModel(
+    return out + (FindingModel(
         kind="gain-unrealistic",
         text=f"the paper's law u = -mu grad phi needs log10 mu >= {lo:.6g} for phi (and psi) "
              f"to decrease at a point of F3 (witness): grad phi = phi (1 - w) grad psi, and "
              f"1 - w = beta'/(J^kappa + beta') is astronomically small away from the goal{psi}",
         witness=ctx.quantities[RATIO].witness, quantities=[RATIO]),)
+
+
+def _half_width(w) -> float:
+    return max(float.fromhex(b) - float.fromhex(a) for a, b in zip(
+        w["q_lo"], w["q_hi"], strict=True)) / 2
+
+
+def _n_critical(ctx) -> int:
+    nav = ctx.conditions.get("navigation")
+    return len(getattr(nav, "critical_points", None) or [])
 
 
 def _arb_log10(v: float) -> arb:
@@ -318,6 +395,8 @@ def recheck(ctx, model) -> list[Check]:
     if model.static:
         return out + [Check("moving_target:verdict", model.verdict == HOLDS, model.verdict)]
     c = ws.certification
+    if model.unmeetable is not None:
+        return out + _recheck_unmeetable(ctx, model)
     R0, T, kappa = ctx.bracket(RATIO), _T(ctx), ws.navigation.kappa
     R = pair(model.sup_R)
     if R0[1] <= 0:
@@ -335,7 +414,9 @@ def recheck(ctx, model) -> list[Check]:
             out.append(Check(f"moving_target:{name}", False, "missing"))
             continue
         lo, hi = pair(rec.log10_mu_min)
-        if R[1] <= 0:
+        if lo == math.inf:
+            ok = False  # +inf on the witness side needs the proved critical point
+        elif R[1] <= 0:
             ok = hi == -math.inf
         elif hi == math.inf:
             ok = True
@@ -359,6 +440,24 @@ def recheck(ctx, model) -> list[Check]:
     return out
 
 
+def _recheck_unmeetable(ctx, model) -> list[Check]:
+    """The critical point re-proved in arb by the checker; every law ``[+inf, +inf]``, fails."""
+    ws = ctx.prepared.workspace
+    if ctx.tools is None or not hasattr(ctx.tools, "recheck_moving_witness"):
+        return [Check("moving_target:unmeetable", False, "no checker tools to re-prove it")]
+    why = ctx.tools.recheck_moving_witness(model.unmeetable)
+    out = [Check("moving_target:unmeetable", not why, why or "critical point of psi in F3 "
+                 "with d psi/dt > 0 re-proved in arb")]
+    for name in LAWS:
+        rec = model.laws.get(name)
+        ok = rec is not None and pair(rec.log10_mu_min) == (math.inf, math.inf) and (
+            rec.verdict == FAILS) and rec.log10_mu == gain_of(ws, name)
+        out.append(Check(f"moving_target:{name}", ok, "log10 mu_min [+inf, +inf], fails"))
+    out.append(Check("moving_target:verdict", model.verdict == FAILS
+                     and model.law == ws.simulation.law, model.verdict))
+    return out
+
+
 def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
     """What gain the simulated law needs for psi to decrease on F3."""
     if model.static:
@@ -368,7 +467,10 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
     lo, hi = pair(rec.log10_mu_min)
     others = ", ".join(f"{n}: log10 μ > {fmt.up(pair(r.log10_mu_min)[1])}"
                        for n, r in model.laws.items())
-    if rec.verdict == HOLDS:
+    if model.unmeetable is not None:
+        hint = ("no gain works: F3 holds a proved critical point of ψ where the target moves "
+                "away (d ψ/dt > 0 for every μ and every law)")
+    elif rec.verdict == HOLDS:
         hint = f"holds for the {model.law} law ({others})"
     elif hi == math.inf:
         hint = (f"no finite gain is proved for the {model.law} law: the sound side of sup R is "

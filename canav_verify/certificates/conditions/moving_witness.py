@@ -1,0 +1,227 @@
+"""The moving-target condition's own proof: where F3 holds a critical point of psi, no gain works.
+
+At a critical point ``q*`` of ``psi(., x)`` every law ``u = -mu c grad_q psi`` gives ``u = 0``, so
+``d psi/dt = (grad_x J)^T Phi x / J`` there, whatever ``mu`` (issue 18, item 2). If that is
+positive and ``(q*, x)`` lies in F3 (eq 26) with ``x`` in the target region, then no ``mu``
+makes psi decrease on all of F3: ``log10 mu_min = +inf`` for every law, a proved refutation.
+
+:func:`prove` (the condition's ``PROVER``, called by ``certify`` after the navigation prover,
+whose record it reads) takes the navigation record's numerical critical points (floats, a
+witness only) and tries to prove one: Krawczyk's test on ``F = kappa J grad psi`` shows a
+unique zero ``q*`` in a small box ``Q`` at a float target point ``x`` (the navigation package's
+machinery, :mod:`canav_verify.navigation.witness`), and float-interval enclosures on ``Q`` show
+``beta'_ij >= epsilon`` for every pair, ``J >= delta`` (so ``Q`` misses F_d, F0, F1, F2 and dF')
+and ``(grad_x J)^T Phi x > 0`` (``Phi`` and the frame offset enclosed one ulp outward around
+their doubles); ``x`` is checked in the target disc exactly. The checker re-proves the recorded
+box in arb (:mod:`canav_verify.checker.moving_replay`).
+
+It also summarises the navigation record's saddle leaves (count, total volume, bounding box):
+the boxes where NF needed its saddle claim, i.e. where critical points of psi may lie.
+
+This module imports the bound engine's interval arithmetic; the checker never imports it (the
+condition names it by a string, :data:`~.moving_target.PROVER`).
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from canav_verify.navigation import compose
+from canav_verify.navigation.evaluators import ClaimEvaluators
+from canav_verify.navigation.krawczyk import krawczyk_contains
+from canav_verify.navigation.record import SADDLE, NavigationTree
+from canav_verify.navigation.region import navigation_region
+from canav_verify.navigation.witness import (
+    _interval_pieces,
+    _lo,
+    _make,
+    jacobian_and_curvature,
+)
+
+__all__ = ["MovingWitness", "in_target_disc", "prove", "saddle_summary"]
+
+MAX_TRIED = 8
+"""Numerical critical points tried (largest ``(grad_x J)^T Phi x / J`` first)."""
+SIZES = (1e-9, 1e-7, 1e-5)
+"""Relative half-widths of the Krawczyk boxes tried."""
+
+
+@dataclass(frozen=True)
+class MovingWitness:
+    """What :func:`prove` returns (reaches ``derive`` as ``ctx.own``).
+
+    Attributes
+    ----------
+    witness : dict or None
+        The proved critical point (see :func:`prove`), None when none was proved.
+    tried : int
+        Numerical critical points with ``(grad_x J)^T Phi x > 0`` tried.
+    candidates : int
+        Numerical critical points the navigation record lists.
+    saddle : dict or None
+        :func:`saddle_summary` of the navigation record.
+    proofs : dict
+        Empty (the witness is re-proved from its own record).
+    """
+
+    witness: dict | None
+    tried: int
+    candidates: int
+    saddle: dict | None
+    proofs: dict = field(default_factory=dict)
+
+
+def _b64(a) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype="<f8").tobytes()).decode()
+
+
+def in_target_disc(prepared, x_model) -> bool:
+    """``x`` (model frame, floats) lies in the workspace file's target disc, exactly."""
+    reg = prepared.workspace.target.region
+    c = [Fraction(float(v)) for v in prepared.center]
+    d = [Fraction(float(x_model[k])) + c[k] - Fraction(float(reg.center[k])) for k in range(2)]
+    return d[0] ** 2 + d[1] ** 2 <= Fraction(float(reg.radius)) ** 2
+
+
+def _enclose(v: float):
+    """An interval around the double ``v`` that contains the decimal ``repr(v)`` the model
+    uses (one ulp each side)."""
+    return _make(math.nextafter(v, -math.inf), math.nextafter(v, math.inf))
+
+
+def _phi_x(prepared, x):
+    """``Phi (x + offset)`` enclosed (the frame of eq 3), ``x`` a float point."""
+    Phi = prepared.workspace.target.Phi
+    off = prepared.dynamics_offset
+    xt = [_make(float(x[k]), float(x[k])) + _enclose(float(off[k])) for k in range(2)]
+    return [_enclose(float(Phi[r][0])) * xt[0] + _enclose(float(Phi[r][1])) * xt[1]
+            for r in range(2)]
+
+
+def _hi(v):
+    return float(np.asarray(v.hi).reshape(-1)[0])
+
+
+def _numerical(prepared, ev, q, x):
+    """Float ``(J, beta'_k..., N = (grad_x J)^T Phi x)`` at a point (for ordering only)."""
+    L = ev.layout
+    V = ev.pieces_at(np.concatenate([q, x])[None, :])
+    Phi = np.asarray(prepared.workspace.target.Phi, dtype=float)
+    px = Phi @ (np.asarray(x) + np.asarray(prepared.dynamics_offset, dtype=float))
+    N = float(V[L.gxJ[0]][0] * px[0] + V[L.gxJ[1]][0] * px[1])
+    return float(V[L.J][0]), [float(V[i][0]) for i in L.beta], N
+
+
+def _prove_one(prepared, ev, kappa, q, x, *, delta, epsilon):
+    L = ev.layout
+    P = len(L.beta)
+
+    def sel0(k, b):
+        return 1.0
+
+    def inv0(k, b):
+        return 1.0 / b
+
+    Vy, _ = _interval_pieces(ev, q, q, x)
+    Fy = compose.field(L, Vy, float(kappa), sel0, inv0)
+    jy, _ = jacobian_and_curvature(L, Vy, float(kappa), sel0, inv0)
+    Jm = np.array([[(_lo(v) + _hi(v)) / 2 for v in row] for row in jy])
+    if not np.all(np.isfinite(Jm)):
+        return None
+    try:
+        Y = np.linalg.inv(Jm)
+    except np.linalg.LinAlgError:
+        return None
+    px = _phi_x(prepared, x)
+    for rel in SIZES:
+        r = rel * (1.0 + np.abs(q).max())
+        qlo, qhi = q - r, q + r
+        V, _ = _interval_pieces(ev, qlo, qhi, x)
+        if not all(_lo(V[L.beta[k]]) >= epsilon for k in range(P)):
+            continue
+        if not _lo(V[L.J]) >= delta:
+            continue
+        N = V[L.gxJ[0]] * px[0] + V[L.gxJ[1]] * px[1]
+        if not _lo(N) > 0:
+            continue
+        jac, _ = jacobian_and_curvature(L, V, float(kappa), sel0, inv0)
+        if not krawczyk_contains(Fy, jac, Y, q, qlo, qhi, _make, _lo, _hi):
+            continue
+        Jhi = _hi(V[L.J])
+        return {"x": [float(v).hex() for v in x], "q_lo": [float(v).hex() for v in qlo],
+                "q_hi": [float(v).hex() for v in qhi], "y": [float(v).hex() for v in q],
+                "Y": _b64(Y), "N_lower": _lo(N), "J_upper": Jhi,
+                "psi_dot_lower": float(np.nextafter(_lo(N) / Jhi / (1 + 1e-15), 0.0))}
+    return None
+
+
+def saddle_summary(prepared, nav_record: dict | None) -> dict | None:
+    """Count, total volume (m^(2N+2) over (q, x)), share of the root box and bounding box (file
+    frame) of the navigation record's saddle leaves; None without a tree."""
+    tree_d = (nav_record or {}).get("tree")
+    if not tree_d:
+        return None
+    tree = NavigationTree.from_dict(tree_d)
+    lo, hi, _ = tree.boxes()
+    sad = tree.claims == SADDLE
+    root = float(np.prod(tree.root_hi - tree.root_lo))
+    out = {"boxes": int(sad.sum()), "volume": 0.0, "fraction": 0.0, "bounding_box": None}
+    if sad.any():
+        vol = float(np.sum(np.prod(hi[sad] - lo[sad], axis=1)))
+        c = np.tile(np.asarray(prepared.center, dtype=float), tree.dim // 2)
+        out.update(volume=vol, fraction=vol / root if root > 0 else math.nan,
+                   bounding_box={"lo": (lo[sad].min(axis=0) + c).reshape(-1, 2).tolist(),
+                                 "hi": (hi[sad].max(axis=0) + c).reshape(-1, 2).tolist()})
+    return out
+
+
+def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWitness:
+    """The moving-target condition's PROVER (see the module).
+
+    Parameters
+    ----------
+    prepared : Prepared
+    delta, epsilon : float
+    budget_s : float
+        Unused (the proof is a few interval evaluations per candidate).
+    seed : int
+        Unused (the candidates are the navigation record's).
+    records : dict, optional
+        The records of the provers before this one (``records["navigation"]``).
+
+    Returns
+    -------
+    MovingWitness
+    """
+    ws = prepared.workspace
+    if all(float(v) == 0.0 for row in ws.target.Phi for v in row):
+        return MovingWitness(None, 0, 0, None)
+    nav = (records or {}).get("navigation")
+    nav = getattr(nav, "result", nav)  # the navigation prover's CertificateRecord
+    saddle = saddle_summary(prepared, getattr(nav, "record", None))
+    crit = tuple(getattr(nav, "critical_points", ()) or ())
+    if not crit:
+        return MovingWitness(None, 0, 0, saddle)
+    kappa = float(ws.navigation.kappa)
+    ev = ClaimEvaluators(navigation_region(prepared, delta=float(delta)))
+    ranked = []
+    for c in crit:
+        q = prepared.to_centred(np.asarray(c["q"], dtype=float)).ravel()
+        x = prepared.to_centred(np.asarray(c["x"], dtype=float))
+        if not in_target_disc(prepared, x):
+            continue
+        J, betas, N = _numerical(prepared, ev, q, x)
+        if N > 0 and J >= delta and min(betas) >= epsilon:
+            ranked.append((-N / J, q, x, c))
+    ranked.sort(key=lambda t: t[0])
+    for k, (_, q, x, c) in enumerate(ranked[:MAX_TRIED]):
+        w = _prove_one(prepared, ev, kappa, q, x, delta=float(delta), epsilon=float(epsilon))
+        if w is not None:
+            w.update(file={"q": c["q"], "x": c["x"]}, index=int(c.get("index", -1)))
+            return MovingWitness(w, k + 1, len(crit), saddle)
+    return MovingWitness(None, min(len(ranked), MAX_TRIED), len(crit), saddle)
