@@ -160,6 +160,7 @@ class MovingTargetModel(_Strict):
     # issue 18 (moving): a proved critical point of psi in F3 where d psi/dt > 0 for every mu
     # (re-proved by the checker), and the navigation record's saddle boxes
     unmeetable: dict[str, Any] | None = None
+    critical_evidence: dict[str, Any] | None = None
     nf_saddle: dict[str, Any] | None = None
 
 

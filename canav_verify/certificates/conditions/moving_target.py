@@ -291,7 +291,9 @@ def derive(ctx: Context) -> Derived:
                        "for the uncapped law (with a speed cap: only where the cap does not "
                        "bind); a statement about where the Lyapunov function decreases, not a "
                        "convergence theorem",
-                  unmeetable=unmeetable, nf_saddle=_nf_saddle(own))
+                  unmeetable=unmeetable, nf_saddle=_nf_saddle(own),
+                  critical_evidence=None if own is None or unmeetable is not None
+                  else own.evidence)
     return Derived(model, findings(ctx, model))
 
 
@@ -336,15 +338,10 @@ def findings(ctx, model) -> tuple:
                  f"scheduled and paper laws",
             witness={"q": f["q"], "x": f["x"]}, quantities=[]),)
     out = ()
-    if ctx.prepared.model.N >= 2 and pair(model.sup_R)[1] == math.inf:
-        out += (FindingModel(
-            kind="moving-target-unmeetable-unproved",
-            text="inconclusive: for a team F3 holds J's collinear critical points and psi's "
-                 "saddles, where no gain can make psi decrease if the target moves away; no "
-                 "such point was proved here (the navigation record lists "
-                 f"{_n_critical(ctx)} numerical critical point(s) of psi), so the sound side "
-                 "of sup R stays +inf",
-            witness=None, quantities=[RATIO]),)
+    if pair(model.sup_R)[1] == math.inf:
+        out += (FindingModel(kind="moving-target-unmeetable-unproved",
+                             text=_unproved_text(model.critical_evidence), witness=None,
+                             quantities=[RATIO]),)
     p = model.laws["paper"]
     lo = pair(p.log10_mu_min)[0]
     if lo <= UNREALISTIC_LOG10_MU:
@@ -358,6 +355,27 @@ def findings(ctx, model) -> tuple:
              f"to decrease at a point of F3 (witness): grad phi = phi (1 - w) grad psi, and "
              f"1 - w = beta'/(J^kappa + beta') is astronomically small away from the goal{psi}",
         witness=ctx.quantities[RATIO].witness, quantities=[RATIO]),)
+
+
+def _unproved_text(ev) -> str:
+    """Inconclusive, with the numerical evidence (never a claim)."""
+    head = ("inconclusive: the sound side of sup R is +inf (Lemma 4's T is not below kappa: "
+            "F3 may hold critical points of psi, where u = 0 for every law and d psi/dt = "
+            "(grad_x J)^T Phi x / J whatever mu); ")
+    if not ev or not ev.get("candidates"):
+        return head + "no numerical critical point of psi is known here"
+    n, f3, away = ev["candidates"], ev["in_F3"], ev["moving_away"]
+    if away:
+        return head + (f"{away} of the navigation record's {n} numerical critical point(s) "
+                       f"lie in F3 with (grad_x J)^T Phi x > 0 (largest d psi/dt "
+                       f"{ev['largest_psi_dot']:.3g} 1/s, floats), where no gain would work, "
+                       f"but none was proved ({ev['tried']} tried)")
+    if f3:
+        return head + (f"at the {f3} numerical critical point(s) of psi in F3 (of {n}) the "
+                       f"target's motion makes psi decrease (largest d psi/dt "
+                       f"{ev['largest_psi_dot']:.3g} 1/s < 0, floats): they do not refute the "
+                       "condition, and no finite gain is proved")
+    return head + f"none of the {n} numerical critical point(s) of psi lies in F3"
 
 
 def _half_width(w) -> float:

@@ -65,6 +65,10 @@ class MovingWitness:
         Numerical critical points the navigation record lists.
     saddle : dict or None
         :func:`saddle_summary` of the navigation record.
+    evidence : dict or None
+        The numerical evidence: ``candidates``, ``in_F3`` (with the target in its region),
+        ``moving_away`` (those with ``(grad_x J)^T Phi x > 0``), ``tried`` and
+        ``largest_psi_dot`` (floats, never a proof).
     proofs : dict
         Empty (the witness is re-proved from its own record).
     """
@@ -73,6 +77,7 @@ class MovingWitness:
     tried: int
     candidates: int
     saddle: dict | None
+    evidence: dict | None = None
     proofs: dict = field(default_factory=dict)
 
 
@@ -209,19 +214,25 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWi
         return MovingWitness(None, 0, 0, saddle)
     kappa = float(ws.navigation.kappa)
     ev = ClaimEvaluators(navigation_region(prepared, delta=float(delta)))
-    ranked = []
+    ranked, in_f3, best = [], 0, -math.inf
     for c in crit:
         q = prepared.to_centred(np.asarray(c["q"], dtype=float)).ravel()
         x = prepared.to_centred(np.asarray(c["x"], dtype=float))
         if not in_target_disc(prepared, x):
             continue
         J, betas, N = _numerical(prepared, ev, q, x)
-        if N > 0 and J >= delta and min(betas) >= epsilon:
-            ranked.append((-N / J, q, x, c))
+        if J >= delta and min(betas) >= epsilon:
+            in_f3 += 1
+            best = max(best, N / J)
+            if N > 0:
+                ranked.append((-N / J, q, x, c))
     ranked.sort(key=lambda t: t[0])
+    evidence = {"candidates": len(crit), "in_F3": in_f3, "moving_away": len(ranked),
+                "tried": 0, "largest_psi_dot": best if math.isfinite(best) else None}
     for k, (_, q, x, c) in enumerate(ranked[:MAX_TRIED]):
         w = _prove_one(prepared, ev, kappa, q, x, delta=float(delta), epsilon=float(epsilon))
+        evidence["tried"] = k + 1
         if w is not None:
             w.update(file={"q": c["q"], "x": c["x"]}, index=int(c.get("index", -1)))
-            return MovingWitness(w, k + 1, len(crit), saddle)
-    return MovingWitness(None, min(len(ranked), MAX_TRIED), len(crit), saddle)
+            return MovingWitness(w, k + 1, len(crit), saddle, evidence)
+    return MovingWitness(None, evidence["tried"], len(crit), saddle, evidence)
