@@ -162,6 +162,7 @@ class MovingTargetModel(_Strict):
     unmeetable: dict[str, Any] | None = None
     critical_evidence: dict[str, Any] | None = None
     nf_saddle: dict[str, Any] | None = None
+    speed_cap: dict[str, Any] | None = None
 
 
 class ValidityEntry(_Strict):

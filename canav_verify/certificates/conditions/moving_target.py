@@ -28,10 +28,19 @@ Hence ``d psi/dt < 0`` on F3 for every target position of the region when
 and the witness lower side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R0``
 (evaluated at 60 digits). This is a statement about
 where the Lyapunov function decreases while the target is in the region, not a convergence
-theorem. It assumes the uncapped law: with the speed cap ``simulation.v_max``, ``u`` is
-``-min(mu c ||grad psi||, v_max) grad psi / ||grad psi||`` and the bound holds only where the
-cap does not bind (``mu c ||grad psi|| <= v_max``); where it binds psi decreases only if
-``v_max > (grad_x J)^T Phi x / ||grad_q psi|| / J``, which is not certified.
+theorem.
+
+The speed cap ``simulation.v_max`` (the psi and scheduled laws): ``u = -min(mu c ||grad psi||,
+v_max) grad psi / ||grad psi||``. Where the cap does not bind the bound above applies; where it
+binds, ``d psi/dt = -v_max ||grad psi|| + (grad_x J)^T Phi x / J < 0`` iff ``v_max > V`` with::
+
+    V = (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||      (m/s)
+
+(``J ||grad_q psi||`` is that norm), bounded like ``R``: ``sup V <= max(0, sup V0) / (1 -
+T/kappa)`` with ``V0 = (grad_x J)^T Phi x / ||grad_q J||`` (for one robot ``V0 <= ||Phi x||``, the
+target's speed). So a capped law needs ``mu > mu_min`` and ``v_max > sup V``; the certificate
+records ``speed_cap`` with both sides of ``sup V``, and the verdict of a capped law is the
+conjunction.
 The paper's Lemma 6 stays as printed, in :mod:`.lemma6`.
 
 Where no gain works (item 2 of issue 18): at a critical point ``q*`` of ``psi(., x)`` every law
@@ -65,7 +74,7 @@ from canav_verify.certificates.conditions._base import (
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
 from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
 from canav_verify.certificates.schema import MovingTargetModel as MODEL
-from canav_verify.certificates.verdicts import FAILS, HOLDS, decide
+from canav_verify.certificates.verdicts import FAILS, HOLDS, combine, decide
 from canav_verify.symbolic.spec import exact
 
 KEY = "moving_target"
@@ -77,6 +86,7 @@ LAWS = ("psi", "scheduled", "paper")
 LAW_C = {"psi": "c = 1", "scheduled": "c = phi (footnote 3)",
          "paper": "c = phi (1 - w), w = J^kappa / (J^kappa + beta') (u = -mu grad phi)"}
 RATIO = "sup_moving_target_R0"
+SPEED = "sup_moving_target_V0"
 STATIC_TEXT = "static target: Lemma 6 holds trivially"
 UNREALISTIC_LOG10_MU = 12.0
 """A gain above ``10^12`` is reported as one no robot has."""
@@ -121,11 +131,15 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
     num_ = _numerator(prepared)
     return [Quantity(RATIO, "sup", F3, lambda fl: m.J * num_ / floored(m, fl) ** 2, 2.0,
                      "moving target: sup over F3 of R0 = J (grad_x J)^T Phi x / ||grad_q J||^2 "
-                     "(x in the frame of eq 3)")]
+                     "(x in the frame of eq 3)"),
+            Quantity(SPEED, "sup", F3, lambda fl: num_ / floored(m, fl), 1.0,
+                     "moving target, speed cap: sup over F3 of V0 = (grad_x J)^T Phi x / "
+                     "||grad_q J|| (m/s, x in the frame of eq 3)")]
 
 
-def ratio_bracket(prepared, R0, T, witness, *, epsilon) -> tuple[float, float]:
-    """``(witness side, sound side)`` of ``sup_F3 R``, from ``sup R0`` and Lemma 4's T."""
+def ratio_bracket(prepared, R0, T, witness, *, epsilon, power: int = 2) -> tuple[float, float]:
+    """``(witness side, sound side)`` of ``sup_F3 R`` from ``sup R0`` and Lemma 4's T
+    (``power = 1``: of ``sup V`` from ``sup V0``)."""
     kappa = prepared.workspace.navigation.kappa
     if R0[1] <= 0:
         hi = 0.0 if R0[1] == 0 else R0[1]
@@ -134,10 +148,27 @@ def ratio_bracket(prepared, R0, T, witness, *, epsilon) -> tuple[float, float]:
     else:
         with mpmath.workprec(113):
             iv = mpmath.iv
-            v = iv.mpf(R0[1]) / (1 - iv.mpf(T) / iv.mpf(kappa)) ** 2
+            v = iv.mpf(R0[1]) / (1 - iv.mpf(T) / iv.mpf(kappa)) ** power
             hi = math.nextafter(float(mpmath.mpf(v.b)), math.inf)
-    lo = -math.inf if witness is None else _R_at(prepared, witness, epsilon=epsilon)
+    at = _R_at if power == 2 else _V_at
+    lo = -math.inf if witness is None else at(prepared, witness, epsilon=epsilon)
     return (min(lo, hi), hi)
+
+
+def speed_expression(prepared, *, epsilon):
+    """``V = (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||`` on F3."""
+    m, ws = prepared.model, prepared.workspace
+    kappa = exact(ws.navigation.kappa, "navigation.kappa")
+    D = [g - m.J / kappa * b for g, b in zip(m.grad_q_J_engine, m.grad_beta_over_beta,
+                                             strict=True)]
+    return on_F3(m, epsilon)(_numerator(prepared) / sp.sqrt(sp.Add(*(d**2 for d in D))))
+
+
+def _V_at(prepared, witness, *, epsilon) -> float:
+    """``V`` at a witness, at 60 digits, rounded down by a relative 1e-30."""
+    v = speed_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
+    v = mpmath.mpf(str(v))
+    return float(v - mpmath.mpf("1e-30") * (1 + abs(v)))
 
 
 def _subs(prepared, witness) -> dict:
@@ -283,7 +314,12 @@ def derive(ctx: Context) -> Derived:
                 lower=num(mm[0]), upper=num(mm[1]),
                 formula="log10 sup_F3 R - log10 inf_F3 c (sound); log10 R(w) - log10 c(w) at "
                         "the witness w of sup R", inputs=[RATIO, "sup_J", "sup_beta"]))
-    model = MODEL(static=False, law=law, laws=laws, verdict=laws[law].verdict,
+    V = (math.inf, math.inf) if unmeetable is not None else ratio_bracket(
+        prepared, ctx.bracket(SPEED), _T(ctx), ctx.quantities[SPEED].witness,
+        epsilon=c.epsilon, power=1)
+    cap = speed_cap(ws, V)
+    model = MODEL(static=False, law=law, laws=laws,
+                  verdict=law_and_cap(laws[law].verdict, cap),
                   sup_R=DerivedModel(lower=num(R[0]), upper=num(R[1]), inputs=[RATIO, "lemma4"],
                                      formula="max(0, sup R0) / (1 - T/kappa)^2 (sound); R(w) "
                                              "at the witness of sup R0"),
@@ -291,10 +327,31 @@ def derive(ctx: Context) -> Derived:
                        "for the uncapped law (with a speed cap: only where the cap does not "
                        "bind); a statement about where the Lyapunov function decreases, not a "
                        "convergence theorem",
-                  unmeetable=unmeetable, nf_saddle=_nf_saddle(own),
+                  unmeetable=unmeetable, nf_saddle=_nf_saddle(own), speed_cap=cap,
                   critical_evidence=None if own is None or unmeetable is not None
                   else own.evidence)
     return Derived(model, findings(ctx, model))
+
+
+def speed_cap(ws, V) -> dict:
+    """The speed-cap condition ``v_max > sup V`` (see the module) of the simulated law."""
+    v_max = ws.simulation.v_max
+    applies = v_max is not None and ws.simulation.law != "paper"
+    verdict = decide((float(v_max),) * 2, ">", V).verdict if v_max is not None else None
+    if applies:
+        text = (f"the {ws.simulation.law} law is capped at v_max = {v_max:g} m/s: psi also "
+                f"decreases where the cap binds iff v_max > sup V, sup V in "
+                f"[{V[0]:.4g}, {V[1]:.4g}] m/s: {verdict}")
+    else:
+        text = ("no speed cap on the simulated law; a cap v_max would keep d psi/dt < 0 where "
+                f"it binds iff v_max > sup V, sup V in [{V[0]:.4g}, {V[1]:.4g}] m/s")
+    return {"v_max": v_max, "applies": applies, "sup_V": {"lower": num(V[0]), "upper": num(V[1])},
+            "verdict": verdict, "text": text}
+
+
+def law_and_cap(law_verdict_: str, cap: dict) -> str:
+    """The condition's verdict: the law's, and the cap's when the simulated law is capped."""
+    return combine([law_verdict_, cap["verdict"]]) if cap["applies"] else law_verdict_
 
 
 def _nf_saddle(own) -> dict | None:
@@ -453,9 +510,31 @@ def recheck(ctx, model) -> list[Check]:
                          and rec.log10_mu == gain_of(ws, name),
                          f"recorded log10 mu_min {(lo, hi)}, verdict {rec.verdict} (re-derived "
                          f"{v})"))
-    out.append(Check("moving_target:verdict", model.verdict == model.laws[model.law].verdict
-                     and model.law == ws.simulation.law, model.verdict))
+    out += _recheck_cap(ctx, model, T, kappa)
     return out
+
+
+def _recheck_cap(ctx, model, T, kappa) -> list[Check]:
+    """``sup V``'s sound side re-derived in arb, the cap's verdict and the condition's."""
+    ws = ctx.prepared.workspace
+    cap = model.speed_cap
+    if cap is None:
+        return [Check("moving_target:speed_cap", False, "missing")]
+    V0 = ctx.bracket(SPEED)
+    V = (float(cap["sup_V"]["lower"]), float(cap["sup_V"]["upper"]))
+    if V0[1] <= 0:
+        ok = V[1] >= V0[1]
+    elif not (T < kappa):
+        ok = V[1] == math.inf
+    else:
+        with A._Prec():
+            ok = A.hi_ok(V[1], arb(V0[1]) / (1 - arb(T) / arb(kappa)))
+    want = speed_cap(ws, V)
+    ok = ok and all(cap.get(k) == want[k] for k in ("v_max", "applies", "verdict"))
+    return [Check("moving_target:speed_cap", ok, f"recorded sup V sound side {V[1]!r}, "
+                  f"verdict {cap.get('verdict')}"),
+            Check("moving_target:verdict", model.law == ws.simulation.law and model.verdict
+                  == law_and_cap(model.laws[model.law].verdict, cap), model.verdict)]
 
 
 def _recheck_unmeetable(ctx, model) -> list[Check]:
@@ -471,6 +550,9 @@ def _recheck_unmeetable(ctx, model) -> list[Check]:
         ok = rec is not None and pair(rec.log10_mu_min) == (math.inf, math.inf) and (
             rec.verdict == FAILS) and rec.log10_mu == gain_of(ws, name)
         out.append(Check(f"moving_target:{name}", ok, "log10 mu_min [+inf, +inf], fails"))
+    cap = model.speed_cap or {}
+    out.append(Check("moving_target:speed_cap", (cap.get("sup_V") or {}).get("lower") == "inf"
+                     and cap["sup_V"].get("upper") == "inf", "sup V [+inf, +inf]"))
     out.append(Check("moving_target:verdict", model.verdict == FAILS
                      and model.law == ws.simulation.law, model.verdict))
     return out
@@ -480,7 +562,7 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
     """What gain the simulated law needs for psi to decrease on F3."""
     if model.static:
         return Advice(TITLE, "d ψ/dt < 0 on F3", "", None, "", 0.0,
-                      "static target: holds trivially for every law and every μ > 0")
+                      f"{STATIC_TEXT} (every law, every μ > 0)")
     rec = model.laws[model.law]
     lo, hi = pair(rec.log10_mu_min)
     others = ", ".join(f"{n}: log10 μ > {fmt.up(pair(r.log10_mu_min)[1])}"
@@ -497,5 +579,9 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
         hint = f"log10 μ > {fmt.up(hi)} would hold for the {model.law} law ({others})"
     else:
         hint = f"inconclusive: log10 μ > {fmt.up(hi)} would hold ({others})"
+    cap = model.speed_cap or {}
+    if cap.get("applies"):
+        hint += (f"; speed cap {cap['v_max']:g} m/s: needs v_max > sup V ≤ "
+                 f"{fmt.up(float(cap['sup_V']['upper']))} m/s ({cap['verdict']})")
     return Advice(TITLE, f"μ > sup R / c ({model.law} law)", "log10 μ_min", (lo, hi),
                   "log10 μ", rec.log10_mu, hint)
