@@ -168,3 +168,65 @@ def test_a_team_has_no_positive_floor_of_phi_on_F3():
     for law in ("scheduled", "paper"):
         assert MT._log10_mu_min(team, law, (0.1, 1.0), None, **kw)[1] == math.inf
     assert MT._log10_mu_min(team, "psi", (0.1, 1.0), None, **kw)[1] < 0.01
+
+
+def _with_sim(ws, **sim):
+    from canav_verify.workspace import Workspace
+
+    d = ws.to_dict()
+    d["simulation"] = {**d["simulation"], **sim}
+    return Workspace.from_dict(d)
+
+
+@pytest.mark.parametrize(("v_max", "want"), [(0.01, "fails"), (0.08, "inconclusive"),
+                                             (1.0, "holds")])
+def test_speed_cap_needs_v_max_above_sup_V(moving, v_max, want):
+    p, _ = moving
+    V = (0.0498, 0.1213)  # one robot: sup V is about the target's top speed 0.01 * 5 m/s
+    cap = MT.speed_cap(_with_sim(p.workspace, v_max=v_max), V)
+    assert cap["applies"] and cap["verdict"] == want
+    assert MT.law_and_cap("holds", cap) == want
+    assert MT.law_and_cap("fails", cap) == "fails"
+    free = MT.speed_cap(p.workspace, V)
+    assert not free["applies"] and MT.law_and_cap("inconclusive", free) == "inconclusive"
+    # the paper's law is never capped by the simulator
+    paper = MT.speed_cap(_with_sim(p.workspace, v_max=v_max, law="paper"), V)
+    assert not paper["applies"]
+
+
+def test_V_at_a_point_matches_the_closed_form(moving):
+    """One robot, no obstacle: V = (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||
+    with grad_q J = -grad_x J = 2 (n - r_s) (q - x) / n and grad beta' = -2 q (by hand)."""
+    p, _ = moving
+    ws = p.workspace
+    kappa, rs = ws.navigation.kappa, ws.sensing.r_s
+    Rb = float(p.effective.radius) - ws.robots[0].radius
+    q, x = np.array([-6.0, 3.0]), np.array([4.5, 0.25])
+    n = np.linalg.norm(q - x)
+    J = (n - rs) ** 2
+    beta = Rb**2 - q @ q
+    gq = 2 * (n - rs) * (q - x) / n
+    D = gq - J / kappa * (-2 * q) / beta
+    want = (-gq) @ (np.asarray(ws.target.Phi) @ x) / np.linalg.norm(D)
+    w = SimpleNamespace(q=[q.tolist()], x=x.tolist())
+    got = MT._V_at(p, w, epsilon=ws.certification.epsilon)
+    assert got == pytest.approx(want, rel=1e-12)
+    assert abs(want) <= np.linalg.norm(np.asarray(ws.target.Phi) @ x) / (1 - 1e-9) * np.linalg.norm(
+        gq) / np.linalg.norm(D)
+
+
+@pytest.mark.slow
+def test_a_cap_below_the_target_speed_fails_and_is_rechecked():
+    """ref-one-robot-certified-moving with v_max = 0.01 m/s, below the target's 0.04-0.05 m/s:
+    the capped psi law cannot keep up where the cap binds; certified, then checked."""
+    from canav_verify.certificates.certify import certify
+    from canav_verify.checker import check_certificate
+
+    ws = _with_sim(load_scenario(MOVING), v_max=0.01)
+    cert = certify(ws, max_boxes=50_000, navigation_max_boxes=50_000)
+    d = cert.model.model_dump(mode="json")
+    mt = d["conditions"]["moving_target"]
+    assert mt["speed_cap"]["applies"] and mt["speed_cap"]["verdict"] == "fails"
+    assert mt["laws"]["psi"]["verdict"] == "holds" and mt["verdict"] == "fails"
+    assert float(mt["speed_cap"]["sup_V"]["lower"]) > 0.04
+    assert check_certificate(d).ok
