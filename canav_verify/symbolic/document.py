@@ -218,7 +218,12 @@ def render_derivation(n_robots: int = 2, n_obstacles: int = 1) -> str:
             "$c = \\varphi$ (footnote 3's gain) and $c = \\varphi (1 - w)$, $w = J^\\kappa / "
             "(J^\\kappa + \\beta')$ (the paper's $u = -\\mu \\nabla\\varphi$, since $\\nabla\\varphi = "
             "\\varphi (1 - w) \\nabla\\psi$). `certificates/conditions/moving_target.py` bounds the "
-            "smallest mu per law on F3.\n")
+            "smallest mu per law on F3. With a speed cap, $u = -\\min(\\mu c \\|\\nabla_q\\psi\\|, "
+            "v_{max}) \\nabla_q\\psi / \\|\\nabla_q\\psi\\|$, so where the cap binds $\\dot\\psi = "
+            "-v_{max} \\|\\nabla_q\\psi\\| + (\\nabla_x J)^T \\Phi x / J < 0$ iff $v_{max} > "
+            "(\\nabla_x J)^T \\Phi x / (J \\|\\nabla_q\\psi\\|)$. At a critical point of "
+            "$\\psi(\\cdot, x)$ every law has $u = 0$ and $\\dot\\psi = (\\nabla_x J)^T \\Phi x / J$ "
+            "whatever mu: where that is positive in F3, no gain works.\n")
     noise = build_model(ModelSpec.symbolic(n_robots, n_obstacles, receiver="communication-noise"))
     section("Communication-noise receiver (eq 51)", "With $f(q_j) = \\alpha (\\|q_j - x\\| - "
             "r_s)^2 + \\sigma_j^2$ ($\\sigma_j^2 = 0$ here; pluggable in `ModelSpec.sigma2`):\n\n"
