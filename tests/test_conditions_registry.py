@@ -22,7 +22,7 @@ def test_every_condition_has_the_protocol_and_its_schema_field():
 
 def test_provers_are_named_not_imported():
     provers = [c for c in CONDITIONS if getattr(c, "PROVER", None)]
-    assert [c.KEY for c in provers] == ["validity", "navigation"]
+    assert [c.KEY for c in provers] == ["validity", "navigation", "moving_target"]
     for c in provers:
         module, _, func = c.PROVER.partition(":")
         assert callable(getattr(importlib.import_module(module), func))

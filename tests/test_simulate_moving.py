@@ -113,8 +113,10 @@ def test_certificate_check_routes_and_refuses(ws, cert):
     static = copy.deepcopy(cert)
     static["conditions"]["moving_target"]["static"] = True
     assert moving_target_of(static) is None
+    no_nav = copy.deepcopy(cert)
+    del no_nav["conditions"]["navigation"]
     with pytest.raises(ArgumentError, match="kappa-scan"):
-        certificate_check(ws, cert, runs=1, seed=0, starts="mixed", integrator="rk4",
+        certificate_check(ws, no_nav, runs=1, seed=0, starts="mixed", integrator="rk4",
                           law=None, kappa_scan="1,2")
     with pytest.raises(ArgumentError, match="law"):
         moving_check(ws, cert, runs=1, law="fast")
@@ -139,8 +141,11 @@ def test_certificate_check_passes_at_the_certified_gain(ws, cert, tmp_path):
     summary, lines, written, ok = certificate_check(
         Workspace.from_dict(_short(ws)), cert, runs=2, seed=0, starts="mixed",
         integrator="rk4", law=None, kappa_scan=None, out_dir=tmp_path)
-    assert ok and summary["check"] == "moving-target" and summary["contradicts"] is False
-    assert set(summary["decrease"]) >= {"violation", "max_integrator_share", "max_local_error"}
+    assert ok and summary["contradicts"] is False
+    assert summary["verdict"] == "holds"  # the navigation check ran too (static target)
+    m = summary["moving_target"]
+    assert m["check"] == "moving-target" and m["contradicts"] is False
+    assert set(m["decrease"]) >= {"violation", "max_integrator_share", "max_local_error"}
     assert json.loads(written["simulation.json"].read_text()) == json.loads(
         json.dumps(summary, default=str))
     assert any("largest violation" in line for line in lines)
@@ -155,7 +160,8 @@ def test_cli_exits_1_on_a_forged_certificate(ws, cert, tmp_path):
     r = _canav("simulate", str(wsp), "--certificate", str(forged), "--runs", "3", "--json",
                "--out", str(out))
     assert r.returncode == 1, r.stderr
-    assert json.loads(r.stdout)["contradicts"] is True
+    data = json.loads(r.stdout)
+    assert data["contradicts"] is True and data["moving_target"]["contradicts"] is True
     assert json.loads((out / "simulation.json").read_text())["contradicts"] is True
 
 

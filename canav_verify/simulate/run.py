@@ -177,11 +177,12 @@ def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: st
 
     Refuses (:class:`ArgumentError`, exit 2) a certificate whose embedded workspace differs
     from ``ws`` (naming the fields) and starts that are not spread through F'. A certificate
-    of a moving target (``conditions.moving_target.static`` false) gets
+    with ``conditions.navigation`` gets :func:`~.navcheck.navigation_check` (static target); one
+    of a moving target (``conditions.moving_target.static`` false) also
     :func:`~.movingcheck.moving_check` (psi decreases in F3 at the certified gain, tracking at a
-    hundred times less); one with ``conditions.navigation`` gets
-    :func:`~.navcheck.navigation_check`; an older one the claims cross-check of
-    :mod:`.crosscheck`. ``ok`` is False on a contradiction.
+    hundred times less), under ``summary["moving_target"]``, with ``summary["contradicts"]``
+    for either; an older one the claims cross-check of :mod:`.crosscheck`. ``ok`` is False on a
+    contradiction.
     """
     diffs = workspace_differences(ws, certificate)
     if diffs:
@@ -194,21 +195,26 @@ def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: st
     kappas = _parse_kappas(kappa_scan)
     written: dict[str, Path] = {}
     out = None if out_dir is None else Path(out_dir)
-    if moving_target_of(certificate) is not None:
-        if kappas:
-            raise ArgumentError("--kappa-scan: the scan is for a static target; this "
-                                "certificate's target moves (conditions.moving_target)")
-        mc = moving_check(ws, certificate, runs=runs, seed=seed, starts=starts,
-                          integrator=integrator, law=law)
-        summary, lines, ok = mc.to_dict(), mc.lines(), not mc.contradicts
-    elif "navigation" in (certificate.get("conditions") or {}):
+    moving = moving_target_of(certificate) is not None
+    has_nav = "navigation" in (certificate.get("conditions") or {})
+    if moving and not has_nav and kappas:
+        raise ArgumentError("--kappa-scan: the certificate has no conditions.navigation")
+    if has_nav:
         nc = navigation_check(ws, certificate, runs=runs, seed=seed, starts=starts,
                               integrator=integrator, law=law, kappa_scan=kappas)
         summary, lines, ok = nc.to_dict(), nc.lines(), not nc.contradicts
         if out is not None and nc.scan:
             written["kappa_scan.png"] = atomic_write_bytes(out / "kappa_scan.png",
                                                            _png(plot_kappa_scan(nc)))
-    else:
+    if moving:  # the target moves: psi must decrease in F3 at the certified gain (issue 18)
+        mc = moving_check(ws, certificate, runs=runs, seed=seed, starts=starts,
+                          integrator=integrator, law=law)
+        if not has_nav:
+            summary, lines, ok = {}, [], True
+        summary = {**summary, "moving_target": mc.to_dict(),
+                   "contradicts": bool(summary.get("contradicts")) or mc.contradicts}
+        lines, ok = lines + mc.lines(), ok and not mc.contradicts
+    if not (moving or has_nav):
         if kappas:
             raise ArgumentError("--kappa-scan: the certificate has no conditions.navigation")
         frac = {"uniform": 0.0, "adversarial": 1.0, "mixed": 0.5}[starts]

@@ -79,8 +79,8 @@ from canav_verify.symbolic.spec import exact
 
 KEY = "moving_target"
 PROVER = "canav_verify.certificates.conditions.moving_witness:prove"
-WEIGHT = 0.0
-"""The prover takes no share of the time budget (a few interval evaluations)."""
+WEIGHT = 0.05
+"""The prover's (unused) share of the time budget: a few interval evaluations."""
 TITLE = "Moving target (psi decreases on F3)"
 LAWS = ("psi", "scheduled", "paper")
 LAW_C = {"psi": "c = 1", "scheduled": "c = phi (footnote 3)",
