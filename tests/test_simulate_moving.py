@@ -108,6 +108,15 @@ def test_tracking_degrades_at_a_hundred_times_less(ws, cert):
     assert mc.tracking_slower.log10_mu == pytest.approx(mc.log10_mu - 2)
 
 
+def test_no_certified_gain_is_not_simulated(ws, cert):
+    """A sound side +inf (no finite certified gain) leaves nothing to cross-check."""
+    mc = moving_check(ws, _forged(cert, "inf"), runs=3)
+    assert not mc.certified_gain and mc.decrease is None and mc.runs == 0
+    assert not mc.contradicts and mc.degraded is None
+    assert json.loads(json.dumps(mc.to_dict(), allow_nan=False))["decrease"] is None
+    assert "nothing to cross-check" in mc.lines()[0]
+
+
 def test_certificate_check_routes_and_refuses(ws, cert):
     assert moving_target_of(cert) is not None
     static = copy.deepcopy(cert)

@@ -167,18 +167,22 @@ class MovingCheck:
     dt: float
     integrator: str
     integrator_error: str
-    decrease: Decrease
-    tracking: Tracking
-    tracking_slower: Tracking
+    decrease: Decrease | None
+    tracking: Tracking | None
+    tracking_slower: Tracking | None
 
     @property
     def contradicts(self) -> bool:
         """``d psi/dt >= 0`` found in F3 at a gain the certificate proves sufficient."""
-        return self.certified_gain and self.decrease.contradictions > 0
+        return self.certified_gain and self.decrease is not None and (
+            self.decrease.contradictions > 0)
 
     @property
-    def degraded(self) -> bool:
-        """The hundred times smaller gain spends more time outside ``J < delta``."""
+    def degraded(self) -> bool | None:
+        """The hundred times smaller gain spends more time outside ``J < delta`` (None when
+        nothing was simulated)."""
+        if self.tracking is None:
+            return None
         return self.tracking_slower.mean > self.tracking.mean
 
     def to_dict(self) -> dict[str, Any]:
@@ -188,18 +192,24 @@ class MovingCheck:
                 "log10_mu_min": [_num(v) for v in self.log10_mu_min],
                 "log10_mu": self.log10_mu, "certified_gain": self.certified_gain,
                 "v_max": self.v_max,
-                "runs": self.runs, "t_final": self.t_final, "dt": self.dt,
+                "runs": self.runs, "t_final": _num(self.t_final), "dt": _num(self.dt),
                 "integrator": self.integrator, "integrator_error": self.integrator_error,
-                "decrease": self.decrease.to_dict(), "tracking": self.tracking.to_dict(),
-                "tracking_mu_over_100": self.tracking_slower.to_dict(),
+                "decrease": None if self.decrease is None else self.decrease.to_dict(),
+                "tracking": None if self.tracking is None else self.tracking.to_dict(),
+                "tracking_mu_over_100": None if self.tracking_slower is None
+                else self.tracking_slower.to_dict(),
                 "degraded": self.degraded, "contradicts": self.contradicts}
 
     def lines(self) -> list[str]:
         """A compact table for the command line."""
         d, a, b = self.decrease, self.tracking, self.tracking_slower
         lo, hi = self.log10_mu_min
-        gain = ("the certified gain (sound side of log10 mu_min)" if self.certified_gain else
-                "the law's gain: no finite certified gain, an observation only")
+        if d is None:
+            return [f"moving target, law {self.law}: certificate {self.certificate_verdict}, "
+                    f"log10 mu_min in [{_g(lo)}, {_g(hi)}]: no finite certified gain, nothing "
+                    "to cross-check (not simulated)"]
+        gain = ("the certified gain (sound side of log10 mu_min)" if math.isfinite(hi) else
+                "the law's gain (every mu > 0 is certified)")
         rows = [
             ("samples in F3, target in region", f"{d.samples} ({d.intervals} intervals; "
                                                 f"{d.capped} more where the cap binds)"),
@@ -406,6 +416,12 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
                             f"adversarial or mixed), got {starts!r}")
     certified = math.isfinite(hi) or hi == -math.inf
     log10_mu = hi if math.isfinite(hi) else own
+    if not certified:  # no certified value of mu: nothing to cross-check
+        return MovingCheck(
+            law=law, certificate_verdict=str(rec.get("verdict")), log10_mu_min=(lo, hi),
+            log10_mu=float(own), certified_gain=False, v_max=None, runs=0, t_final=math.nan,
+            dt=math.nan, integrator=integrator, integrator_error="", decrease=None,
+            tracking=None, tracking_slower=None)
     wsn = _noise_free(ws)
     system = build_system(wsn)
     c = ws.certification
