@@ -38,7 +38,12 @@ def fig2():
     c = p.workspace.certification
     own = prove(p, delta=c.delta, epsilon=c.epsilon, budget_s=0.0, seed=0,
                 records={"navigation": nav})
-    return p, CertificateModel.model_validate(cert), own
+    cm = CertificateModel.model_validate(cert)
+    if MT.SPEED not in cm.quantities:  # a certificate from before the speed-cap bracket
+        q = dict(cm.quantities)
+        q[MT.SPEED] = q[MT.RATIO]  # any valid bracket: the values play no part here
+        cm = cm.model_copy(update={"quantities": q})
+    return p, cm, own
 
 
 def test_a_critical_point_of_psi_in_F3_is_proved(fig2):
