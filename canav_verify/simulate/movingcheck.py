@@ -146,6 +146,7 @@ class Tracking:
     median: float
     max: float
     ended_in_J_below_delta: int
+    integration_failed: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON types."""
@@ -224,6 +225,8 @@ class MovingCheck:
                                        f"{a.log10_mu:.4g}"),
             ("  at mu / 100", f"mean {_g(b.mean)} s, max {_g(b.max)} s at log10 mu = "
                               f"{b.log10_mu:.4g}"),
+            ("integration failed", f"{a.integration_failed} / {self.runs} at mu, "
+                                   f"{b.integration_failed} / {self.runs} at mu / 100"),
         ]
         w = max(len(k) for k, _ in rows)
         out = [f"moving target, law {self.law}: certificate {self.certificate_verdict}, log10 "
@@ -346,7 +349,7 @@ def _decrease(system, law, tq, tx, dt, *, delta, epsilon, center, radius) -> Dec
                     contradictions=int(bad_pt.sum()) + bad_ref)
 
 
-def _tracking(system, tq, tx, dt, delta, log10_mu) -> Tracking:
+def _tracking(system, tq, tx, dt, delta, log10_mu, failed: int = 0) -> Tracking:
     R, T, n = tq.shape
     Q, X = tq.reshape(-1, n), tx.reshape(-1, 2)
     fin = np.all(np.isfinite(Q), axis=1)
@@ -362,7 +365,8 @@ def _tracking(system, tq, tx, dt, delta, log10_mu) -> Tracking:
                          for r in range(R)])
     return Tracking(log10_mu=float(log10_mu), mean=float(np.mean(outside)),
                     median=float(np.median(outside)), max=float(np.max(outside)),
-                    ended_in_J_below_delta=int(np.sum(last < delta)))
+                    ended_in_J_below_delta=int(np.sum(last < delta)),
+                    integration_failed=int(failed))
 
 
 def _error_text(integrator: str, opts_dt: float, rtol: float, atol: float) -> str:
@@ -462,6 +466,7 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
         v_max=None if law == "paper" else cap,
         t_final=float(opts["t_final"]), dt=dt, integrator=integrator,
         integrator_error=_error_text(integrator, dt, float(opts["rtol"]), float(opts["atol"])),
-        decrease=dec, tracking=_tracking(system, tq, tx, dt, float(c.delta), log10_mu),
+        decrease=dec, tracking=_tracking(system, tq, tx, dt, float(c.delta), log10_mu,
+                                         res.summary()["integration_failed"]),
         tracking_slower=_tracking(system, slow[2], slow[3], dt, float(c.delta),
-                                  log10_mu - SLOWER))
+                                  log10_mu - SLOWER, slow[1].summary()["integration_failed"]))
