@@ -550,6 +550,8 @@ def _recheck_unmeetable(ctx, model) -> list[Check]:
         ok = rec is not None and pair(rec.log10_mu_min) == (math.inf, math.inf) and (
             rec.verdict == FAILS) and rec.log10_mu == gain_of(ws, name)
         out.append(Check(f"moving_target:{name}", ok, "log10 mu_min [+inf, +inf], fails"))
+    out.append(Check("moving_target:sup_R", model.sup_R is not None
+                     and pair(model.sup_R) == (math.inf, math.inf), "sup R [+inf, +inf]"))
     cap = model.speed_cap or {}
     out.append(Check("moving_target:speed_cap", (cap.get("sup_V") or {}).get("lower") == "inf"
                      and cap["sup_V"].get("upper") == "inf", "sup V [+inf, +inf]"))
