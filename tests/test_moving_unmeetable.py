@@ -142,6 +142,8 @@ def test_saddle_boxes_of_the_navigation_record(fig2):
     for c in cm.conditions.navigation.critical_points:
         qx, qy = c["q"][0]
         assert bb["lo"][0][0] <= qx <= bb["hi"][0][0] and bb["lo"][0][1] <= qy <= bb["hi"][0][1]
+    assert sum(g["boxes"] for g in s["groups"]) == s["boxes"]
+    assert sum(g["volume"] for g in s["groups"]) == pytest.approx(s["volume"])
     assert saddle_summary(p, None) is None
     rec = {c: getattr(cm.conditions, c) for c in ("lemma4", "navigation")}
     m = MT.derive(Context(p, cm.quantities, rec, own)).model

@@ -365,7 +365,8 @@ def _nf_saddle(own) -> dict | None:
     else:
         text = (f"the navigation certificate needed its saddle claim on {sad['boxes']} boxes "
                 f"(total volume {sad['volume']:.4g} over (q, x), {sad['fraction']:.3g} of its "
-                "root box): the critical points of psi with J >= delta lie there. On F3 minus "
+                "root box; by nearest numerical critical point in groups): the critical points "
+                "of psi with J >= delta lie there. On F3 minus "
                 "these boxes grad psi != 0; the moving-target bound is certified over all of F3 "
                 "(its sup over F3 minus the boxes is not computed). This is a statement about "
                 "where the Lyapunov function decreases, not a convergence theorem")

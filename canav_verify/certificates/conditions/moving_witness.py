@@ -165,9 +165,10 @@ def _prove_one(prepared, ev, kappa, q, x, *, delta, epsilon):
     return None
 
 
-def saddle_summary(prepared, nav_record: dict | None) -> dict | None:
+def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | None:
     """Count, total volume (m^(2N+2) over (q, x)), share of the root box and bounding box (file
-    frame) of the navigation record's saddle leaves; None without a tree."""
+    frame) of the navigation record's saddle leaves, and the same per group of boxes nearest to
+    each numerical critical point (``critical``, file frame ``q``); None without a tree."""
     tree_d = (nav_record or {}).get("tree")
     if not tree_d:
         return None
@@ -175,13 +176,32 @@ def saddle_summary(prepared, nav_record: dict | None) -> dict | None:
     lo, hi, _ = tree.boxes()
     sad = tree.claims == SADDLE
     root = float(np.prod(tree.root_hi - tree.root_lo))
-    out = {"boxes": int(sad.sum()), "volume": 0.0, "fraction": 0.0, "bounding_box": None}
-    if sad.any():
-        vol = float(np.sum(np.prod(hi[sad] - lo[sad], axis=1)))
-        c = np.tile(np.asarray(prepared.center, dtype=float), tree.dim // 2)
-        out.update(volume=vol, fraction=vol / root if root > 0 else math.nan,
-                   bounding_box={"lo": (lo[sad].min(axis=0) + c).reshape(-1, 2).tolist(),
-                                 "hi": (hi[sad].max(axis=0) + c).reshape(-1, 2).tolist()})
+    out = {"boxes": int(sad.sum()), "volume": 0.0, "fraction": 0.0, "bounding_box": None,
+           "groups": []}
+    if not sad.any():
+        return out
+    c = np.tile(np.asarray(prepared.center, dtype=float), tree.dim // 2)
+    lo, hi = lo[sad] + c, hi[sad] + c
+    vols = np.prod(hi - lo, axis=1)
+
+    def box(sel):
+        return {"lo": lo[sel].min(axis=0).reshape(-1, 2).tolist(),
+                "hi": hi[sel].max(axis=0).reshape(-1, 2).tolist()}
+
+    vol = float(vols.sum())
+    out.update(volume=vol, fraction=vol / root if root > 0 else math.nan,
+               bounding_box=box(np.ones(lo.shape[0], dtype=bool)))
+    n = tree.dim - 2
+    pts = np.array([np.asarray(cp["q"], dtype=float).ravel() for cp in critical
+                    if np.asarray(cp["q"]).size == n]).reshape(-1, n)
+    if pts.shape[0]:
+        mid = (lo[:, :n] + hi[:, :n]) / 2
+        near = np.argmin(np.linalg.norm(mid[:, None, :] - pts[None], axis=2), axis=1)
+        for k in np.unique(near):
+            sel = near == k
+            out["groups"].append({"near_critical_point": pts[k].reshape(-1, 2).tolist(),
+                                  "boxes": int(sel.sum()), "volume": float(vols[sel].sum()),
+                                  **box(sel)})
     return out
 
 
@@ -208,8 +228,8 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWi
         return MovingWitness(None, 0, 0, None)
     nav = (records or {}).get("navigation")
     nav = getattr(nav, "result", nav)  # the navigation prover's CertificateRecord
-    saddle = saddle_summary(prepared, getattr(nav, "record", None))
     crit = tuple(getattr(nav, "critical_points", ()) or ())
+    saddle = saddle_summary(prepared, getattr(nav, "record", None), crit)
     if not crit:
         return MovingWitness(None, 0, 0, saddle)
     kappa = float(ws.navigation.kappa)
