@@ -143,11 +143,23 @@ def test_saddle_boxes_of_the_navigation_record(fig2):
         qx, qy = c["q"][0]
         assert bb["lo"][0][0] <= qx <= bb["hi"][0][0] and bb["lo"][0][1] <= qy <= bb["hi"][0][1]
     assert sum(g["boxes"] for g in s["groups"]) == s["boxes"]
+    assert s["undecided_boxes"] == 0  # NF holds on paper-fig2
     assert sum(g["volume"] for g in s["groups"]) == pytest.approx(s["volume"])
     assert saddle_summary(p, None) is None
     rec = {c: getattr(cm.conditions, c) for c in ("lemma4", "navigation")}
     m = MT.derive(Context(p, cm.quantities, rec, own)).model
     assert "not a convergence theorem" in m.nf_saddle["statement"]
+
+
+def test_an_inconclusive_navigation_record_is_said_so():
+    """paper-fig3's committed NF record is inconclusive (undecided boxes): the statement must not
+    say that the critical points were excluded."""
+    p = prepare(load_scenario("paper-fig3"))
+    cert = json.loads((ROOT / "certificates" / "paper-fig3" / "certificate.json").read_text())
+    s = saddle_summary(p, cert["proof"]["navigation"])
+    assert s["undecided_boxes"] == cert["conditions"]["navigation"]["leaf_counts"]["undecided"]
+    text = MT._nf_saddle(SimpleNamespace(saddle=s))["statement"]
+    assert "not complete" in text and "excluded" not in text
 
 
 def test_static_target_finding():

@@ -359,7 +359,14 @@ def _nf_saddle(own) -> dict | None:
     sad = None if own is None else own.saddle
     if sad is None:
         return None
-    if sad["boxes"] == 0:
+    und = sad.get("undecided_boxes", 0)
+    if und:
+        text = (f"the navigation certificate is not complete: {und} boxes are undecided "
+                f"(volume {sad.get('undecided_volume', math.nan):.4g}) and {sad['boxes']} "
+                "closed with its saddle claim; critical points of psi may lie in either, so "
+                "no part of F3 is known free of them. This is a statement about where the "
+                "Lyapunov function decreases, not a convergence theorem")
+    elif sad["boxes"] == 0:
         text = ("the navigation certificate needed no saddle claim: every critical point of psi "
                 "with J >= delta was excluded by its no-critical-point claims")
     else:

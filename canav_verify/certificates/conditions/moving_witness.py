@@ -34,7 +34,7 @@ import numpy as np
 from canav_verify.navigation import compose
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.krawczyk import krawczyk_contains
-from canav_verify.navigation.record import SADDLE, NavigationTree
+from canav_verify.navigation.record import SADDLE, UNDECIDED, NavigationTree
 from canav_verify.navigation.region import navigation_region
 from canav_verify.navigation.witness import (
     _interval_pieces,
@@ -168,7 +168,8 @@ def _prove_one(prepared, ev, kappa, q, x, *, delta, epsilon):
 def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | None:
     """Count, total volume (m^(2N+2) over (q, x)), share of the root box and bounding box (file
     frame) of the navigation record's saddle leaves, and the same per group of boxes nearest to
-    each numerical critical point (``critical``, file frame ``q``); None without a tree."""
+    each numerical critical point (``critical``, file frame ``q``); the undecided leaves' count
+    and volume; None without a tree."""
     tree_d = (nav_record or {}).get("tree")
     if not tree_d:
         return None
@@ -176,8 +177,10 @@ def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | Non
     lo, hi, _ = tree.boxes()
     sad = tree.claims == SADDLE
     root = float(np.prod(tree.root_hi - tree.root_lo))
+    und = tree.claims == UNDECIDED
     out = {"boxes": int(sad.sum()), "volume": 0.0, "fraction": 0.0, "bounding_box": None,
-           "groups": []}
+           "groups": [], "undecided_boxes": int(und.sum()),
+           "undecided_volume": float(np.sum(np.prod(hi[und] - lo[und], axis=1)))}
     if not sad.any():
         return out
     c = np.tile(np.asarray(prepared.center, dtype=float), tree.dim // 2)
