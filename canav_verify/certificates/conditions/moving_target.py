@@ -28,8 +28,28 @@ Hence ``d psi/dt < 0`` on F3 for every target position of the region when
 and the witness lower side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R0``
 (evaluated at 60 digits). This is a statement about
 where the Lyapunov function decreases while the target is in the region, not a convergence
-theorem; the speed cap ``simulation.v_max`` is not covered (it lowers the effective gain).
+theorem.
+
+The speed cap ``simulation.v_max`` (the psi and scheduled laws): ``u = -min(mu c ||grad psi||,
+v_max) grad psi / ||grad psi||``. Where the cap does not bind the bound above applies; where it
+binds, ``d psi/dt = -v_max ||grad psi|| + (grad_x J)^T Phi x / J < 0`` iff ``v_max > V`` with::
+
+    V = (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||      (m/s)
+
+(``J ||grad_q psi||`` is that norm), bounded like ``R``: ``sup V <= max(0, sup V0) / (1 -
+T/kappa)`` with ``V0 = (grad_x J)^T Phi x / ||grad_q J||`` (for one robot ``V0 <= ||Phi x||``, the
+target's speed). So a capped law needs ``mu > mu_min`` and ``v_max > sup V``; the certificate
+records ``speed_cap`` with both sides of ``sup V``, and the verdict of a capped law is the
+conjunction.
 The paper's Lemma 6 stays as printed, in :mod:`.lemma6`.
+
+Where no gain works (item 2 of issue 18): at a critical point ``q*`` of ``psi(., x)`` every law
+has ``u = 0``, so ``d psi/dt = (grad_x J)^T Phi x / J`` whatever ``mu``. The condition's own
+prover (:data:`PROVER`, :mod:`.moving_witness`) proves such a point in F3 with
+``(grad_x J)^T Phi x > 0`` from the navigation record's numerical critical points (Krawczyk,
+interval enclosures); then every law's ``log10 mu_min`` is ``[+inf, +inf]`` and fails, with an
+``unmeetable`` finding, and the checker re-proves the box in arb. Without a proof the sound side
+stays what it is (``+inf`` for a team: T is infinite) and the finding says inconclusive.
 """
 
 from __future__ import annotations
@@ -54,19 +74,24 @@ from canav_verify.certificates.conditions._base import (
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
 from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
 from canav_verify.certificates.schema import MovingTargetModel as MODEL
-from canav_verify.certificates.verdicts import FAILS, HOLDS, decide
+from canav_verify.certificates.verdicts import FAILS, HOLDS, combine, decide
 from canav_verify.symbolic.spec import exact
 
 KEY = "moving_target"
+PROVER = "canav_verify.certificates.conditions.moving_witness:prove"
+WEIGHT = 0.05
+"""The prover's (unused) share of the time budget: a few interval evaluations."""
 TITLE = "Moving target (psi decreases on F3)"
 LAWS = ("psi", "scheduled", "paper")
 LAW_C = {"psi": "c = 1", "scheduled": "c = phi (footnote 3)",
          "paper": "c = phi (1 - w), w = J^kappa / (J^kappa + beta') (u = -mu grad phi)"}
 RATIO = "sup_moving_target_R0"
+SPEED = "sup_moving_target_V0"
+STATIC_TEXT = "static target: Lemma 6 holds trivially"
 UNREALISTIC_LOG10_MU = 12.0
 """A gain above ``10^12`` is reported as one no robot has."""
 
-__all__ = ["KEY", "LAWS", "MODEL", "TITLE", "advice", "derive", "findings", "quantities",
+__all__ = ["KEY", "LAWS", "MODEL", "PROVER", "TITLE", "WEIGHT", "advice", "derive", "findings", "quantities",
            "recheck", "static"]
 
 
@@ -106,11 +131,15 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
     num_ = _numerator(prepared)
     return [Quantity(RATIO, "sup", F3, lambda fl: m.J * num_ / floored(m, fl) ** 2, 2.0,
                      "moving target: sup over F3 of R0 = J (grad_x J)^T Phi x / ||grad_q J||^2 "
-                     "(x in the frame of eq 3)")]
+                     "(x in the frame of eq 3)"),
+            Quantity(SPEED, "sup", F3, lambda fl: num_ / floored(m, fl), 1.0,
+                     "moving target, speed cap: sup over F3 of V0 = (grad_x J)^T Phi x / "
+                     "||grad_q J|| (m/s, x in the frame of eq 3)")]
 
 
-def ratio_bracket(prepared, R0, T, witness, *, epsilon) -> tuple[float, float]:
-    """``(witness side, sound side)`` of ``sup_F3 R``, from ``sup R0`` and Lemma 4's T."""
+def ratio_bracket(prepared, R0, T, witness, *, epsilon, power: int = 2) -> tuple[float, float]:
+    """``(witness side, sound side)`` of ``sup_F3 R`` from ``sup R0`` and Lemma 4's T
+    (``power = 1``: of ``sup V`` from ``sup V0``)."""
     kappa = prepared.workspace.navigation.kappa
     if R0[1] <= 0:
         hi = 0.0 if R0[1] == 0 else R0[1]
@@ -119,10 +148,27 @@ def ratio_bracket(prepared, R0, T, witness, *, epsilon) -> tuple[float, float]:
     else:
         with mpmath.workprec(113):
             iv = mpmath.iv
-            v = iv.mpf(R0[1]) / (1 - iv.mpf(T) / iv.mpf(kappa)) ** 2
+            v = iv.mpf(R0[1]) / (1 - iv.mpf(T) / iv.mpf(kappa)) ** power
             hi = math.nextafter(float(mpmath.mpf(v.b)), math.inf)
-    lo = -math.inf if witness is None else _R_at(prepared, witness, epsilon=epsilon)
+    at = _R_at if power == 2 else _V_at
+    lo = -math.inf if witness is None else at(prepared, witness, epsilon=epsilon)
     return (min(lo, hi), hi)
+
+
+def speed_expression(prepared, *, epsilon):
+    """``V = (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||`` on F3."""
+    m, ws = prepared.model, prepared.workspace
+    kappa = exact(ws.navigation.kappa, "navigation.kappa")
+    D = [g - m.J / kappa * b for g, b in zip(m.grad_q_J_engine, m.grad_beta_over_beta,
+                                             strict=True)]
+    return on_F3(m, epsilon)(_numerator(prepared) / sp.sqrt(sp.Add(*(d**2 for d in D))))
+
+
+def _V_at(prepared, witness, *, epsilon) -> float:
+    """``V`` at a witness, at 60 digits, rounded down by a relative 1e-30."""
+    v = speed_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
+    v = mpmath.mpf(str(v))
+    return float(v - mpmath.mpf("1e-30") * (1 + abs(v)))
 
 
 def _subs(prepared, witness) -> dict:
@@ -245,19 +291,22 @@ def derive(ctx: Context) -> Derived:
     law = ws.simulation.law
     if static(ws):
         model = MODEL(static=True, law=law, laws={}, verdict=HOLDS,
-                      note="static target (Phi = 0): d psi/dt = -mu c ||grad psi||^2 <= 0 for "
-                           "every law, so the moving-target condition (and Lemma 6) holds "
-                           "trivially")
-        return Derived(model, ())
+                      note=f"{STATIC_TEXT} (Phi = 0): d psi/dt = -mu c ||grad psi||^2 <= 0 "
+                           "for every law, so the moving-target condition holds trivially too")
+        return Derived(model, findings(ctx, model))
     c = ws.certification
+    own = ctx.own
+    unmeetable = None if own is None else own.witness
     witness = ctx.quantities[RATIO].witness
     R = ratio_bracket(prepared, ctx.bracket(RATIO), _T(ctx), witness, epsilon=c.epsilon)
+    if unmeetable is not None:
+        R = (math.inf, math.inf)  # R -> +inf at the proved critical point
     sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     laws = {}
     for name in LAWS:
-        mm = _log10_mu_min(prepared, name, R, witness, delta=J_floor(prepared, c.delta),
-                           epsilon=c.epsilon,
-                           sup_J=sup_J, sup_beta=sup_beta)
+        mm = (math.inf, math.inf) if unmeetable is not None else _log10_mu_min(
+            prepared, name, R, witness, delta=J_floor(prepared, c.delta), epsilon=c.epsilon,
+            sup_J=sup_J, sup_beta=sup_beta)
         g = gain_of(ws, name)
         laws[name] = LawGainModel(
             law=name, c=LAW_C[name], log10_mu=g, verdict=law_verdict(g, mm),
@@ -265,32 +314,143 @@ def derive(ctx: Context) -> Derived:
                 lower=num(mm[0]), upper=num(mm[1]),
                 formula="log10 sup_F3 R - log10 inf_F3 c (sound); log10 R(w) - log10 c(w) at "
                         "the witness w of sup R", inputs=[RATIO, "sup_J", "sup_beta"]))
-    model = MODEL(static=False, law=law, laws=laws, verdict=laws[law].verdict,
+    V = (math.inf, math.inf) if unmeetable is not None else ratio_bracket(
+        prepared, ctx.bracket(SPEED), _T(ctx), ctx.quantities[SPEED].witness,
+        epsilon=c.epsilon, power=1)
+    cap = speed_cap(ws, V)
+    model = MODEL(static=False, law=law, laws=laws,
+                  verdict=law_and_cap(laws[law].verdict, cap),
                   sup_R=DerivedModel(lower=num(R[0]), upper=num(R[1]), inputs=[RATIO, "lemma4"],
                                      formula="max(0, sup R0) / (1 - T/kappa)^2 (sound); R(w) "
                                              "at the witness of sup R0"),
                   note="d psi/dt < 0 on F3 while the target is in the region (x_dot = Phi x), "
-                       "for the uncapped law; a Lyapunov decrease, not a convergence theorem")
+                       "for the uncapped law (with a speed cap: only where the cap does not "
+                       "bind); a statement about where the Lyapunov function decreases, not a "
+                       "convergence theorem",
+                  unmeetable=unmeetable, nf_saddle=_nf_saddle(own), speed_cap=cap,
+                  critical_evidence=None if own is None or unmeetable is not None
+                  else own.evidence)
     return Derived(model, findings(ctx, model))
 
 
+def speed_cap(ws, V) -> dict:
+    """The speed-cap condition ``v_max > sup V`` (see the module) of the simulated law."""
+    v_max = ws.simulation.v_max
+    applies = v_max is not None and ws.simulation.law != "paper"
+    verdict = decide((float(v_max),) * 2, ">", V).verdict if v_max is not None else None
+    if applies:
+        text = (f"the {ws.simulation.law} law is capped at v_max = {v_max:g} m/s: psi also "
+                f"decreases where the cap binds iff v_max > sup V, sup V in "
+                f"[{V[0]:.4g}, {V[1]:.4g}] m/s: {verdict}")
+    else:
+        text = ("no speed cap on the simulated law; a cap v_max would keep d psi/dt < 0 where "
+                f"it binds iff v_max > sup V, sup V in [{V[0]:.4g}, {V[1]:.4g}] m/s")
+    return {"v_max": v_max, "applies": applies, "sup_V": {"lower": num(V[0]), "upper": num(V[1])},
+            "verdict": verdict, "text": text}
+
+
+def law_and_cap(law_verdict_: str, cap: dict) -> str:
+    """The condition's verdict: the law's, and the cap's when the simulated law is capped."""
+    return combine([law_verdict_, cap["verdict"]]) if cap["applies"] else law_verdict_
+
+
+def _nf_saddle(own) -> dict | None:
+    """The navigation record's saddle boxes with the statement the report shows."""
+    sad = None if own is None else own.saddle
+    if sad is None:
+        return None
+    und = sad.get("undecided_boxes", 0)
+    if und:
+        text = (f"the navigation certificate is not complete: {und} boxes are undecided "
+                f"(volume {sad.get('undecided_volume', math.nan):.4g}) and {sad['boxes']} "
+                "closed with its saddle claim; critical points of psi may lie in either, so "
+                "no part of F3 is known free of them. This is a statement about where the "
+                "Lyapunov function decreases, not a convergence theorem")
+    elif sad["boxes"] == 0:
+        text = ("the navigation certificate needed no saddle claim: every critical point of psi "
+                "with J >= delta was excluded by its no-critical-point claims")
+    else:
+        text = (f"the navigation certificate needed its saddle claim on {sad['boxes']} boxes "
+                f"(total volume {sad['volume']:.4g} over (q, x), {sad['fraction']:.3g} of its "
+                "root box; by nearest numerical critical point in groups): the critical points "
+                "of psi with J >= delta lie there. On F3 minus "
+                "these boxes grad psi != 0; the moving-target bound is certified over all of F3 "
+                "(its sup over F3 minus the boxes is not computed). This is a statement about "
+                "where the Lyapunov function decreases, not a convergence theorem")
+    return {**sad, "statement": text}
+
+
 def findings(ctx, model) -> tuple:
-    """A gain no robot has: the paper's law's ``mu_min`` beyond ``10^12`` (witness side)."""
+    """Static target: holds trivially. Moving: no gain works at a proved critical point of psi
+    (``unmeetable``), or, for a team without that proof, the numerical evidence; a gain no robot
+    has (the paper's law's ``mu_min`` beyond ``10^12``, witness side)."""
     if model.static:
-        return ()
+        return (FindingModel(kind="static-target", text=f"{STATIC_TEXT}: Phi = 0, so "
+                             "d psi/dt = -mu c ||grad psi||^2 <= 0 for every law and every "
+                             "mu > 0", witness=None, quantities=[]),)
+    w = model.unmeetable
+    if w is not None:
+        f = w["file"]
+        pts = ", ".join(f"({p[0]:.6g}, {p[1]:.6g})" for p in f["q"])
+        return (FindingModel(
+            kind="moving-target-unmeetable",
+            text=f"no gain works: F3 holds a critical point of psi(., x) (proved: Krawczyk's "
+                 f"test, a unique zero of grad psi in a box of half-width "
+                 f"{_half_width(w):.2g} m around q = {pts}, x = ({f['x'][0]:.6g}, "
+                 f"{f['x'][1]:.6g}), Morse index {w.get('index')} numerically) where "
+                 f"(grad_x J)^T Phi x / J >= {w['psi_dot_lower']:.4g} 1/s > 0; there u = 0 for "
+                 f"every law, so d psi/dt > 0 whatever mu: log10 mu_min = +inf for the psi, "
+                 f"scheduled and paper laws",
+            witness={"q": f["q"], "x": f["x"]}, quantities=[]),)
+    out = ()
+    if pair(model.sup_R)[1] == math.inf:
+        out += (FindingModel(kind="moving-target-unmeetable-unproved",
+                             text=_unproved_text(model.critical_evidence), witness=None,
+                             quantities=[RATIO]),)
     p = model.laws["paper"]
     lo = pair(p.log10_mu_min)[0]
     if lo <= UNREALISTIC_LOG10_MU:
-        return ()
+        return out
     psi_hi = pair(model.laws["psi"].log10_mu_min)[1]
     psi = f"; the psi law needs log10 mu > {psi_hi:.4g} (sound side)" if math.isfinite(
         psi_hi) else ""
-    return (FindingModel(
+    return out + (FindingModel(
         kind="gain-unrealistic",
         text=f"the paper's law u = -mu grad phi needs log10 mu >= {lo:.6g} for phi (and psi) "
              f"to decrease at a point of F3 (witness): grad phi = phi (1 - w) grad psi, and "
              f"1 - w = beta'/(J^kappa + beta') is astronomically small away from the goal{psi}",
         witness=ctx.quantities[RATIO].witness, quantities=[RATIO]),)
+
+
+def _unproved_text(ev) -> str:
+    """Inconclusive, with the numerical evidence (never a claim)."""
+    head = ("inconclusive: the sound side of sup R is +inf (Lemma 4's T is not below kappa: "
+            "F3 may hold critical points of psi, where u = 0 for every law and d psi/dt = "
+            "(grad_x J)^T Phi x / J whatever mu); ")
+    if not ev or not ev.get("candidates"):
+        return head + "no numerical critical point of psi is known here"
+    n, f3, away = ev["candidates"], ev["in_F3"], ev["moving_away"]
+    if away:
+        return head + (f"{away} of the navigation record's {n} numerical critical point(s) "
+                       f"lie in F3 with (grad_x J)^T Phi x > 0 (largest d psi/dt "
+                       f"{ev['largest_psi_dot']:.3g} 1/s, floats), where no gain would work, "
+                       f"but none was proved ({ev['tried']} tried)")
+    if f3:
+        return head + (f"at the {f3} numerical critical point(s) of psi in F3 (of {n}) the "
+                       f"target's motion makes psi decrease (largest d psi/dt "
+                       f"{ev['largest_psi_dot']:.3g} 1/s < 0, floats): they do not refute the "
+                       "condition, and no finite gain is proved")
+    return head + f"none of the {n} numerical critical point(s) of psi lies in F3"
+
+
+def _half_width(w) -> float:
+    return max(float.fromhex(b) - float.fromhex(a) for a, b in zip(
+        w["q_lo"], w["q_hi"], strict=True)) / 2
+
+
+def _n_critical(ctx) -> int:
+    nav = ctx.conditions.get("navigation")
+    return len(getattr(nav, "critical_points", None) or [])
 
 
 def _arb_log10(v: float) -> arb:
@@ -318,6 +478,8 @@ def recheck(ctx, model) -> list[Check]:
     if model.static:
         return out + [Check("moving_target:verdict", model.verdict == HOLDS, model.verdict)]
     c = ws.certification
+    if model.unmeetable is not None:
+        return out + _recheck_unmeetable(ctx, model)
     R0, T, kappa = ctx.bracket(RATIO), _T(ctx), ws.navigation.kappa
     R = pair(model.sup_R)
     if R0[1] <= 0:
@@ -335,7 +497,9 @@ def recheck(ctx, model) -> list[Check]:
             out.append(Check(f"moving_target:{name}", False, "missing"))
             continue
         lo, hi = pair(rec.log10_mu_min)
-        if R[1] <= 0:
+        if lo == math.inf:
+            ok = False  # +inf on the witness side needs the proved critical point
+        elif R[1] <= 0:
             ok = hi == -math.inf
         elif hi == math.inf:
             ok = True
@@ -354,7 +518,52 @@ def recheck(ctx, model) -> list[Check]:
                          and rec.log10_mu == gain_of(ws, name),
                          f"recorded log10 mu_min {(lo, hi)}, verdict {rec.verdict} (re-derived "
                          f"{v})"))
-    out.append(Check("moving_target:verdict", model.verdict == model.laws[model.law].verdict
+    out += _recheck_cap(ctx, model, T, kappa)
+    return out
+
+
+def _recheck_cap(ctx, model, T, kappa) -> list[Check]:
+    """``sup V``'s sound side re-derived in arb, the cap's verdict and the condition's."""
+    ws = ctx.prepared.workspace
+    cap = model.speed_cap
+    if cap is None:
+        return [Check("moving_target:speed_cap", False, "missing")]
+    V0 = ctx.bracket(SPEED)
+    V = (float(cap["sup_V"]["lower"]), float(cap["sup_V"]["upper"]))
+    if V0[1] <= 0:
+        ok = V[1] >= V0[1]
+    elif not (T < kappa):
+        ok = V[1] == math.inf
+    else:
+        with A._Prec():
+            ok = A.hi_ok(V[1], arb(V0[1]) / (1 - arb(T) / arb(kappa)))
+    want = speed_cap(ws, V)
+    ok = ok and all(cap.get(k) == want[k] for k in ("v_max", "applies", "verdict"))
+    return [Check("moving_target:speed_cap", ok, f"recorded sup V sound side {V[1]!r}, "
+                  f"verdict {cap.get('verdict')}"),
+            Check("moving_target:verdict", model.law == ws.simulation.law and model.verdict
+                  == law_and_cap(model.laws[model.law].verdict, cap), model.verdict)]
+
+
+def _recheck_unmeetable(ctx, model) -> list[Check]:
+    """The critical point re-proved in arb by the checker; every law ``[+inf, +inf]``, fails."""
+    ws = ctx.prepared.workspace
+    if ctx.tools is None or not hasattr(ctx.tools, "recheck_moving_witness"):
+        return [Check("moving_target:unmeetable", False, "no checker tools to re-prove it")]
+    why = ctx.tools.recheck_moving_witness(model.unmeetable)
+    out = [Check("moving_target:unmeetable", not why, why or "critical point of psi in F3 "
+                 "with d psi/dt > 0 re-proved in arb")]
+    for name in LAWS:
+        rec = model.laws.get(name)
+        ok = rec is not None and pair(rec.log10_mu_min) == (math.inf, math.inf) and (
+            rec.verdict == FAILS) and rec.log10_mu == gain_of(ws, name)
+        out.append(Check(f"moving_target:{name}", ok, "log10 mu_min [+inf, +inf], fails"))
+    out.append(Check("moving_target:sup_R", model.sup_R is not None
+                     and pair(model.sup_R) == (math.inf, math.inf), "sup R [+inf, +inf]"))
+    cap = model.speed_cap or {}
+    out.append(Check("moving_target:speed_cap", (cap.get("sup_V") or {}).get("lower") == "inf"
+                     and cap["sup_V"].get("upper") == "inf", "sup V [+inf, +inf]"))
+    out.append(Check("moving_target:verdict", model.verdict == FAILS
                      and model.law == ws.simulation.law, model.verdict))
     return out
 
@@ -363,13 +572,16 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
     """What gain the simulated law needs for psi to decrease on F3."""
     if model.static:
         return Advice(TITLE, "d ψ/dt < 0 on F3", "", None, "", 0.0,
-                      "static target: holds trivially for every law and every μ > 0")
+                      f"{STATIC_TEXT} (every law, every μ > 0)")
     rec = model.laws[model.law]
     lo, hi = pair(rec.log10_mu_min)
     others = ", ".join(f"{n}: log10 μ > {fmt.up(pair(r.log10_mu_min)[1])}"
                        if math.isfinite(pair(r.log10_mu_min)[1])  # report (issue 19): no "> inf"
                        else f"{n}: no finite gain proved" for n, r in model.laws.items())
-    if rec.verdict == HOLDS:
+    if model.unmeetable is not None:
+        hint = ("no gain works: F3 holds a proved critical point of ψ where the target moves "
+                "away (d ψ/dt > 0 for every μ and every law)")
+    elif rec.verdict == HOLDS:
         hint = f"holds for the {model.law} law ({others})"
     elif hi == math.inf:
         hint = (f"no finite gain is proved for the {model.law} law: the sound side of sup R is "
@@ -378,5 +590,9 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
         hint = f"log10 μ > {fmt.up(hi)} would hold for the {model.law} law ({others})"
     else:
         hint = f"inconclusive: log10 μ > {fmt.up(hi)} would hold ({others})"
+    cap = model.speed_cap or {}
+    if cap.get("applies"):
+        hint += (f"; speed cap {cap['v_max']:g} m/s: needs v_max > sup V ≤ "
+                 f"{fmt.up(float(cap['sup_V']['upper']))} m/s ({cap['verdict']})")
     return Advice(TITLE, f"μ > sup R / c ({model.law} law)", "log10 μ_min", (lo, hi),
                   "log10 μ", rec.log10_mu, hint)
