@@ -18,13 +18,14 @@ from flint import arb
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.navigation import compose
+from canav_verify.navigation import centred, compose
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
     SADDLE,
+    SADDLE_CENTRED,
     UNDECIDED,
     NavigationTree,
     split_point,
@@ -124,6 +125,18 @@ class _Checker:
                                  for part in self.parts)
                    + (_compiled(syms, list(region.constraints), a.name),)
                    for a in (_Ball, _Ends)}
+        self.syms = syms
+        self._third = None
+
+    def third(self, A):
+        """The third-derivative layout and its arb function (compiled on first use), or None."""
+        if self._third is None:
+            T = centred.third_layout(self.region.model)
+            fns = ({a.name: _compiled(self.syms, list(T.exprs), a.name) for a in (_Ball, _Ends)}
+                   if T is not None else None)
+            self._third = (T, fns)
+        T, fns = self._third
+        return (T, fns[A.name]) if T is not None else None
 
     def _values(self, A, lo, hi, which, full=False):
         box = A.box(lo, hi)
@@ -226,6 +239,26 @@ class _Checker:
             s = C[(a, b)] * coef + s
         return bool(A.hi(s) < 0)
 
+    def saddle_centred(self, A, lo, hi, kappa, eta, mask) -> bool:
+        """Claim (c) in centred form at the box's split point (mask 0, :mod:`..navigation.
+        centred`)."""
+        t = self.third(A)
+        if t is None or mask != 0:
+            return False
+        T, fn3 = t
+        V = self._values(A, lo, hi, 0, full=True)
+        v3 = list(fn3(*A.box(lo, hi)))
+        c = [float(v) for v in split_point(lo, hi)]
+        vc = self._values(A, c, c, 0, full=True)
+        dz = [A.make(float(a), float(b)) - A.make(m, m) for a, b, m in zip(lo, hi, c, strict=True)]
+
+        def const(a):
+            return A.make(float(a), float(a))
+
+        Q = centred.saddle_mean_value(self.L, T, V, v3, vc, kappa, [float(e) for e in eta], dz,
+                                      const)
+        return bool(A.hi(Q) < 0)
+
     def witness(self, A, w, kappa) -> str:
         x = [float.fromhex(v) for v in w["x"]]
         qlo = [float.fromhex(v) for v in w["q_lo"]]
@@ -291,6 +324,8 @@ def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
             ok = ch.radial(A, lo, hi, kappa, int(data[0]), int(data[1]))
         elif code == SADDLE:
             ok = ch.saddle(A, lo, hi, kappa, data[0], int(data[1]))
+        elif code == SADDLE_CENTRED:
+            ok = ch.saddle_centred(A, lo, hi, kappa, data[0], int(data[1]))
         else:
             return False
         if ok:
@@ -380,7 +415,7 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         if code == OUTSIDE:
             data = tree.constraint[io]
             io += 1
-        elif code in (NO_CRITICAL, SADDLE):
+        elif code in (NO_CRITICAL, SADDLE, SADDLE_CENTRED):
             data = (tree.vectors[iv], tree.masks[im])
             iv += 1
             im += 1

@@ -17,14 +17,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from canav_verify.intervals.arith import Interval
-from canav_verify.navigation import compose
+from canav_verify.navigation import centred, compose
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
-from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, RADIAL, SADDLE, split_point
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    OUTSIDE,
+    RADIAL,
+    SADDLE,
+    SADDLE_CENTRED,
+    split_point,
+)
 
-__all__ = ["BatchClaims", "close_batch"]
+__all__ = ["BatchClaims", "close_batch", "smear_dims"]
 
 TAU = 0.25
 MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
+CENTRED_WIDTH = 1.0  # likewise the centred form of claim (c)
 OPEN = 255
 
 
@@ -69,6 +77,62 @@ def _normalise(V) -> tuple[np.ndarray, np.ndarray]:
     U = np.zeros_like(V)
     U[good] = V[good] / n[good, None]
     return U, good
+
+
+def smear_dims(ev, lo, hi, kappa) -> np.ndarray:
+    """The side to bisect per box: the largest smear ``w_g ||dF/dz_g (c)||_1`` of the field
+    ``F = kappa grad J - J grad log beta'`` at the centre (floats: only a choice, recorded in
+    the tree), the widest side where the Jacobian is not finite."""
+    L = ev.layout
+    n, q = lo.shape[0], ev.psi.dim
+    C = split_point(lo, hi)
+    V = ev.pieces_at(C)
+    sel, inv = ev.point_selectors(np.zeros(n, dtype=np.int64))
+    with np.errstate(all="ignore"):
+        F = compose.field(L, V, kappa, sel, inv)
+        Cd = compose.curvature(L, V, kappa, sel, inv)
+        J = V[L.J]
+        gl = []
+        for a in range(q):
+            s = 0.0
+            for kk in range(len(L.pairs)):
+                if (kk, a) in L.gb:
+                    s = s + V[L.gb[(kk, a)]] / V[L.beta[kk]]
+            gl.append(s)
+        S = np.zeros((n, q + 2))
+        for a in range(q):
+            for b in range(q):
+                S[:, b] += np.abs((F[a] * V[L.gJ[b]] + Cd[(min(a, b), max(a, b))]) / J)
+            for m in range(2):
+                d = kappa * V[L.dgx[(a, m)]] if (a, m) in L.dgx else 0.0
+                S[:, q + m] += np.abs(d - V[L.gxJ[m]] * gl[a])
+        S *= hi - lo
+    bad = ~np.all(np.isfinite(S), axis=1)
+    S[bad] = (hi - lo)[bad]
+    return np.argmax(S, axis=1)
+
+
+def _const(a) -> Interval:
+    a = np.asarray(a, dtype=float)
+    return Interval(a, a)
+
+
+def _centred_saddle(ev, idx, r, V, blo, bhi, C, kappa, E, code, vector) -> None:
+    """Claim (c) in centred form (:mod:`.centred`) on the batch rows ``r`` (mask 0)."""
+    if r.size == 0:
+        return
+    q = ev.psi.dim
+    sub = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in V]
+    v3 = ev.pieces3(blo[r], bhi[r])
+    vc = ev.pieces(C[r], C[r])
+    dz = [Interval(blo[r, k], bhi[r, k]) - C[r, k] for k in range(q + 2)]
+    eta = [E[r, a] for a in range(q)]
+    with np.errstate(all="ignore"):
+        up = np.asarray(centred.saddle_mean_value(ev.layout, ev.third, sub, v3, vc, kappa, eta,
+                                                  dz, _const).hi)
+    ok = np.where(np.isnan(up), False, up < 0)
+    code[idx[r[ok]]] = SADDLE_CENTRED
+    vector[idx[r[ok]]] = E[r[ok]]
 
 
 def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
@@ -192,4 +256,8 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             okc = quad_upper(CLO, CHI, E[r], ev.upper) < 0
             code[idx[r[okc]]] = SADDLE
             vector[idx[r[okc]]] = E[r[okc]]
+            if ev.third is not None:
+                small = width[r] <= CENTRED_WIDTH
+                _centred_saddle(ev, idx, r[~okc & (m[r] == 0) & small], V, blo, bhi, C, kappa,
+                                E, code, vector)
     return BatchClaims(code, constraint, vector, mask, radial)

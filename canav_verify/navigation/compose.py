@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from canav_verify.symbolic.functions import UnitX, UnitY
+
 __all__ = ["PieceLayout", "curvature", "field", "piece_layout", "radial"]
 
 
@@ -54,8 +56,6 @@ class PieceLayout:
 
 def piece_layout(model) -> PieceLayout:
     """The pieces of ``model`` (a symbolic Model) in a fixed order."""
-    from canav_verify.symbolic.functions import UnitX, UnitY
-
     exprs = []
 
     def put(e):
@@ -86,8 +86,7 @@ def piece_layout(model) -> PieceLayout:
         qj = model.robot(j)
         a = (qj[0] - model.x[0], qj[1] - model.x[1])
         ux, uy = UnitX(*a), UnitY(*a)
-        al = sp.expand(ux * gJe[2 * j] + uy * gJe[2 * j + 1])
-        along.append(put(sp.expand(al.subs(ux**2, 1 - uy**2))))
+        along.append(put(_along(ux * gJe[2 * j] + uy * gJe[2 * j + 1], ux, uy)))
         e.append((put(ux), put(uy)))
     dgx = {}
     for a in range(n):
@@ -98,6 +97,19 @@ def piece_layout(model) -> PieceLayout:
     gxJ = tuple(put(g) for g in model.grad_x_J_engine)
     return PieceLayout(tuple(exprs), n, pairs, J, gJ, beta, gb, HJ, tuple(along), tuple(e), hb,
                        dgx, gxJ)
+
+
+def _along(expr, ux, uy) -> sp.Expr:
+    """``e_j . grad_j J`` with ``ux^2 + uy^2 = 1`` used exactly, expanded only outside the
+    functions (sqrt, Max, unit vectors): expanding their arguments too would give interval
+    enclosures of expanded squares, e.g. ``q0x**2 - 2*q0x*q1x + q1x**2``, far wider."""
+    funcs = {f for f in expr.atoms(UnitX, UnitY, sp.Max, sp.Min, sp.Abs, sp.Function)}
+    funcs |= {f for f in expr.atoms(sp.Pow) if not f.exp.is_Integer}
+    reps = {f: sp.Dummy() for f in funcs}
+    back = {d: f for f, d in reps.items()}
+    e = sp.expand(expr.xreplace(reps))
+    e = sp.expand(e.subs(reps[ux] ** 2, 1 - reps[uy] ** 2))
+    return e.xreplace(back)
 
 
 class _Weights:

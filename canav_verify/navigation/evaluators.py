@@ -15,7 +15,7 @@ import numpy as np
 from canav_verify.bounds._compile import point_function
 from canav_verify.intervals.arith import Interval
 from canav_verify.intervals.printer import interval_lambdify
-from canav_verify.navigation import compose
+from canav_verify.navigation import centred, compose
 
 __all__ = ["ClaimEvaluators", "dot_lower", "quad_upper"]
 
@@ -47,6 +47,15 @@ class ClaimEvaluators:
         return compose.piece_layout(self.region.model)
 
     @cached_property
+    def third(self) -> centred.ThirdLayout | None:
+        """The third-derivative pieces of the centred claim (c), or None."""
+        return centred.third_layout(self.region.model)
+
+    @cached_property
+    def _pieces3(self):
+        return interval_lambdify(self.syms, list(self.third.exprs), name="nav_pieces3")
+
+    @cached_property
     def _g(self):
         return interval_lambdify(self.syms, list(self.region.constraints), name="nav_region")
 
@@ -69,6 +78,11 @@ class ClaimEvaluators:
         """Interval enclosures of every piece (one Interval of shape (n,) each)."""
         n = lo.shape[0]
         return [_clean(iv, n) for iv in self._pieces(*_args(lo, hi))]
+
+    def pieces3(self, lo, hi) -> list:
+        """Interval enclosures of the third-derivative pieces (``third`` must not be None)."""
+        n = lo.shape[0]
+        return [_clean(iv, n) for iv in self._pieces3(*_args(lo, hi))]
 
     @staticmethod
     def selectors(masks):

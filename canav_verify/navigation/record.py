@@ -21,7 +21,10 @@ stays independent of it. Leaf claims (``claims``, one ``uint8`` per leaf):
 * ``SADDLE`` (3): ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` on the box, ``D_S =
   diag(w_i I_2)``, ``w_i = prod_{k in S, i in k} beta'_k > 0`` (so ``hess psi`` has a negative
   value of its quadratic form at ``D_S eta`` at every point of the box in the region);
-* ``UNDECIDED`` (4): not closed (only in an inconclusive record).
+* ``UNDECIDED`` (4): not closed (only in an inconclusive record);
+* ``SADDLE_CENTRED`` (5): ``eta^T (kappa J^2 hess psi) eta < 0`` on the box (mask 0), proved
+  by the centred form at the split point c: ``Q(c) + grad_z Q(box) . (box - c)`` with the
+  third derivatives of J and log beta' (:mod:`.centred`).
 """
 
 from __future__ import annotations
@@ -33,12 +36,12 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["CLAIM_NAMES", "FORMAT", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE", "UNDECIDED",
-           "NavigationTree", "split_point"]
+__all__ = ["CLAIM_NAMES", "FORMAT", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
+           "SADDLE_CENTRED", "UNDECIDED", "NavigationTree", "split_point"]
 
 FORMAT = "canav-navigation/1"
-OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED = range(5)
-CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided")
+OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED = range(6)
+CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred")
 SPLIT_RULE = ("split k cuts box split_parent[k] along split_dim[k] at lo + (hi - lo) / 2 "
               "(IEEE double); children 2k+1 (lower half) and 2k+2 (upper half); root id 0")
 
@@ -84,9 +87,10 @@ class NavigationTree:
     constraint : ndarray of uint8
         Per OUTSIDE leaf (in leaf order): index of the false constraint.
     vectors : ndarray of float64 (n, 2N)
-        Per NO_CRITICAL or SADDLE leaf (in leaf order): ``u`` or ``eta``.
+        Per NO_CRITICAL, SADDLE or SADDLE_CENTRED leaf (in leaf order): ``u`` or ``eta``.
     masks : ndarray of uint32
-        Per NO_CRITICAL, RADIAL or SADDLE leaf: the shell mask S.
+        Per NO_CRITICAL, RADIAL, SADDLE or SADDLE_CENTRED leaf: the shell mask S (0 for
+        SADDLE_CENTRED).
     radial : ndarray of int8
         Per RADIAL leaf: ``(robot + 1) * sign``.
     """
@@ -125,14 +129,15 @@ class NavigationTree:
         if self.claims.size != n_leaves:
             raise ArgumentError(f"claims: {n_leaves} leaves, got {self.claims.size} claims")
         c = self.claims
-        if np.any(c > UNDECIDED):
-            raise ArgumentError("claims: codes must be 0..4")
-        counts = {k: int(np.count_nonzero(c == k)) for k in range(5)}
+        if np.any(c >= len(CLAIM_NAMES)):
+            raise ArgumentError(f"claims: codes must be 0..{len(CLAIM_NAMES) - 1}")
+        counts = {k: int(np.count_nonzero(c == k)) for k in range(len(CLAIM_NAMES))}
         if self.constraint.size != counts[OUTSIDE]:
             raise ArgumentError("constraint: one index per outside leaf")
-        if self.vectors.shape[0] != counts[NO_CRITICAL] + counts[SADDLE]:
+        with_vec = counts[NO_CRITICAL] + counts[SADDLE] + counts[SADDLE_CENTRED]
+        if self.vectors.shape[0] != with_vec:
             raise ArgumentError("vectors: one vector per no-critical-point or saddle leaf")
-        if self.masks.size != counts[NO_CRITICAL] + counts[RADIAL] + counts[SADDLE]:
+        if self.masks.size != with_vec + counts[RADIAL]:
             raise ArgumentError("masks: one shell mask per no-critical, radial or saddle leaf")
         if self.radial.size != counts[RADIAL]:
             raise ArgumentError("radial: one signed robot per radial leaf")
@@ -144,7 +149,8 @@ class NavigationTree:
 
     def counts(self) -> dict:
         """Leaves by claim name."""
-        return {CLAIM_NAMES[k]: int(np.count_nonzero(self.claims == k)) for k in range(5)}
+        return {name: int(np.count_nonzero(self.claims == k))
+                for k, name in enumerate(CLAIM_NAMES)}
 
     def boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(lo, hi, ids)`` of the leaves (increasing id), after checking the split record.

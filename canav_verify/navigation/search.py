@@ -19,6 +19,7 @@ from canav_verify.navigation.record import (
     OUTSIDE,
     RADIAL,
     SADDLE,
+    SADDLE_CENTRED,
     UNDECIDED,
     NavigationTree,
     split_point,
@@ -116,7 +117,7 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None) -> 
     vec = np.concatenate(leaf_vec)[order]
     msk = np.concatenate(leaf_mask)[order]
     rad = np.concatenate(leaf_rad)[order]
-    has_vec = (codes == NO_CRITICAL) | (codes == SADDLE)
+    has_vec = (codes == NO_CRITICAL) | (codes == SADDLE) | (codes == SADDLE_CENTRED)
     has_mask = has_vec | (codes == RADIAL)
     tree = NavigationTree(
         dim=region.dim, root_lo=rlo, root_hi=rhi,

@@ -1,0 +1,165 @@
+"""Claim (c) in centred form (canav_verify.navigation.centred) and its arb re-check.
+
+Known answers: the composed gradient of ``eta^T (kappa J^2 hess psi) eta`` equals the derivative
+of the composed curvature (40-digit central differences; the curvature itself is checked against
+SymPy's forms in test_navigation), which tests the third-derivative closed forms; a box
+near J's collinear critical point of paper-fig3 (two robots) is closed by the centred claim and
+not by the natural one; the arb re-check accepts that leaf and rejects it with its direction,
+box or claim altered.
+"""
+
+from __future__ import annotations
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from canav_verify.checker.navigation_replay import recheck_navigation
+from canav_verify.navigation import centred, compose
+from canav_verify.navigation.closing import close_batch
+from canav_verify.navigation.evaluators import ClaimEvaluators
+from canav_verify.navigation.record import (
+    SADDLE,
+    SADDLE_CENTRED,
+    UNDECIDED,
+    NavigationTree,
+    split_point,
+)
+from canav_verify.navigation.region import navigation_region
+from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
+from canav_verify.symbolic.functions import expand_units
+
+# a point of paper-fig3 (model frame) near J's collinear critical family: robot 1 beyond robot 2
+# on the ray from the target, the pair term active (||q1 - q2|| < d)
+NEAR_SADDLE = (27.49, 2.75, 20.47, 0.12, 18.34, -0.97)
+
+
+@pytest.fixture(scope="module")
+def fig3():
+    p = prepare(load_scenario("paper-fig3"))
+    region = navigation_region(p, delta=p.workspace.certification.delta)
+    return p, region, ClaimEvaluators(region)
+
+
+def test_third_layout_closed_forms(fig3):
+    """c1, c2 of the sensing term (n - r_s)^2: -6 r_s / n^2 and 2 r_s / n^2 (r_s = 5)."""
+    _, region, ev = fig3
+    T = ev.third
+    assert T is not None and len(T.terms) == 3
+    m = region.model
+    n = sp.sqrt((m.q[0] - m.x[0]) ** 2 + (m.q[1] - m.x[1]) ** 2)
+    assert sp.simplify(T.exprs[0] - (-30 / n**2)) == 0
+    assert sp.simplify(T.exprs[1] - 10 / n**2) == 0
+
+
+def test_quad_gradient_equals_derivative_of_the_curvature(fig3):
+    """quad_gradient at a point against 40-digit central differences of eta^T C eta, C the
+    composed curvature (checked against PsiModel's SymPy forms in test_navigation)."""
+    _, region, ev = fig3
+    m = region.model
+    L, T = ev.layout, ev.third
+    kappa = 10.0
+    syms = [*m.q, *m.x]
+    eta = (0.3, -0.5, 0.7, 0.4)
+    f = sp.lambdify(syms, [expand_units(e) for e in L.exprs], "mpmath")
+    f3 = sp.lambdify(syms, [expand_units(e) for e in T.exprs], "mpmath")
+
+    def one(k, b):
+        return mpmath.mpf(1)
+
+    def inv(k, b):
+        return 1 / b
+
+    def Q(*z):
+        C = compose.curvature(L, f(*z), kappa, one, inv)
+        return sum(C[(a, b)] * eta[a] * eta[b] * (2 if a != b else 1) for a, b in C)
+
+    with mpmath.workdps(40):
+        args = [mpmath.mpf(v) for v in NEAR_SADDLE]
+        got = centred.quad_gradient(L, T, f(*args), f3(*args), kappa, eta, mpmath.mpf)
+        h = mpmath.mpf("1e-12")
+        for k in range(6):
+            zp, zm = list(args), list(args)
+            zp[k] += h
+            zm[k] -= h
+            ref = (Q(*zp) - Q(*zm)) / (2 * h)
+            assert abs(got[k] - ref) <= mpmath.mpf("1e-12") * (1 + abs(ref))
+
+
+def _box(region, z, width):
+    """Bisect the root box (widest side first) down to ``width`` around ``z``: the splits."""
+    lo, hi = (a.copy() for a in region.root)
+    parents, dims, box_id = [], [], 0
+    while (hi - lo).max() > width:
+        j = int(np.argmax(hi - lo))
+        mid = float(split_point(lo[j], hi[j]))
+        k = len(parents)
+        parents.append(box_id)
+        dims.append(j)
+        if z[j] >= mid:
+            lo[j], box_id = mid, 2 * k + 2
+        else:
+            hi[j], box_id = mid, 2 * k + 1
+    return lo, hi, parents, dims, box_id
+
+
+def _record(region, kappa, parents, dims, leaf_id, code, eta):
+    """An inconclusive record whose one closed leaf is ``leaf_id`` (the rest undecided)."""
+    n = len(parents)
+    split = set(parents)
+    ids = [i for i in range(2 * n + 1) if i not in split]
+    claims = np.full(len(ids), UNDECIDED, dtype=np.uint8)
+    claims[ids.index(leaf_id)] = code
+    rlo, rhi = region.root
+    tree = NavigationTree(dim=region.dim, root_lo=rlo, root_hi=rhi, split_parent=parents,
+                          split_dim=dims, claims=claims, constraint=np.zeros(0),
+                          vectors=np.asarray(eta, dtype=float)[None, :], masks=[0],
+                          radial=np.zeros(0))
+    return {"format": "canav-navigation-record/1", "kappa": float(kappa).hex(),
+            "delta": float(region.delta).hex(),
+            "disc": {"center": [float(v).hex() for v in region.disc_center],
+                     "radius": float(region.disc_radius).hex()},
+            "n_robots": region.n_robots, "pair_keys": [list(k) for k in region.model.pair_keys],
+            "verdict": "inconclusive", "tree": tree.to_dict(), "witness": None}
+
+
+@pytest.fixture(scope="module")
+def centred_leaf(fig3):
+    """A box of about 0.08 m near the collinear saddle, closed by the centred claim (c)."""
+    p, region, ev = fig3
+    kappa = p.workspace.navigation.kappa
+    lo, hi, parents, dims, leaf = _box(region, np.array(NEAR_SADDLE), 0.09)
+    cl = close_batch(ev, lo[None], hi[None], kappa, saddle_width=4.0)
+    return p, region, kappa, lo, hi, parents, dims, leaf, cl
+
+
+def test_centred_claim_closes_a_box_the_natural_form_does_not(centred_leaf):
+    *_, cl = centred_leaf
+    assert int(cl.code[0]) == SADDLE_CENTRED and int(cl.mask[0]) == 0
+
+
+def test_recheck_reproves_the_centred_leaf_and_rejects_tampering(centred_leaf):
+    p, region, kappa, lo, hi, parents, dims, leaf, cl = centred_leaf
+    eta = cl.vector[0]
+    rec = _record(region, kappa, parents, dims, leaf, SADDLE_CENTRED, eta)
+    assert recheck_navigation(rec, p) == []
+    # the orthogonal direction in robot 1's block, the natural form,
+    # another box (half the root) and a direction of positive curvature: each must be rejected
+    rot = eta.copy()
+    rot[0], rot[1] = -eta[1], eta[0]
+    assert recheck_navigation(_record(region, kappa, parents, dims, leaf, SADDLE_CENTRED, rot), p)
+    natural = _record(region, kappa, parents, dims, leaf, SADDLE, eta)
+    assert recheck_navigation(natural, p)
+    other = 1 if parents[1] == 2 else 2  # half of the root box, off the path to the leaf
+    assert recheck_navigation(_record(region, kappa, parents, dims, other, SADDLE_CENTRED,
+                                      eta), p)
+    # the eigenvector of the largest eigenvalue of the curvature at the centre
+    ev = ClaimEvaluators(region)
+    c = split_point(lo, hi)[None, :]
+    one = np.zeros(1, dtype=np.int64)
+    C = compose.curvature(ev.layout, ev.pieces_at(c), kappa, *ev.point_selectors(one))
+    M = np.array([[C[(min(a, b), max(a, b))][0] for b in range(4)] for a in range(4)])
+    pos = np.linalg.eigh(M)[1][:, -1]
+    assert recheck_navigation(_record(region, kappa, parents, dims, leaf, SADDLE_CENTRED, pos), p)
