@@ -3,9 +3,9 @@
 Known answers: the composed gradient of ``eta^T (kappa J^2 hess psi) eta`` equals the derivative
 of the composed curvature (40-digit central differences; the curvature itself is checked against
 SymPy's forms in test_navigation), which tests the third-derivative closed forms; a box
-near J's collinear critical point of paper-fig3 (two robots) is closed by the centred claim and
-not by the natural one; the arb re-check accepts that leaf and rejects it with its direction,
-box or claim altered.
+near J's collinear critical point of paper-fig3 (two robots) is closed by the per-term form of
+claim (c) and not by the natural one; the arb re-check accepts that leaf under both new forms
+(per-term and centred) and rejects it with its direction, box or claim altered.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_CENTRED,
+    SADDLE_RADIAL,
     UNDECIDED,
     NavigationTree,
     split_point,
@@ -135,26 +136,26 @@ def centred_leaf(fig3):
     return p, region, kappa, lo, hi, parents, dims, leaf, cl
 
 
-def test_centred_claim_closes_a_box_the_natural_form_does_not(centred_leaf):
+def test_radial_saddle_closes_a_box_the_natural_form_does_not(centred_leaf):
     *_, cl = centred_leaf
-    assert int(cl.code[0]) == SADDLE_CENTRED and int(cl.mask[0]) == 0
+    assert int(cl.code[0]) == SADDLE_RADIAL and int(cl.mask[0]) == 0
 
 
-def test_recheck_reproves_the_centred_leaf_and_rejects_tampering(centred_leaf):
+@pytest.mark.parametrize("code", [SADDLE_CENTRED, SADDLE_RADIAL])
+def test_recheck_reproves_the_leaf_and_rejects_tampering(centred_leaf, code):
     p, region, kappa, lo, hi, parents, dims, leaf, cl = centred_leaf
     eta = cl.vector[0]
-    rec = _record(region, kappa, parents, dims, leaf, SADDLE_CENTRED, eta)
+    rec = _record(region, kappa, parents, dims, leaf, code, eta)
     assert recheck_navigation(rec, p) == []
     # the orthogonal direction in robot 1's block, the natural form,
     # another box (half the root) and a direction of positive curvature: each must be rejected
     rot = eta.copy()
     rot[0], rot[1] = -eta[1], eta[0]
-    assert recheck_navigation(_record(region, kappa, parents, dims, leaf, SADDLE_CENTRED, rot), p)
+    assert recheck_navigation(_record(region, kappa, parents, dims, leaf, code, rot), p)
     natural = _record(region, kappa, parents, dims, leaf, SADDLE, eta)
     assert recheck_navigation(natural, p)
     other = 1 if parents[1] == 2 else 2  # half of the root box, off the path to the leaf
-    assert recheck_navigation(_record(region, kappa, parents, dims, other, SADDLE_CENTRED,
-                                      eta), p)
+    assert recheck_navigation(_record(region, kappa, parents, dims, other, code, eta), p)
     # the eigenvector of the largest eigenvalue of the curvature at the centre
     ev = ClaimEvaluators(region)
     c = split_point(lo, hi)[None, :]
@@ -162,4 +163,4 @@ def test_recheck_reproves_the_centred_leaf_and_rejects_tampering(centred_leaf):
     C = compose.curvature(ev.layout, ev.pieces_at(c), kappa, *ev.point_selectors(one))
     M = np.array([[C[(min(a, b), max(a, b))][0] for b in range(4)] for a in range(4)])
     pos = np.linalg.eigh(M)[1][:, -1]
-    assert recheck_navigation(_record(region, kappa, parents, dims, leaf, SADDLE_CENTRED, pos), p)
+    assert recheck_navigation(_record(region, kappa, parents, dims, leaf, code, pos), p)

@@ -26,6 +26,8 @@ from canav_verify.navigation.record import (
     RADIAL,
     SADDLE,
     SADDLE_CENTRED,
+    SADDLE_RADIAL,
+    SADDLES,
     UNDECIDED,
     NavigationTree,
     split_point,
@@ -259,6 +261,25 @@ class _Checker:
                                       const)
         return bool(A.hi(Q) < 0)
 
+    def saddle_radial(self, A, lo, hi, kappa, eta, mask) -> bool:
+        """Claim (c) as ``sup P - kappa inf S^2 < 0`` (mask 0, :func:`..navigation.centred.
+        saddle_radial`)."""
+        t = self.third(A)
+        if t is None or mask != 0:
+            return False
+        T, fn3 = t
+        V = self._values(A, lo, hi, 0, full=True)
+        v3 = list(fn3(*A.box(lo, hi)))
+
+        def const(a):
+            return A.make(float(a), float(a))
+
+        P, S = centred.saddle_radial(self.L, T, V, v3, kappa, [float(e) for e in eta], const)
+        s_lo, s_hi = A.lo(S), A.hi(S)
+        zero = arb(0)
+        lb = s_lo * s_lo if s_lo > zero else (s_hi * s_hi if s_hi < zero else zero)
+        return bool(_Ball.hi(A.hi(P) - lb * kappa) < zero)
+
     def witness(self, A, w, kappa) -> str:
         x = [float.fromhex(v) for v in w["x"]]
         qlo = [float.fromhex(v) for v in w["q_lo"]]
@@ -326,6 +347,8 @@ def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
             ok = ch.saddle(A, lo, hi, kappa, data[0], int(data[1]))
         elif code == SADDLE_CENTRED:
             ok = ch.saddle_centred(A, lo, hi, kappa, data[0], int(data[1]))
+        elif code == SADDLE_RADIAL:
+            ok = ch.saddle_radial(A, lo, hi, kappa, data[0], int(data[1]))
         else:
             return False
         if ok:
@@ -415,7 +438,7 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         if code == OUTSIDE:
             data = tree.constraint[io]
             io += 1
-        elif code in (NO_CRITICAL, SADDLE, SADDLE_CENTRED):
+        elif code == NO_CRITICAL or code in SADDLES:
             data = (tree.vectors[iv], tree.masks[im])
             iv += 1
             im += 1

@@ -42,7 +42,10 @@ import sympy as sp
 from canav_verify.navigation import compose
 from canav_verify.symbolic.functions import UnitX, UnitY
 
-__all__ = ["ThirdLayout", "quad_gradient", "saddle_mean_value", "third_layout"]
+STRIDE = 7  # pieces per term in ThirdLayout.exprs
+
+__all__ = ["STRIDE", "ThirdLayout", "quad_gradient", "saddle_mean_value", "saddle_radial",
+           "third_layout"]
 
 
 @dataclass(frozen=True)
@@ -52,7 +55,8 @@ class ThirdLayout:
     Attributes
     ----------
     exprs : tuple of sympy.Expr
-        Per term ``c1, c2, u_x, u_y`` (four consecutive entries).
+        Per term ``c1, c2, u_x, u_y, A, B, f'`` (seven consecutive entries), ``hess_a f =
+        A u u^T + B I`` (``A = f'' - f'/n``, ``B = f'/n``).
     terms : tuple of (blocks, x_sign)
         Per term: ``((robot, sign), ...)`` and the sign of ``da/dx`` (0: no x).
     """
@@ -76,7 +80,10 @@ def third_layout(model) -> ThirdLayout | None:
         f3 = sp.diff(f2, r)
         c1 = sp.factor(sp.together(f3 - 3 * f2 / r + 3 * f1 / r**2))
         c2 = sp.factor(sp.together(f2 / r - f1 / r**2))
-        exprs += [c1.subs(r, n), c2.subs(r, n), UnitX(*t.a), UnitY(*t.a)]
+        a2 = sp.factor(sp.together(f2 - f1 / r))  # hess_a f = a2 u u^T + b2 I
+        b2 = sp.factor(sp.together(f1 / r))
+        exprs += [c1.subs(r, n), c2.subs(r, n), UnitX(*t.a), UnitY(*t.a), a2.subs(r, n),
+                  b2.subs(r, n), t.f1]
         terms.append((tuple(t.blocks), int(t.x_sign)))
     return ThirdLayout(tuple(exprs), tuple(terms))
 
@@ -102,7 +109,7 @@ def _term_derivatives(T, v3, eta, n, const):
     """Per coordinate of z: ``d/dz (sum_terms e^T hess_a f e)`` (q then x), enclosed."""
     out = [0.0] * (n + 2)
     for t, (blocks, xs) in enumerate(T.terms):
-        c1, c2, ux, uy = (v3[4 * t + k] for k in range(4))
+        c1, c2, ux, uy = (v3[STRIDE * t + k] for k in range(4))
         e = [0.0, 0.0]
         for k, s in blocks:
             for i in range(2):
@@ -212,3 +219,50 @@ def saddle_mean_value(L: compose.PieceLayout, T: ThirdLayout, v, v3, vc, kappa, 
     for dq, d in zip(quad_gradient(L, T, v, v3, kappa, eta, const), dz, strict=True):
         out = dq * d + out
     return out
+
+
+def saddle_radial(L: compose.PieceLayout, T: ThirdLayout, v, v3, kappa, eta, const) -> tuple:
+    """``(P, S)`` with ``eta^T (kappa J^2 hess psi) eta = P - kappa S^2`` (mask 0).
+
+    ``P = kappa J H[eta, eta] - J^2 L[eta, eta]`` and ``S = grad J . eta``; so ``sup P - kappa
+    inf S^2`` bounds the form from above. The square is not expanded into products ``g_a g_b``
+    (on a box where grad J changes sign each would be enclosed with both signs), and
+    ``H[eta, eta]`` and ``S`` are composed per term of J:
+    ``H[eta, eta] = sum_t A_t (u_t . e_t)^2 + B_t |e_t|^2`` and ``S = sum_t f'_t (u_t . e_t)``
+    (``e_t = sum_k s_k eta_k``), which keeps the dependency of ``u u^T`` inside each term."""
+    n = L.n
+    ee = _eta_products(eta, n, const)
+    Hee, S = 0.0, 0.0
+    for t, (blocks, _) in enumerate(T.terms):
+        ux, uy, A, B, f1 = (v3[STRIDE * t + k] for k in range(2, 7))
+        e = [0.0, 0.0]
+        for k, s in blocks:
+            for i in range(2):
+                e[i] = const(eta[2 * k + i]) * float(s) + e[i]
+        ue = ux * e[0] + uy * e[1]
+        Hee = A * (ue * ue) + B * (e[0] * e[0] + e[1] * e[1]) + Hee
+        S = f1 * ue + S
+    J = v[L.J]
+    Lee = _log_beta_form(L, v, eta, ee)
+    return (J * Hee) * kappa - (J * J) * Lee, S
+
+
+def _log_beta_form(L, v, eta, ee):
+    """``hess log beta'[eta, eta] = sum_k h_k[eta, eta] / beta'_k - (g_k . eta)^2 / beta'_k^2``."""
+    n = L.n
+    Lee = 0.0
+    for kk in range(len(L.pairs)):
+        gke, any_g = 0.0, False
+        for c in range(n):
+            if (kk, c) in L.gb:
+                gke = v[L.gb[(kk, c)]] * eta[c] + gke
+                any_g = True
+        if not any_g:
+            continue
+        hee = 0.0
+        for (k2, a, c), h in L.hb.items():
+            if k2 == kk:
+                hee = ee[(min(a, c), max(a, c))] * h + hee
+        ib = 1.0 / v[L.beta[kk]]
+        Lee = hee * ib - (gke * gke) * (ib * ib) + Lee
+    return Lee

@@ -25,6 +25,7 @@ from canav_verify.navigation.record import (
     RADIAL,
     SADDLE,
     SADDLE_CENTRED,
+    SADDLE_RADIAL,
     split_point,
 )
 
@@ -33,6 +34,7 @@ __all__ = ["BatchClaims", "close_batch", "smear_dims"]
 TAU = 0.25
 MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
 CENTRED_WIDTH = 1.0  # likewise the centred form of claim (c)
+CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
 
 
@@ -115,6 +117,26 @@ def smear_dims(ev, lo, hi, kappa) -> np.ndarray:
 def _const(a) -> Interval:
     a = np.asarray(a, dtype=float)
     return Interval(a, a)
+
+
+def _radial_saddle(ev, idx, r, V, blo, bhi, kappa, E, code, vector) -> np.ndarray:
+    """Claim (c) as ``sup P - kappa inf S^2 < 0`` (:func:`.centred.saddle_radial`) on the
+    batch rows ``r`` (mask 0); returns the mask of the rows it did not close."""
+    if r.size == 0:
+        return np.zeros(0, dtype=bool)
+    q = ev.psi.dim
+    sub = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in V]
+    v3 = ev.pieces3(blo[r], bhi[r])
+    with np.errstate(all="ignore"):
+        P, S = centred.saddle_radial(ev.layout, ev.third, sub, v3, kappa,
+                                     [E[r, a] for a in range(q)], _const)
+        SS = S * S  # [lo^2, hi^2] rounded outward when S has one sign
+        lb = np.maximum(np.asarray(SS.lo), 0.0)
+        up = np.asarray((P - Interval(lb, lb) * kappa).hi)
+    ok = np.where(np.isnan(up), False, up < 0)
+    code[idx[r[ok]]] = SADDLE_RADIAL
+    vector[idx[r[ok]]] = E[r[ok]]
+    return ~ok
 
 
 def _centred_saddle(ev, idx, r, V, blo, bhi, C, kappa, E, code, vector) -> None:
@@ -215,9 +237,10 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     for j in range(ev.region.n_robots):
         a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
         a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
-        # near J's cone point: the a-box is within its own width of a = 0
+        # near J's cone point: the a-box is within CONE_REACH times its width of a = 0 (where
+        # e_j turns too much over the box for a fixed u)
         gap = np.maximum(np.maximum(a_lo, -a_hi), 0.0)
-        cone = np.all(gap <= a_hi - a_lo, axis=1) & (code[idx] == OPEN)
+        cone = np.all(gap <= CONE_REACH * (a_hi - a_lo), axis=1) & (code[idx] == OPEN)
         if not cone.any():
             continue
         Rv = compose.radial(L, V, kappa, sel1, inv1, j)
@@ -257,7 +280,8 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             code[idx[r[okc]]] = SADDLE
             vector[idx[r[okc]]] = E[r[okc]]
             if ev.third is not None:
-                small = width[r] <= CENTRED_WIDTH
-                _centred_saddle(ev, idx, r[~okc & (m[r] == 0) & small], V, blo, bhi, C, kappa,
-                                E, code, vector)
+                rest = r[~okc & (m[r] == 0)]
+                rest = rest[_radial_saddle(ev, idx, rest, V, blo, bhi, kappa, E, code, vector)]
+                _centred_saddle(ev, idx, rest[width[rest] <= CENTRED_WIDTH], V, blo, bhi, C,
+                                kappa, E, code, vector)
     return BatchClaims(code, constraint, vector, mask, radial)

@@ -24,7 +24,10 @@ stays independent of it. Leaf claims (``claims``, one ``uint8`` per leaf):
 * ``UNDECIDED`` (4): not closed (only in an inconclusive record);
 * ``SADDLE_CENTRED`` (5): ``eta^T (kappa J^2 hess psi) eta < 0`` on the box (mask 0), proved
   by the centred form at the split point c: ``Q(c) + grad_z Q(box) . (box - c)`` with the
-  third derivatives of J and log beta' (:mod:`.centred`).
+  third derivatives of J and log beta' (:mod:`.centred`);
+* ``SADDLE_RADIAL`` (6): the same form bounded as ``sup P - kappa inf S^2`` with ``P = kappa J
+  H[eta, eta] - J^2 hess log beta'[eta, eta]``, ``S = grad J . eta``, H and S composed per
+  term of J (:func:`.centred.saddle_radial`; mask 0).
 """
 
 from __future__ import annotations
@@ -36,12 +39,14 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["CLAIM_NAMES", "FORMAT", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
-           "SADDLE_CENTRED", "UNDECIDED", "NavigationTree", "split_point"]
+__all__ = ["CLAIM_NAMES", "SADDLES", "FORMAT", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
+           "SADDLE_CENTRED", "SADDLE_RADIAL", "UNDECIDED", "NavigationTree", "split_point"]
 
 FORMAT = "canav-navigation/1"
-OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED = range(6)
-CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred")
+OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED, SADDLE_RADIAL = range(7)
+CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
+               "saddle_radial")
+SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL)
 SPLIT_RULE = ("split k cuts box split_parent[k] along split_dim[k] at lo + (hi - lo) / 2 "
               "(IEEE double); children 2k+1 (lower half) and 2k+2 (upper half); root id 0")
 
@@ -87,10 +92,11 @@ class NavigationTree:
     constraint : ndarray of uint8
         Per OUTSIDE leaf (in leaf order): index of the false constraint.
     vectors : ndarray of float64 (n, 2N)
-        Per NO_CRITICAL, SADDLE or SADDLE_CENTRED leaf (in leaf order): ``u`` or ``eta``.
+        Per NO_CRITICAL or saddle (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL) leaf (in leaf order):
+        ``u`` or ``eta``.
     masks : ndarray of uint32
-        Per NO_CRITICAL, RADIAL, SADDLE or SADDLE_CENTRED leaf: the shell mask S (0 for
-        SADDLE_CENTRED).
+        Per NO_CRITICAL, RADIAL or saddle leaf: the shell mask S (0 for SADDLE_CENTRED and
+        SADDLE_RADIAL).
     radial : ndarray of int8
         Per RADIAL leaf: ``(robot + 1) * sign``.
     """
@@ -134,7 +140,7 @@ class NavigationTree:
         counts = {k: int(np.count_nonzero(c == k)) for k in range(len(CLAIM_NAMES))}
         if self.constraint.size != counts[OUTSIDE]:
             raise ArgumentError("constraint: one index per outside leaf")
-        with_vec = counts[NO_CRITICAL] + counts[SADDLE] + counts[SADDLE_CENTRED]
+        with_vec = counts[NO_CRITICAL] + sum(counts[k] for k in SADDLES)
         if self.vectors.shape[0] != with_vec:
             raise ArgumentError("vectors: one vector per no-critical-point or saddle leaf")
         if self.masks.size != with_vec + counts[RADIAL]:

@@ -1,7 +1,8 @@
 """The NF branch and bound: a worklist of boxes over ``(q, x)``, closed in vectorized batches.
 
-Boxes are taken depth first in batches of up to :data:`BATCH` (the newest open boxes); each is closed by a claim
-(:mod:`.closing`) or bisected along its widest side (the record's split rule). The run ends when
+Boxes are taken depth first in batches of up to :data:`BATCH` (the newest open boxes); each is
+closed by a claim (:mod:`.closing`) or bisected at its split point along the side of largest
+smear of the field (:func:`.closing.smear_dims`; the side is recorded). The run ends when
 no box is left (every leaf closed), or when ``max_boxes`` boxes were examined or ``budget_s``
 seconds passed: the boxes still open are then UNDECIDED leaves.
 """
@@ -13,13 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from canav_verify.navigation.closing import OPEN, close_batch
+from canav_verify.navigation.closing import OPEN, close_batch, smear_dims
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
-    SADDLE,
-    SADDLE_CENTRED,
+    SADDLES,
     UNDECIDED,
     NavigationTree,
     split_point,
@@ -41,16 +41,11 @@ class SearchOutcome:
     undecided_hi: np.ndarray
 
 
-def _widest(lo, hi, scale) -> np.ndarray:
-    return np.argmax((hi - lo) / scale, axis=1)
-
-
 def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None) -> SearchOutcome:
     """Run the branch and bound (see the module docstring)."""
     region = ev.region
     rlo, rhi = region.root
     q = ev.psi.dim
-    scale = np.ones(region.dim)
     saddle_width = 0.05 * float(np.max(rhi - rlo))
     stack = [(rlo[None, :].copy(), rhi[None, :].copy(), np.zeros(1, dtype=np.int64))]
     parents, dims = [], []
@@ -84,7 +79,7 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None) -> 
         op = ~done
         if op.any():
             plo, phi, pid = lo[op], hi[op], ids[op]
-            j = _widest(plo, phi, scale)
+            j = smear_dims(ev, plo, phi, kappa)
             k = n_splits + np.arange(pid.size, dtype=np.int64)
             n_splits += pid.size
             parents.append(pid)
@@ -117,7 +112,7 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None) -> 
     vec = np.concatenate(leaf_vec)[order]
     msk = np.concatenate(leaf_mask)[order]
     rad = np.concatenate(leaf_rad)[order]
-    has_vec = (codes == NO_CRITICAL) | (codes == SADDLE) | (codes == SADDLE_CENTRED)
+    has_vec = (codes == NO_CRITICAL) | np.isin(codes, SADDLES)
     has_mask = has_vec | (codes == RADIAL)
     tree = NavigationTree(
         dim=region.dim, root_lo=rlo, root_hi=rhi,
