@@ -164,3 +164,26 @@ def test_recheck_reproves_the_leaf_and_rejects_tampering(centred_leaf, code):
     M = np.array([[C[(min(a, b), max(a, b))][0] for b in range(4)] for a in range(4)])
     pos = np.linalg.eigh(M)[1][:, -1]
     assert recheck_navigation(_record(region, kappa, parents, dims, leaf, code, pos), p)
+
+
+def test_new_saddle_claims_hold_at_sampled_points(fig3):
+    """Wherever the per-term or centred claim (c) closes a box, eta^T C eta < 0 at 100 random
+    points of the box (floats: a claim that passed on a box where the form is positive
+    somewhere would be an unsound enclosure)."""
+    p, region, ev = fig3
+    kappa = p.workspace.navigation.kappa
+    rng = np.random.default_rng(7)
+    z0 = np.array(NEAR_SADDLE)
+    w = rng.uniform(0.05, 0.3, size=(96, 1))
+    c = z0 + rng.uniform(-1.0, 1.0, size=(96, 6)) * np.array([1, 1, 1, 1, 0.5, 0.5])
+    lo, hi = c - w / 2, c + w / 2
+    cl = close_batch(ev, lo, hi, kappa, saddle_width=4.0)
+    closed = np.flatnonzero(np.isin(cl.code, (SADDLE_CENTRED, SADDLE_RADIAL)))
+    assert closed.size >= 5
+    one = np.zeros(100, dtype=np.int64)
+    for i in closed:
+        Z = rng.uniform(lo[i], hi[i], size=(100, 6))
+        C = compose.curvature(ev.layout, ev.pieces_at(Z), kappa, *ev.point_selectors(one))
+        eta = cl.vector[i]
+        Q = sum(C[(a, b)] * eta[a] * eta[b] * (2 if a != b else 1) for a, b in C)
+        assert np.all(Q < 0)
