@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 from canav_verify.checker.navigation_replay import recheck_navigation
-from canav_verify.navigation import centred, compose
+from canav_verify.navigation import centred, closing, compose
 from canav_verify.navigation.closing import close_batch
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.record import (
@@ -139,6 +139,17 @@ def centred_leaf(fig3):
 def test_radial_saddle_closes_a_box_the_natural_form_does_not(centred_leaf):
     *_, cl = centred_leaf
     assert int(cl.code[0]) == SADDLE_RADIAL and int(cl.mask[0]) == 0
+
+
+def test_centred_claim_closes_the_box_when_tried(fig3, monkeypatch):
+    """The prover's centred claim (off by default) closes the same box when the per-term form
+    is skipped."""
+    p, region, ev = fig3
+    lo, hi, *_ = _box(region, np.array(NEAR_SADDLE), 0.09)
+    monkeypatch.setattr(closing, "CENTRED_WIDTH", 1.0)
+    monkeypatch.setattr(closing, "_radial_saddle", lambda ev, idx, r, *a: np.ones(r.size, bool))
+    cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
+    assert int(cl.code[0]) == SADDLE_CENTRED
 
 
 @pytest.mark.parametrize("code", [SADDLE_CENTRED, SADDLE_RADIAL])

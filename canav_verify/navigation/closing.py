@@ -36,7 +36,10 @@ __all__ = ["BatchClaims", "close_batch", "smear_dims"]
 
 TAU = 0.25
 MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
-CENTRED_WIDTH = 1.0  # likewise the centred form of claim (c)
+# the centred form of claim (c) is tried on boxes at most this wide: off (0) by default, since on
+# paper-fig3 it closed none of the boxes the per-term form left open (3.2 M boxes) and cost 30%
+# of the throughput; the record and the re-check keep it (claim saddle_centred)
+CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
 
