@@ -4,10 +4,13 @@ For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F 
 ``F = kappa grad J - J grad log beta'`` and the shells of the mask bounded one-sidedly (see
 :mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
 the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
-boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes near J's cone point
-``q_j = x``; (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta`` the eigenvector of
-the smallest eigenvalue at the centre. The mask S holds the pairs whose ``beta'_ij`` may be
-small on the box: ``inf beta'_ij <= TAU sup beta'_ij``.
+boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes within CONE_REACH widths of
+J's cone point ``q_j = x``; (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta`` the
+eigenvector of the smallest eigenvalue at the centre: the natural enclosure, then (mask 0) the
+per-term form ``sup P - kappa inf (grad J . eta)^2`` and the centred form (:mod:`.centred`).
+The mask S holds the pairs whose ``beta'_ij`` may be small on the box: ``inf beta'_ij <= TAU
+sup beta'_ij``. Open boxes are bisected along the side of largest field smear
+(:func:`smear_dims`).
 """
 
 from __future__ import annotations
@@ -17,14 +20,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from canav_verify.intervals.arith import Interval
-from canav_verify.navigation import compose
+from canav_verify.navigation import centred, compose
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
-from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, RADIAL, SADDLE, split_point
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    OUTSIDE,
+    RADIAL,
+    SADDLE,
+    SADDLE_CENTRED,
+    SADDLE_RADIAL,
+    split_point,
+)
 
-__all__ = ["BatchClaims", "close_batch"]
+__all__ = ["BatchClaims", "close_batch", "smear_dims"]
 
 TAU = 0.25
 MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
+# the centred form of claim (c) is tried on boxes at most this wide: off (0) by default, since on
+# paper-fig3 it closed none of the boxes the per-term form left open (3.2 M boxes) and cost 30%
+# of the throughput; the record and the re-check keep it (claim saddle_centred)
+CENTRED_WIDTH = 0.0
+CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
 
 
@@ -69,6 +85,82 @@ def _normalise(V) -> tuple[np.ndarray, np.ndarray]:
     U = np.zeros_like(V)
     U[good] = V[good] / n[good, None]
     return U, good
+
+
+def smear_dims(ev, lo, hi, kappa) -> np.ndarray:
+    """The side to bisect per box: the largest smear ``w_g ||dF/dz_g (c)||_1`` of the field
+    ``F = kappa grad J - J grad log beta'`` at the centre (floats: only a choice, recorded in
+    the tree), the widest side where the Jacobian is not finite."""
+    L = ev.layout
+    n, q = lo.shape[0], ev.psi.dim
+    C = split_point(lo, hi)
+    V = ev.pieces_at(C)
+    sel, inv = ev.point_selectors(np.zeros(n, dtype=np.int64))
+    with np.errstate(all="ignore"):
+        F = compose.field(L, V, kappa, sel, inv)
+        Cd = compose.curvature(L, V, kappa, sel, inv)
+        J = V[L.J]
+        gl = []
+        for a in range(q):
+            s = 0.0
+            for kk in range(len(L.pairs)):
+                if (kk, a) in L.gb:
+                    s = s + V[L.gb[(kk, a)]] / V[L.beta[kk]]
+            gl.append(s)
+        S = np.zeros((n, q + 2))
+        for a in range(q):
+            for b in range(q):
+                S[:, b] += np.abs((F[a] * V[L.gJ[b]] + Cd[(min(a, b), max(a, b))]) / J)
+            for m in range(2):
+                d = kappa * V[L.dgx[(a, m)]] if (a, m) in L.dgx else 0.0
+                S[:, q + m] += np.abs(d - V[L.gxJ[m]] * gl[a])
+        S *= hi - lo
+    bad = ~np.all(np.isfinite(S), axis=1)
+    S[bad] = (hi - lo)[bad]
+    return np.argmax(S, axis=1)
+
+
+def _const(a) -> Interval:
+    a = np.asarray(a, dtype=float)
+    return Interval(a, a)
+
+
+def _radial_saddle(ev, idx, r, V, blo, bhi, kappa, E, code, vector) -> np.ndarray:
+    """Claim (c) as ``sup P - kappa inf S^2 < 0`` (:func:`.centred.saddle_radial`) on the
+    batch rows ``r`` (mask 0); returns the mask of the rows it did not close."""
+    if r.size == 0:
+        return np.zeros(0, dtype=bool)
+    q = ev.psi.dim
+    sub = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in V]
+    v3 = ev.pieces3(blo[r], bhi[r])
+    with np.errstate(all="ignore"):
+        P, S = centred.saddle_radial(ev.layout, ev.third, sub, v3, kappa,
+                                     [E[r, a] for a in range(q)], _const)
+        SS = S * S  # [lo^2, hi^2] rounded outward when S has one sign
+        lb = np.maximum(np.asarray(SS.lo), 0.0)
+        up = np.asarray((P - Interval(lb, lb) * kappa).hi)
+    ok = np.where(np.isnan(up), False, up < 0)
+    code[idx[r[ok]]] = SADDLE_RADIAL
+    vector[idx[r[ok]]] = E[r[ok]]
+    return ~ok
+
+
+def _centred_saddle(ev, idx, r, V, blo, bhi, C, kappa, E, code, vector) -> None:
+    """Claim (c) in centred form (:mod:`.centred`) on the batch rows ``r`` (mask 0)."""
+    if r.size == 0:
+        return
+    q = ev.psi.dim
+    sub = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in V]
+    v3 = ev.pieces3(blo[r], bhi[r])
+    vc = ev.pieces(C[r], C[r])
+    dz = [Interval(blo[r, k], bhi[r, k]) - C[r, k] for k in range(q + 2)]
+    eta = [E[r, a] for a in range(q)]
+    with np.errstate(all="ignore"):
+        up = np.asarray(centred.saddle_mean_value(ev.layout, ev.third, sub, v3, vc, kappa, eta,
+                                                  dz, _const).hi)
+    ok = np.where(np.isnan(up), False, up < 0)
+    code[idx[r[ok]]] = SADDLE_CENTRED
+    vector[idx[r[ok]]] = E[r[ok]]
 
 
 def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
@@ -151,9 +243,10 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     for j in range(ev.region.n_robots):
         a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
         a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
-        # near J's cone point: the a-box is within its own width of a = 0
+        # near J's cone point: the a-box is within CONE_REACH times its width of a = 0 (where
+        # e_j turns too much over the box for a fixed u)
         gap = np.maximum(np.maximum(a_lo, -a_hi), 0.0)
-        cone = np.all(gap <= a_hi - a_lo, axis=1) & (code[idx] == OPEN)
+        cone = np.all(gap <= CONE_REACH * (a_hi - a_lo), axis=1) & (code[idx] == OPEN)
         if not cone.any():
             continue
         Rv = compose.radial(L, V, kappa, sel1, inv1, j)
@@ -192,4 +285,9 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             okc = quad_upper(CLO, CHI, E[r], ev.upper) < 0
             code[idx[r[okc]]] = SADDLE
             vector[idx[r[okc]]] = E[r[okc]]
+            if ev.third is not None:
+                rest = r[~okc & (m[r] == 0)]
+                rest = rest[_radial_saddle(ev, idx, rest, V, blo, bhi, kappa, E, code, vector)]
+                _centred_saddle(ev, idx, rest[width[rest] <= CENTRED_WIDTH], V, blo, bhi, C,
+                                kappa, E, code, vector)
     return BatchClaims(code, constraint, vector, mask, radial)
