@@ -33,7 +33,13 @@ from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
-from canav_verify.certificates.conditions import CONDITIONS, Context, overall
+from canav_verify.certificates.conditions import (
+    CONDITIONS,
+    Context,
+    derive_condition,
+    noise_goal,
+    overall,
+)
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
@@ -120,12 +126,6 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     t0 = time.perf_counter()
     report = progress or (lambda stage, frac: None)
 
-    if ws.channel.enabled and ws.channel.receiver == "communication-noise":
-        raise CanavError(
-            "channel.receiver: certify does not support the communication-noise receiver yet: "
-            "the engine now encloses eq 51's log10 and erfc, but its goal set (inf J > 0, "
-            "canav_verify.channel.noise_goal) is not yet wired into the conditions (the "
-            "simulator and `canav channel` do support it)")
     report("channel and model", 0.0)
     prepared = prepare(ws)
     specs = paper_quantities(prepared, delta=exact(delta, "delta"),
@@ -135,7 +135,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     quantities, proofs, timings, brackets = {}, {}, {}, {}
     done_w = 0.0
     grad_floor = None
-    for spec in specs:
+    for k, spec in enumerate(specs):
         report(spec.name, done_w / total_w)
         share = budget_s * spec.weight / total_w
         run = bound_sup if spec.kind == "sup" else bound_inf
@@ -153,6 +153,11 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         if b is None:
             b = run(spec.expression(floor), spec.region, options=options)
         b = _widen_sound_side(b)
+        if spec.name == noise_goal.INF_J:  # issue 17 (noise): later regions use J < goal level
+            goal = noise_goal.level_of(b.lower, delta)
+            specs[k + 1:] = [s for s in paper_quantities(
+                prepared, delta=exact(delta, "delta"), epsilon=exact(eps, "epsilon"),
+                goal=goal) if s.name != spec.name]
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
         brackets[spec.name] = b
@@ -170,7 +175,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for spec in specs:
         brackets[spec.name] = _snap_witness(brackets[spec.name], spec, prepared,
                                             grad_floor if spec.uses_floor else None)
-    critical = _exact_critical_point(prepared, specs, brackets)
+    # issue 17: the collinear critical point is eq 14's; sigma^2 (eq 51) breaks its symmetry
+    critical = None if noise_goal.is_noise(prepared) else _exact_critical_point(prepared, specs,
+                                                                                 brackets)
     for name, b in brackets.items():
         d = b.to_dict(offset=tuple(prepared.center))
         quantities[name] = {**quantities[name], **d}
@@ -183,8 +190,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         module, _, func = cond.PROVER.partition(":")
         extra = {"find_kappa": find_kappa, "max_boxes": navigation_max_boxes} \
             if cond.KEY == "navigation" else {}
-        rec = getattr(importlib.import_module(module), func)(
-            prepared, delta=delta, epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
+        rec = getattr(importlib.import_module(module), func)(  # eq 51: F_d at the goal level
+            prepared, delta=noise_goal.goal_level(prepared, brackets_pairs(brackets)), epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
             seed=seed, **extra)
         records[cond.KEY] = rec
         for name, (res, region) in rec.proofs.items():
@@ -196,7 +203,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     recorded = {name: BracketModel.model_validate(d) for name, d in quantities.items()}
     conditions, findings = {}, []
     for cond in CONDITIONS:  # registry order: a condition may use the ones before it
-        out = cond.derive(Context(prepared, recorded, dict(conditions), records.get(cond.KEY)))
+        out = derive_condition(cond, Context(prepared, recorded, dict(conditions),
+                                             records.get(cond.KEY)))
         conditions[cond.KEY] = out.model
         findings += out.findings
     verdict, route = overall(conditions)
@@ -228,6 +236,11 @@ SLACK = 2.0**-30
 side in arb ball arithmetic, whose radii are stored with 30-bit precision; a claim exactly at the
 engine's tightest enclosure could be out of reach of a different arithmetic, a widened claim is
 not (and it is weaker, so still sound)."""
+
+
+def brackets_pairs(brackets) -> dict:
+    """``name -> (lower, upper)`` of the engine's brackets."""
+    return {n: (b.lower, b.upper) for n, b in brackets.items()}
 
 
 def _widen_sound_side(b):

@@ -307,7 +307,7 @@ def target_of(prepared) -> Target:
     return Target((float(c[0]), float(c[1])), float(reg.radius))
 
 
-def region_of(prepared, ref, *, delta, epsilon, eps_s_upper=None) -> Region:
+def region_of(prepared, ref, *, delta, epsilon, eps_s_upper=None, goal=None) -> Region:
     """The region a condition's quantity is bounded over, from its ``RegionRef`` name.
 
     Parameters
@@ -318,10 +318,16 @@ def region_of(prepared, ref, *, delta, epsilon, eps_s_upper=None) -> Region:
         The regions' parameters (eqs 21-26).
     eps_s_upper : float, optional
         The upper end of Lemma 5's ``eps_s`` bracket (the shell of the ``eps_ij`` regions).
+    goal : float, optional
+        The J-level of F_d (eq 22's ``delta``); eq 51's goal level (issue 17,
+        ``conditions.noise_goal.goal_level``). Lemma 1's ``D(q)`` keeps ``delta``.
     """
     name = getattr(ref, "name", ref)
     m = prepared.model
     target = target_of(prepared)
+    level = delta if goal is None else exact(goal, "goal")  # issue 17: F_d = {J < goal}
+    if name == "F'":  # eq 12, x over the target region (eq 51's inf J)
+        return region_F_prime(m, target=target)
     if name == "E":  # E (Lemma 1: every q_j in the workspace disc), x over the target region
         return region_E(m, target=target)
     if name == "E & D(q) != {}":  # Lemma 1, over q only (h does not depend on x)
@@ -329,7 +335,7 @@ def region_of(prepared, ref, *, delta, epsilon, eps_s_upper=None) -> Region:
     if name == "F3(delta, epsilon)":
         # the reduced form: outside F_d every B'_ij(eps) is removed, so on F3 every
         # beta'_ij >= eps, and F_d (eq 22) itself is removed
-        return region_F3(m, delta, epsilon, target, form="reduced")
+        return region_F3(m, level, epsilon, target, form="reduced")
     hit = _EPS_IJ.fullmatch(name)
     if hit is None:
         raise ArgumentError(f"ref: no paper region is named {name!r}")
@@ -339,6 +345,6 @@ def region_of(prepared, ref, *, delta, epsilon, eps_s_upper=None) -> Region:
     if not (0 <= i < m.N and 0 <= o < m.spec.n_obstacles):
         raise ArgumentError(f"ref: {name!r} names a robot or obstacle the model does not have")
     eps = sp.Rational(repr(float(eps_s_upper)))
-    cond = sp.And(cond_F(m), cond_B_prime(m, (i, m.N + o), eps), sp.Not(cond_F_d(m, delta)))
+    cond = sp.And(cond_F(m), cond_B_prime(m, (i, m.N + o), eps), sp.Not(cond_F_d(m, level)))
     return _region(m, target, cond, name, "Lemma 5: B'_ij(eps_s) - F_d(delta) within F', x in "
                    "the target region", needs_x=True)

@@ -56,7 +56,7 @@ class QuantitySpec:
         return callable(self.expr)
 
 
-def _built(prepared, defs, *, delta, epsilon) -> list[QuantitySpec]:
+def _built(prepared, defs, *, delta, epsilon, goal=None) -> list[QuantitySpec]:
     """The quantities with their regions, one Region object per region name."""
     regions = {}
     eps_hi = eps_s_of(prepared)[1]
@@ -64,16 +64,17 @@ def _built(prepared, defs, *, delta, epsilon) -> list[QuantitySpec]:
     for q in defs:
         if q.region.name not in regions:
             regions[q.region.name] = region_of(prepared, q.region, delta=delta,
-                                               epsilon=epsilon, eps_s_upper=eps_hi)
+                                               epsilon=epsilon, eps_s_upper=eps_hi, goal=goal)
         out.append(QuantitySpec(q.name, q.kind, regions[q.region.name], q.expr, q.weight,
                                 q.description))
     return out
 
 
-def paper_quantities(prepared, *, delta, epsilon) -> list[QuantitySpec]:
-    """Every condition's quantities for a prepared workspace (regions shared by name)."""
+def paper_quantities(prepared, *, delta, epsilon, goal=None) -> list[QuantitySpec]:
+    """Every condition's quantities for a prepared workspace (regions shared by name); ``goal``
+    is the J-level of F_d (eq 51's goal level, issue 17; default ``delta``)."""
     return _built(prepared, conditions.quantities(prepared, delta=delta, epsilon=epsilon),
-                  delta=delta, epsilon=epsilon)
+                  delta=delta, epsilon=epsilon, goal=goal)
 
 
 def lemma1_region(prepared, delta):

@@ -20,6 +20,7 @@ __all__ = [
     "Lemma4Model",
     "Lemma5Model",
     "Lemma6Model",
+    "NoiseGoalModel",
     "ValidityEntry",
     "ValidityModel",
     "ConditionsModel",
@@ -31,7 +32,7 @@ __all__ = [
 SCHEMA_ID = "canav-certificate/1"
 
 Num = float | Literal["inf", "-inf"]
-Verdict = Literal["holds", "fails", "inconclusive"]
+Verdict = Literal["holds", "fails", "inconclusive", "not-applicable"]  # n/a: issue 17
 
 
 class _Strict(BaseModel):
@@ -159,6 +160,20 @@ class MovingTargetModel(_Strict):
     note: str = ""
 
 
+class NoiseGoalModel(_Strict):
+    """Eq 51's goal set (issue 17): ``inf J`` over F', the goal level and the lemma table."""
+
+    inf_J_lower: Num
+    inf_J_upper: Num
+    delta: float
+    goal_level: float
+    tracking_set: str
+    shadow_rays: list[int]
+    near_field_kink: bool
+    applicability: dict[str, dict[str, str]]
+    verdict: Verdict
+
+
 class ValidityEntry(_Strict):
     """One "valid workspace" assumption and how it was decided."""
 
@@ -181,6 +196,7 @@ class ValidityModel(_Strict):
 class ConditionsModel(_Strict):
     """The paper's sufficient conditions with their values, inputs and verdicts."""
 
+    noise_goal: NoiseGoalModel | None = None  # issue 17: eq 51's receiver only
     lemma1: Lemma1Model
     lemma4: Lemma4Model
     lemma5: Lemma5Model

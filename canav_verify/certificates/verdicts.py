@@ -6,6 +6,10 @@ bracket ``[lower, upper]``:
 * ``holds`` when the sound side proves it (e.g. ``upper < threshold``);
 * ``fails`` when the witness side disproves it (e.g. ``lower >= threshold``);
 * ``inconclusive`` otherwise, with the gap that separates the two.
+
+``not-applicable`` (issue 17) is the verdict of a lemma whose proof does not cover the
+deployment (eq 51's receiver, where J is not C^1): it is never decided from a bracket, and a
+conjunction that contains it cannot hold.
 """
 
 from __future__ import annotations
@@ -15,10 +19,12 @@ from dataclasses import dataclass
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["HOLDS", "FAILS", "INCONCLUSIVE", "VERDICTS", "Decision", "decide", "combine"]
+__all__ = ["HOLDS", "FAILS", "INCONCLUSIVE", "NOT_APPLICABLE", "VERDICTS", "Decision", "decide",
+           "combine"]
 
 HOLDS, FAILS, INCONCLUSIVE = "holds", "fails", "inconclusive"
-VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
+NOT_APPLICABLE = "not-applicable"  # issue 17 (helper "noise"): a lemma that does not apply
+VERDICTS = (HOLDS, FAILS, INCONCLUSIVE, NOT_APPLICABLE)
 _OPS = ("<", "<=", ">", ">=")
 
 
@@ -83,13 +89,16 @@ def decide(value: tuple[float, float], op: str, threshold) -> Decision:
 
 
 def combine(verdicts) -> str:
-    """Verdict of a conjunction: fails if any fails, holds if all hold, else inconclusive."""
+    """Verdict of a conjunction: fails if any fails, else not-applicable if any does not apply,
+    holds if all hold, else inconclusive."""
     verdicts = list(verdicts)
     for v in verdicts:
         if v not in VERDICTS:
             raise ArgumentError(f"verdicts: unknown verdict {v!r}")
     if any(v == FAILS for v in verdicts):
         return FAILS
+    if any(v == NOT_APPLICABLE for v in verdicts):
+        return NOT_APPLICABLE
     if all(v == HOLDS for v in verdicts):
         return HOLDS
     return INCONCLUSIVE

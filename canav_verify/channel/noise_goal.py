@@ -260,15 +260,17 @@ def lemma_applicability(ws: Workspace) -> tuple[LemmaApplicability, ...]:
         where.append("on the circle ||q_j - q_b|| = near_field_m (a kink of the path loss)")
     smooth = not where
     nonsmooth = "J is not C^1 " + " and ".join(where) if where else "J is smooth on F'"
+    kinkmin = ("A local minimum of J can sit on a kink (a convex kink: the slope jumps up "
+               "across it), and the critical-point argument does not see it")
     rows = [
         LemmaApplicability(
-            "lemma1", APPLIES_MODIFIED if not shadows else DOES_NOT_APPLY,
+            "lemma1", DOES_NOT_APPLY if not smooth else APPLIES_MODIFIED,
             "The argument (||B|| > ||A|| gives grad J != 0 when a pair is in D(q)) holds where J "
             "is differentiable, with A = grad_q sum_j f(q_j) = 2 alpha (||q_j - x|| - r_s) u_j "
             "+ grad sigma_j^2: eq 17's closed form 4N(2R - r_s)^2 does not bound it; L(delta) "
             "needs sup ||A|| over E (quantity sup ||grad_q sum f||^2). "
-            + ("That sup is infinite here (" + nonsmooth + "), so no nu meets the condition."
-               if shadows else "That sup is finite here (no obstacle attenuates).")),
+            + (nonsmooth + ": " + kinkmin + ("; that sup is infinite here" if shadows else "")
+               + "." if not smooth else "That sup is finite here.")),
         LemmaApplicability(
             "lemma2", DOES_NOT_APPLY,
             "Lemma 2 uses J = 0 at the goal. Here inf J > 0, and at a minimiser of J the "
@@ -281,26 +283,29 @@ def lemma_applicability(ws: Workspace) -> tuple[LemmaApplicability, ...]:
             "so there is no critical point on the boundary whenever grad beta' != 0 there (the "
             "valid-workspace assumption); collision avoidance follows as printed."),
         LemmaApplicability(
-            "lemma4", APPLIES_MODIFIED,
+            "lemma4", DOES_NOT_APPLY if not smooth else APPLIES_MODIFIED,
             "The proof (at a critical point kappa = J ||grad beta'|| / (beta' ||grad J||), eq "
             "32) only needs J > 0 and grad J != 0 on F3; it holds with F3 built from the "
-            "tracking set J < inf J + delta (sound lower side of inf J). "
-            + ("It covers the points where J is differentiable only: " + nonsmooth + "."
-               if not smooth else "J is differentiable on F'.")
+            "tracking set J < inf J + delta (sound lower side of inf J) where J is "
+            "differentiable. "
+            + (nonsmooth + ": " + kinkmin
+               + "." if not smooth else "J is differentiable on F'.")
             + " The exact collinear critical point of the packet-dropping J (T infinite for "
             "N >= 2) does not carry over as an exact witness: sigma^2 breaks its symmetry."),
         LemmaApplicability(
-            "lemma5", DOES_NOT_APPLY if shadows else APPLIES_MODIFIED,
+            "lemma5", DOES_NOT_APPLY if not smooth else APPLIES_MODIFIED,
             "Lemma 5 bounds -Gamma / |Xi| near obstacles with hess J (eqs 41-43). Here hess J "
             "includes hess sigma^2: "
             + ("every tangent ray from the base station touches its obstacle's rim, so every "
                "shell B'_ij(eps) of an attenuating obstacle meets a ray where hess sigma^2 is "
                "unbounded with both signs; inf -Gamma / |Xi| is -inf and eps_1 cannot be "
                "positive." if shadows else
-               "with no attenuating obstacle it is bounded and the bound of inf -Gamma/|Xi| "
-               "applies with sigma^2 in Gamma.")),
+               nonsmooth + ": hess J has a Dirac mass there and " + kinkmin + "."
+               if not smooth else
+               "with no kink it is bounded and the bound of inf -Gamma/|Xi| applies with "
+               "sigma^2 in Gamma.")),
         LemmaApplicability(
-            "lemma6", APPLIES_MODIFIED,
+            "lemma6", DOES_NOT_APPLY if not smooth else APPLIES_MODIFIED,
             "The argument (d phi/dt < 0 outside the tracking set, eqs 45-49) carries over with "
             "F3 from the tracking set; grad_x J has only the tracking term (sigma^2 does not "
             "depend on x) and J > 0 everywhere, so the remark on J = 0 is moot. It needs a "

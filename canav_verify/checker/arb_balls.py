@@ -155,6 +155,20 @@ def _erfc(x) -> arb:
     return _ball(x).erfc()
 
 
+def _exp(x) -> arb:  # issue 17 (eq 51)
+    return _ball(x).exp()
+
+
+def _dirac(x, k: int = 0) -> arb:
+    """``DiracDelta(x, k)`` (issue 17): 0 where ``x`` is certainly not 0, else unknown."""
+    x = _ball(x)
+    return arb(0) if (x > 0 or x < 0) else arb.nan()
+
+
+def _pi() -> arb:  # issue 17
+    return arb.pi()
+
+
 NAMESPACE = {
     "_arb": arb,
     "_rat": _rat,
@@ -178,4 +192,7 @@ NAMESPACE = {
     "_FALSE": FALSE,
     "_log": _log,
     "_erfc": _erfc,
+    "_exp": _exp,
+    "_dirac": _dirac,
+    "_pi": _pi,
 }

@@ -109,7 +109,13 @@ class ArbCodePrinter(CodePrinter):
     def _print_NumberSymbol(self, e):
         self._unsupported(e)
 
-    _print_Exp1 = _print_Pi = _print_ImaginaryUnit = _print_NumberSymbol
+    _print_ImaginaryUnit = _print_NumberSymbol
+
+    def _print_Pi(self, e):  # issue 17: erfc's derivative (eq 51)
+        return "_pi()"
+
+    def _print_Exp1(self, e):
+        return "_exp(_arb(1))"
 
     # -- arithmetic ----------------------------------------------------------------------------
     def _print_Add(self, e, order=None):
@@ -134,8 +140,10 @@ class ArbCodePrinter(CodePrinter):
     def _print_Pow(self, e, rational=False):
         base, exp = e.args
         q = int(exp.q) if exp.is_Rational else 0
-        if not (q >= 1 and q & (q - 1) == 0):  # p / 2**k only (k = 0 for integers)
-            raise NotImplementedError(f"cannot enclose SymPy Pow with exponent {exp}: {e}")
+        if not (q >= 1 and q & (q - 1) == 0):  # issue 17: b**e = exp(e log b) (eq 51's SNR)
+            if base is sp.E:
+                return f"_exp({self._print(exp)})"
+            return f"_exp({self._print(exp)} * _log({self._print(base)}))"
         n = int(exp.p)
         b = self._print(base)
         for _ in range(q.bit_length() - 1):
@@ -170,6 +178,13 @@ class ArbCodePrinter(CodePrinter):
         if len(e.args) != 1:
             return self._print(sp.log(e.args[0]) / sp.log(e.args[1]))
         return f"_log({self._print(e.args[0])})"
+
+    def _print_exp(self, e):  # issue 17 (eq 51)
+        return f"_exp({self._print(e.args[0])})"
+
+    def _print_DiracDelta(self, e):  # issue 17: the derivative of a kink of eq 51's SNR
+        k = int(e.args[1]) if len(e.args) > 1 else 0
+        return f"_dirac({self._print(e.args[0])}, {k})"
 
     def _print_erfc(self, e):
         return f"_erfc({self._print(e.args[0])})"

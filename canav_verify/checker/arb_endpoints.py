@@ -317,6 +317,28 @@ def _erfc(x) -> ArbInterval:
     return ArbInterval._outer(x.hi.erfc(), x.lo.erfc())
 
 
+def _exp(x) -> ArbInterval:
+    """Increasing (issue 17, eq 51); the whole line on the whole line."""
+    x = as_ai(x)
+    if x.whole:
+        return WHOLE
+    return ArbInterval._outer(x.lo.exp(), x.hi.exp())
+
+
+def _dirac(x, k: int = 0) -> ArbInterval:
+    """``DiracDelta(x, k)`` (issue 17): ``[0, 0]`` where ``x`` is certainly not 0, else the
+    whole line (the derivative of a kink: no finite value)."""
+    x = as_ai(x)
+    if not x.whole and (x.lo > 0 or x.hi < 0):
+        return ArbInterval(arb(0), arb(0))
+    return WHOLE
+
+
+def _pi() -> ArbInterval:  # issue 17
+    p = arb.pi()
+    return ArbInterval(p.lower(), p.upper())
+
+
 def _lt(a, b):
     a, b = as_ai(a), as_ai(b)
     if a.whole or b.whole:
@@ -354,7 +376,7 @@ def _ne(a, b):
 def namespace() -> dict:
     """The runtime names of generated code in interval mode (:mod:`.arb_code`)."""
     return {
-        "_log": _log, "_erfc": _erfc,
+        "_log": _log, "_erfc": _erfc, "_exp": _exp, "_dirac": _dirac, "_pi": _pi,  # issue 17
         "_arb": as_ai, "_rat": _rat, "_sqr": _sqr, "_sqrt": _sqrt, "_pow": _pow, "_max": _max,
         "_min": _min, "_heaviside": _heaviside, "_sign": _sign, "_piecewise": _piecewise,
         "_unit_x": _unit_x, "_unit_y": _unit_y, "_lt": _lt, "_le": _le, "_gt": _gt, "_ge": _ge,

@@ -35,7 +35,15 @@ from pydantic import ValidationError
 
 from canav_verify import _input
 from canav_verify.certificates import conditions as C
-from canav_verify.certificates.conditions import CONDITIONS, Check, CheckContext, Context
+from canav_verify.certificates.conditions import (
+    CONDITIONS,
+    Check,
+    CheckContext,
+    Context,
+    condition_findings,
+    noise_goal,
+    recheck_condition,
+)
 from canav_verify.certificates.conditions._base import unnum
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
@@ -162,6 +170,7 @@ def _check_quantities(cm, prepared, prec, add, report):
     add("quantities:names", not missing and not extra,
         f"missing {missing}, unexpected {extra}" if missing or extra else "")
     eps_s_hi = unnum(cm.conditions.lemma5.eps_s.upper)
+    goal = _goal(prepared, Q)
     for k, (name, b) in enumerate(Q.items()):
         if name not in defs:
             continue
@@ -175,7 +184,7 @@ def _check_quantities(cm, prepared, prec, add, report):
                 f"{q.region.name!r}")
             continue
         region = quantity_region(prepared, b.region, delta=c["delta"], epsilon=c["epsilon"],
-                                 eps_s_upper=eps_s_hi)
+                                 eps_s_upper=eps_s_hi, goal=goal)
         if region is None:
             add(f"{name}:region", False, f"no region named {b.region!r}")
             continue
@@ -191,6 +200,17 @@ def _check_quantities(cm, prepared, prec, add, report):
         expr = q.expr(floor) if callable(q.expr) else q.expr
         _check_sound_side(name, q.kind, expr, b, region, cm.proof, prec, add)
         _check_witness(name, q.kind, expr, b, region, prepared, add)
+
+
+def _goal(prepared, quantities) -> float | None:
+    """Eq 51's goal level from the recorded ``inf_J`` (issue 17; its sound side is re-proved
+    with the other brackets), None for eq 22's F_d; an eq 51 certificate without ``inf_J``
+    gets the level 0 + delta, which fails the noise-goal re-check."""
+    if not noise_goal.is_noise(prepared):
+        return None
+    if noise_goal.INF_J not in quantities:
+        return float(prepared.workspace.certification.delta)
+    return noise_goal.goal_level(prepared, quantities)
 
 
 def _check_sound_side(name, kind, expr, b, region, proof, prec, add):
@@ -277,6 +297,8 @@ class _Tools:
         c = cm.workspace["certification"]
         self.prepared, self.prec = prepared, prec
         self.delta, self.epsilon = c["delta"], c["epsilon"]
+        goal = _goal(prepared, cm.quantities)  # issue 17: eq 51's F_d at the goal level
+        self.delta = self.delta if goal is None else goal
 
     def _region(self, name):
         return validity_region(self.prepared, name, delta=self.delta, epsilon=self.epsilon)
@@ -332,9 +354,9 @@ def _check_conditions(cm, prepared, add, tools=None):
     findings = []
     for cond in CONDITIONS:
         model = recorded[cond.KEY]
-        for item in cond.recheck(ctx_, model):
+        for item in recheck_condition(cond, ctx_, model):
             add(item.name, item.ok, item.message, item.seconds)
-        findings += cond.findings(Context(prepared, cm.quantities, recorded), model)
+        findings += condition_findings(cond, Context(prepared, cm.quantities, recorded), model)
     _check_findings(cm.findings, findings, add)
     verdict, route = C.overall(recorded)
     add("verdict", verdict == cm.verdict and cm.certified == (verdict == HOLDS)

@@ -95,15 +95,19 @@ def _paper(model, target, cond, name):
 _EPS_IJ = re.compile(r"F' & B'\[robot(\d+)-obstacle(\d+)\]\(eps_s\) - F_d")
 
 
-def quantity_region(prepared, name: str, *, delta, epsilon, eps_s_upper=None):
+def quantity_region(prepared, name: str, *, delta, epsilon, eps_s_upper=None, goal=None):
     """The region a quantity's recorded ``region`` names, or None for an unknown name.
 
     ``eps_s_upper`` is the recorded upper side of Lemma 5's ``eps_s`` (re-checked in arb by the
-    checker): the shell of the ``eps_ij`` regions.
+    checker): the shell of the ``eps_ij`` regions. ``goal`` is the J-level of F_d (eq 51's goal
+    level, issue 17; default ``delta``).
     """
     m = prepared.model
     target = _target(prepared)
     delta, eps = exact(delta, "delta"), exact(epsilon, "epsilon")
+    level = delta if goal is None else exact(goal, "goal")  # issue 17: F_d = {J < goal}
+    if name == "F'":  # eq 12, x over the target region (eq 51's inf J)
+        return _paper(m, target, sp.And(*(b >= 0 for b in m.beta_terms.values())), name)
     if name == "E":  # Lemma 1: every q_j in the workspace disc
         R = m.spec.R
         cond = sp.And(*(sp.sqrt(m.robot(j)[0] ** 2 + m.robot(j)[1] ** 2) <= R
@@ -115,7 +119,7 @@ def quantity_region(prepared, name: str, *, delta, epsilon, eps_s_upper=None):
         close = [_dist(m, i, j) <= m.spec.d[(i, j)] - delta for i, j in m.robot_pairs]
         return _paper(m, None, sp.And(sp.And(*in_E), sp.Or(*close)), name)
     if name == "F3(delta, epsilon)":  # eq 26: outside F_d, every beta'_ij >= epsilon
-        cond = sp.And(sp.Not(_F_d(m, delta)), *(b >= eps for b in m.beta_terms.values()))
+        cond = sp.And(sp.Not(_F_d(m, level)), *(b >= eps for b in m.beta_terms.values()))
         return _paper(m, target, cond, name)
     hit = _EPS_IJ.fullmatch(name)
     if hit is None or eps_s_upper is None or not math.isfinite(eps_s_upper):
@@ -126,7 +130,7 @@ def quantity_region(prepared, name: str, *, delta, epsilon, eps_s_upper=None):
     shell = sp.Rational(repr(float(eps_s_upper)))
     b = m.beta_terms[(i, m.N + o)]
     in_F = sp.And(*(v >= 0 for v in m.beta_terms.values()))  # F' (eqs 8-9, 12)
-    cond = sp.And(in_F, sp.And(b > 0, b < shell), sp.Not(_F_d(m, delta)))
+    cond = sp.And(in_F, sp.And(b > 0, b < shell), sp.Not(_F_d(m, level)))
     return _paper(m, target, cond, name)
 
 
@@ -162,7 +166,9 @@ def _Fd_shell(model, key, delta: float, epsilon: float, target):
     """F_d(delta) & B'_key(eps), x in the target region; |q_i - x| <= r_s + sqrt(delta)."""
     cx, cy, rho = target
     N = model.N
-    reach = rho + float(model.spec.r_s) + math.sqrt(delta) + 1e-9
+    # J >= w (|q_i - x| - r_s)^2 with w = 1 (eq 14) or alpha (eq 51; issue 17)
+    w = 1.0 if model.spec.receiver == "packet-dropping" else float(model.spec.alpha_value)
+    reach = rho + float(model.spec.r_s) + math.sqrt(delta / w) * (1 + 1e-12) + 1e-9
     lo = (cx - reach, cy - reach) * N + (cx - rho, cy - rho)
     hi = (cx + reach, cy + reach) * N + (cx + rho, cy + rho)
     xx, xy = model.x

@@ -211,13 +211,11 @@ class _Translator:
                 root = f"_sqrt({root})"
             power = root if abs(p) == 1 else f"_pow({root}, {abs(p)})"
             return f"(1.0 / {power})" if p < 0 else power
-        if not exp.is_Rational:  # a symbolic exponent: exp(exponent * log(base))
-            if base is sp.E:
-                return f"_exp({self.expr(exp)})"
-            return f"_powc({self.expr(base)}, {self.expr(exp)})"
-        raise NotImplementedError(
-            f"cannot enclose SymPy Pow with exponent {exp} (integer or p/2**k only): {e}"
-        )
+        # any other exponent (issue 17: eq 51's 10**(433/1000), d**(193/50) after CSE):
+        # exp(exponent * log(base)); log's conventions where the base reaches <= 0
+        if base is sp.E:
+            return f"_exp({self.expr(exp)})"
+        return f"_powc({self.expr(base)}, {self.expr(exp)})"
 
     # -- conditions -------------------------------------------------------------------------
     def cond(self, c) -> str:

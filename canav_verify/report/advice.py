@@ -88,6 +88,8 @@ def verdict_rows(conditions, quantities, *, n_robots: int) -> tuple[VerdictRow, 
     rows = []
     for cond in CONDITIONS:
         model = getattr(conditions, cond.KEY)
+        if model is None:  # issue 17: noise_goal exists for eq 51's receiver only
+            continue
         a = cond.advice(model, quantities, _Fmt, n_robots=n_robots, epsilon=epsilon)
         rows.append(VerdictRow(cond.KEY, a.condition, a.requirement, model.verdict,
                                a.bracket_label, a.bracket, a.gain_label, fmt_point(a.gain),

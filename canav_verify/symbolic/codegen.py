@@ -46,9 +46,18 @@ def _mp_unit(component):
     return f
 
 
-NUMPY_UNITS = {"UnitX": unit_x, "UnitY": unit_y, "erfc": scipy.special.erfc}
+def dirac_delta(t, k=0):
+    """SymPy's ``DiracDelta(t, k)`` where it comes from differentiating a kink (eq 51's SNR):
+    0 away from ``t = 0``, NaN at it (no value: the witness search skips the point)."""
+    t = np.asarray(t, dtype=float)
+    return np.where(t == 0.0, np.nan, 0.0)
+
+
+NUMPY_UNITS = {"UnitX": unit_x, "UnitY": unit_y, "erfc": scipy.special.erfc,
+               "DiracDelta": dirac_delta}
 """Module functions of the generated numpy code; ``erfc`` (the communication-noise receiver's
-BER, eq 12) is SciPy's ufunc: lambdify's default binds it to the scalar ``math.erfc``."""
+BER, eq 12) is SciPy's ufunc: lambdify's default binds it to the scalar ``math.erfc``;
+``DiracDelta`` (the derivatives of eq 51's kinks) is :func:`dirac_delta`."""
 MPMATH_UNITS = {"UnitX": _mp_unit(0), "UnitY": _mp_unit(1)}
 
 

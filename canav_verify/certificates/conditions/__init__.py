@@ -86,6 +86,7 @@ from canav_verify.certificates.conditions import (
     lemma6,
     moving_target,
     navigation,
+    noise_goal,
     validity,
 )
 from canav_verify.certificates.conditions._base import (
@@ -97,13 +98,22 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     RegionRef,
 )
+from canav_verify.certificates.conditions.noise_goal import (
+    condition_findings,
+    derive_condition,
+    recheck_condition,
+)
 from canav_verify.certificates.verdicts import HOLDS, combine
 
 __all__ = ["CONDITIONS", "NAVIGATION_ROUTE", "PAPER_ROUTE", "overall", "QUANTITY_ORDER", "Advice", "Check", "CheckContext", "Context",
-           "Derived", "Quantity", "RegionRef", "by_key", "quantities"]
+           "Derived", "Quantity", "RegionRef", "by_key", "condition_findings",
+           "derive_condition", "quantities", "recheck_condition"]
 
-CONDITIONS = (lemma1, lemma4, lemma5, lemma6, validity, navigation, moving_target)
-"""Every condition, in the order of the certificate and the report (Lemma 6 uses Lemma 4)."""
+CONDITIONS = (noise_goal, lemma1, lemma4, lemma5, lemma6, validity, navigation, moving_target)
+"""Every condition, in the order of the certificate and the report (Lemma 6 uses Lemma 4).
+``noise_goal`` (eq 51's goal set, issue 17) is None for the packet-dropping receiver; certify,
+the checker and the report call :func:`derive_condition`, :func:`recheck_condition` and
+:func:`condition_findings`, which replace the verdict of a lemma that does not apply to eq 51."""
 
 PAPER_ROUTE = ("lemma1", "lemma4", "lemma5", "lemma6", "validity")
 """The paper's sufficient conditions: together they certify the paper's law (Thm 1)."""
@@ -112,11 +122,13 @@ NAVIGATION_ROUTE = ("navigation", "moving_target")
 """The repaired route (DESIGN 6): phi is a navigation function, and psi decreases on F3 when the
 target moves (trivially for a static target)."""
 
-QUANTITY_ORDER = (lemma1, lemma4, lemma6, lemma5, validity, navigation, moving_target)
-"""The order the quantities are bounded and recorded in (Lemma 5's ``eps_ij`` last)."""
+QUANTITY_ORDER = (noise_goal, lemma1, lemma4, lemma6, lemma5, validity, navigation,
+                  moving_target)
+"""The order the quantities are bounded and recorded in (eq 51's ``inf_J`` first: the later
+regions are built from its sound side; Lemma 5's ``eps_ij`` last)."""
 
 
-_RANK = {"holds": 2, "inconclusive": 1, "fails": 0}
+_RANK = {"holds": 2, "inconclusive": 1, "fails": 0, "not-applicable": -1}
 
 
 def overall(conditions) -> tuple[str, str]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 from canav_verify.certificates.conditions._base import Advice, Check, Context, Derived, pair
+from canav_verify.certificates.conditions.noise_goal import goal_level
 from canav_verify.certificates.schema import FindingModel, NavigationModel
 from canav_verify.navigation.conditions import STATEMENT
 
@@ -95,10 +96,10 @@ def recheck(ctx, model: NavigationModel) -> list[Check]:
     out = [Check("navigation:proof", not problems, "; ".join(problems[:5]) or
                  f"{sum(model.leaf_counts.values())} leaves re-proved")]
     ws = ctx.prepared.workspace
+    level = goal_level(ctx.prepared, ctx.quantities)  # issue 17: eq 51's J < inf J + delta
     same = (rec.get("verdict") == model.verdict
             and float.fromhex(rec.get("kappa", "nan")) == model.kappa == ws.navigation.kappa
-            and float.fromhex(rec.get("delta", "nan")) == model.delta
-            == ws.certification.delta)
+            and float.fromhex(rec.get("delta", "nan")) == model.delta == level)
     out.append(Check("navigation:verdict", same, f"recorded {model.verdict} at kappa "
                      f"{model.kappa}, the record says {rec.get('verdict')}"))
     return out
