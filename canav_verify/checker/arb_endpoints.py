@@ -55,9 +55,16 @@ class ArbInterval:
 
     @staticmethod
     def _outer(lo_ball: arb, hi_ball: arb) -> ArbInterval:
-        if not (lo_ball.is_finite() and hi_ball.is_finite()):
-            return WHOLE
-        return ArbInterval(lo_ball.lower(), hi_ball.upper())
+        lo, hi = lo_ball.lower(), hi_ball.upper()
+        if lo.is_finite() and hi.is_finite():
+            return ArbInterval(lo, hi)
+        # issue 17: a half-line (one finite end, the other an infinity on its side: the
+        # engine's [0, inf] of a norm); NaN or two infinite ends: the whole line
+        if lo.is_finite() and hi > lo:
+            return ArbInterval(lo, _INF)
+        if hi.is_finite() and lo < hi:
+            return ArbInterval(-_INF, hi)
+        return WHOLE
 
     def union(self, other) -> ArbInterval:
         o = as_ai(other)
@@ -107,12 +114,22 @@ class ArbInterval:
         o = as_ai(other)
         if self.whole or o.whole:
             return WHOLE
-        ps = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi]
-        if not all(p.is_finite() for p in ps):
+        ps = [_times(self.lo, o.lo), _times(self.lo, o.hi), _times(self.hi, o.lo),
+              _times(self.hi, o.hi)]
+        if all(p.is_finite() for p in ps):
+            lo = min((p.lower() for p in ps), key=_key)
+            hi = max((p.upper() for p in ps), key=_key)
+            return ArbInterval(lo, hi)
+        # issue 17: half-lines (0 * inf = 0 at exact end points, as for the sets they bound)
+        los, his = [p.lower() for p in ps], [p.upper() for p in ps]
+        if not all(v < _INF or v == _INF for v in los + his):  # a NaN end
             return WHOLE
-        lo = min((p.lower() for p in ps), key=_key)
-        hi = max((p.upper() for p in ps), key=_key)
-        return ArbInterval(lo, hi)
+        lo, hi = los[0], his[0]
+        for v in los[1:]:
+            lo = v if v < lo else lo
+        for v in his[1:]:
+            hi = v if v > hi else hi
+        return ArbInterval._outer(lo, hi)
 
     __rmul__ = __mul__
 
@@ -158,7 +175,7 @@ class ArbInterval:
 
     def __abs__(self):
         if self.whole:
-            return ArbInterval(0, 0).union(WHOLE)
+            return ArbInterval(arb(0), _INF)  # issue 17: a half-line
         if self.lo >= 0:
             return self
         if self.hi <= 0:
@@ -168,6 +185,14 @@ class ArbInterval:
     # -- comparisons give three-valued truths elsewhere; plain Python ordering is refused ------
     def __bool__(self):
         raise TypeError("an ArbInterval has no truth value")
+
+
+_INF = arb("inf")
+
+
+def _times(a: arb, b: arb) -> arb:
+    """The product of two exact ends, with ``0 * inf = 0`` (issue 17)."""
+    return arb(0) if a == 0 or b == 0 else a * b
 
 
 def _key(a: arb):
@@ -202,14 +227,16 @@ def _rat(p: int, q: int) -> ArbInterval:
 def _sqr(x) -> ArbInterval:
     x = as_ai(x)
     if x.whole:
-        return WHOLE
+        return ArbInterval(arb(0), _INF)  # issue 17: a half-line
     a = abs(x)
-    return ArbInterval((a.lo * a.lo).lower(), (a.hi * a.hi).upper())
+    return ArbInterval._outer(a.lo * a.lo, a.hi * a.hi)
 
 
 def _sqrt(x) -> ArbInterval:
     x = as_ai(x)
-    if x.whole or x.hi < 0:
+    if x.whole:  # issue 17: the real square root of any value it has is >= 0 (a half-line)
+        return ArbInterval(arb(0), _INF)
+    if x.hi < 0:
         return WHOLE
     lo = x.lo if x.lo >= 0 else arb(0)
     return ArbInterval(lo.sqrt().lower() if lo > 0 else arb(0), x.hi.sqrt().upper())
@@ -225,18 +252,27 @@ def _pow(x, n: int) -> ArbInterval:
     return ArbInterval._outer(x.lo ** n, x.hi ** n)
 
 
-def _max(a, b) -> ArbInterval:
-    a, b = as_ai(a), as_ai(b)
-    if a.whole or b.whole:
+def _ends(a):
+    """``(lo, hi)`` with the whole line as ``(-inf, +inf)`` (arb infinities)."""
+    return (-arb("inf"), arb("inf")) if a.whole else (a.lo, a.hi)
+
+
+def _half_line(lo, hi) -> ArbInterval:
+    """``[lo, hi]`` with at most one infinite end (issue 17: max(0, whole) = [0, +inf], which a
+    later min with a finite bound makes finite again, as in the engine); both: the whole line."""
+    if not lo.is_finite() and not hi.is_finite():
         return WHOLE
-    return ArbInterval(a.lo if a.lo >= b.lo else b.lo, a.hi if a.hi >= b.hi else b.hi)
+    return ArbInterval(lo, hi)
+
+
+def _max(a, b) -> ArbInterval:
+    (alo, ahi), (blo, bhi) = _ends(as_ai(a)), _ends(as_ai(b))
+    return _half_line(alo if alo >= blo else blo, ahi if ahi >= bhi else bhi)
 
 
 def _min(a, b) -> ArbInterval:
-    a, b = as_ai(a), as_ai(b)
-    if a.whole or b.whole:
-        return WHOLE
-    return ArbInterval(a.lo if a.lo <= b.lo else b.lo, a.hi if a.hi <= b.hi else b.hi)
+    (alo, ahi), (blo, bhi) = _ends(as_ai(a)), _ends(as_ai(b))
+    return _half_line(alo if alo <= blo else blo, ahi if ahi <= bhi else bhi)
 
 
 def _heaviside(x, h0) -> ArbInterval:
