@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from canav_verify.channel import compute_snr_map, effective_workspace
-from canav_verify.channel.model import DeterministicChannel
 from canav_verify.channel.random_fields import rician_fading_db, shadowing_field
+from canav_verify.channel.snr_model import DeterministicChannel
 from canav_verify.channel.snrmap import grid_nodes
 from canav_verify.workspace import Workspace
 

@@ -19,7 +19,7 @@ from canav_verify.channel.comm_noise import (
     sigma2_sympy,
     snr_sympy,
 )
-from canav_verify.channel.model import DeterministicChannel
+from canav_verify.channel.snr_model import DeterministicChannel
 from canav_verify.errors import ArgumentError
 from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import Workspace

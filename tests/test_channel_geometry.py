@@ -17,7 +17,7 @@ from canav_verify.channel.geometry import (
     point_box_distance,
     point_box_farthest,
 )
-from canav_verify.channel.model import DeterministicChannel, _abs_angle_range
+from canav_verify.channel.snr_model import DeterministicChannel, _abs_angle_range
 from canav_verify.scenarios import load_scenario
 
 coord = st.floats(-20, 20, allow_nan=False)

@@ -12,13 +12,13 @@ from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.symbolic.codegen import (
     EXPRESSION_NAMES,
-    LogPhiEvaluator,
     _Printer,
     mpmath_function,
     numpy_evaluator,
     unit_x,
     unit_y,
 )
+from canav_verify.symbolic.logphi import LogPhiEvaluator
 from canav_verify.symbolic.model import build_model
 from canav_verify.symbolic.spec import ModelSpec
 

@@ -49,7 +49,7 @@ import numpy as np
 import sympy as sp
 from scipy.special import erfc
 
-from canav_verify.channel.model import DeterministicChannel
+from canav_verify.channel.snr_model import DeterministicChannel
 from canav_verify.errors import ArgumentError
 from canav_verify.workspace import Workspace
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from canav_verify.channel.geometry import point_box_distance
-from canav_verify.channel.model import DeterministicChannel
 from canav_verify.channel.random_fields import EmbeddingInfo, rician_fading_db, shadowing_field
+from canav_verify.channel.snr_model import DeterministicChannel
 from canav_verify.errors import ArgumentError
 from canav_verify.workspace import Workspace
 

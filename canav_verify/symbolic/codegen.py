@@ -8,7 +8,8 @@ here from :class:`~canav_verify.symbolic.model.Model`. The numpy code is produce
 ``UnitX(a, b)`` is inlined as ``a / max(||(a, b)||, |a|, |b|, tiny)`` (one division; the value
 of :func:`unit_x` unless ``a^2 + b^2`` underflows, and in [-1, 1] always) so that CSE shares the
 norm with J's; the module functions remain the fallback. The generated source is kept on the evaluator
-(``.source``) for inspection. The log-space evaluator of phi lives in :mod:`.logphi`.
+(``.source``) for inspection. The log-space evaluator of phi lives in :mod:`.logphi` (which
+imports this module; this module imports nothing of it).
 """
 
 from __future__ import annotations
@@ -320,10 +321,3 @@ def mpmath_function(args: Sequence[sp.Symbol], exprs, *, extra: dict | None = No
     """
     return sp.lambdify(list(args), exprs, modules=[{**MPMATH_UNITS, **(extra or {})}, "mpmath"],
                        cse=True, docstring_limit=0)
-
-
-def __getattr__(name):  # LogPhiEvaluator is re-exported lazily (it imports this module)
-    if name in ("LogPhiEvaluator", "LogPhiResult"):
-        from canav_verify.symbolic import logphi
-        return getattr(logphi, name)
-    raise AttributeError(name)
