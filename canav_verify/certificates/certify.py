@@ -128,8 +128,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
 
     report("channel and model", 0.0)
     prepared = prepare(ws)
+    noise = noise_goal.is_noise(prepared)  # issue 17: eq 51's inf J first, the rest at its level
     specs = paper_quantities(prepared, delta=exact(delta, "delta"),
-                             epsilon=exact(eps, "epsilon"))
+                             epsilon=exact(eps, "epsilon"), of=(noise_goal,) if noise else None)
     provers = [cond for cond in CONDITIONS if getattr(cond, "PROVER", None)]
     total_w = sum(s.weight for s in specs) + sum(cond.WEIGHT for cond in provers)
     quantities, proofs, timings, brackets = {}, {}, {}, {}
@@ -154,10 +155,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             b = run(spec.expression(floor), spec.region, options=options)
         b = _widen_sound_side(b)
         if spec.name == noise_goal.INF_J:  # issue 17 (noise): later regions use J < goal level
-            goal = noise_goal.level_of(b.lower, delta)
             specs[k + 1:] = [s for s in paper_quantities(
                 prepared, delta=exact(delta, "delta"), epsilon=exact(eps, "epsilon"),
-                goal=goal) if s.name != spec.name]
+                goal=noise_goal.level_of(b.lower, delta)) if s.name != spec.name]
+            total_w = sum(s.weight for s in specs) + sum(cond.WEIGHT for cond in provers)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
         brackets[spec.name] = b

@@ -70,11 +70,12 @@ def _built(prepared, defs, *, delta, epsilon, goal=None) -> list[QuantitySpec]:
     return out
 
 
-def paper_quantities(prepared, *, delta, epsilon, goal=None) -> list[QuantitySpec]:
+def paper_quantities(prepared, *, delta, epsilon, goal=None, of=None) -> list[QuantitySpec]:
     """Every condition's quantities for a prepared workspace (regions shared by name); ``goal``
-    is the J-level of F_d (eq 51's goal level, issue 17; default ``delta``)."""
-    return _built(prepared, conditions.quantities(prepared, delta=delta, epsilon=epsilon),
-                  delta=delta, epsilon=epsilon, goal=goal)
+    is the J-level of F_d (eq 51's goal level, issue 17; default ``delta``); ``of`` keeps the
+    quantities of those condition modules only (default: every one)."""
+    defs = conditions.quantities(prepared, delta=delta, epsilon=epsilon, of=of)
+    return _built(prepared, defs, delta=delta, epsilon=epsilon, goal=goal)
 
 
 def lemma1_region(prepared, delta):

@@ -154,6 +154,8 @@ class ArbInterval:
         operation but a comparison turns the interval into the whole line (``_outer``).
         """
         inf = arb("inf")
+        if self.lo == 0 and self.hi == 0:  # issue 17: 0 / y = 0 for every y != 0 of the range
+            return ArbInterval(arb(0), arb(0))
         if o.lo == 0 and o.hi > 0:
             if self.lo >= 0:
                 q = self.lo / o.hi

@@ -160,7 +160,7 @@ def by_key(key: str):
     raise KeyError(key)
 
 
-def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
-    """Every condition's quantities, in :data:`QUANTITY_ORDER`."""
-    return [q for c in QUANTITY_ORDER for q in c.quantities(prepared, delta=delta,
-                                                             epsilon=epsilon)]
+def quantities(prepared, *, delta, epsilon, of=None) -> list[Quantity]:
+    """Every condition's quantities, in :data:`QUANTITY_ORDER` (``of``: those conditions only)."""
+    return [q for c in QUANTITY_ORDER if of is None or c in of
+            for q in c.quantities(prepared, delta=delta, epsilon=epsilon)]

@@ -13,6 +13,7 @@ import sympy as sp
 
 from canav_verify.certificates import arb_formulas as A
 from canav_verify.certificates import formulas as F
+from canav_verify.certificates.conditions import noise_goal
 from canav_verify.certificates.conditions._base import (
     Advice,
     Check,
@@ -69,8 +70,11 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
     workspace's kappa. The shell uses the upper end of ``eps_s``'s bracket, a superset of the
     printed region, so the sound (lower) side is a sound lower bound of the printed ``eps_ij``;
     the witness side is not used for a verdict. Empty when there are no obstacles or
-    ``eps_s <= 0`` (the lemma's assumption fails).
+    ``eps_s <= 0`` (the lemma's assumption fails), and for eq 51 where the lemma does not apply
+    (issue 17: J is not C^1, hess J has Dirac masses; building these Hessians takes a minute).
     """
+    if noise_goal.override(KEY, prepared) is not None:  # issue 17 (helper "noise")
+        return []
     m = prepared.model
     M = m.spec.n_obstacles
     _, eps_hi = eps_s_of(prepared)
