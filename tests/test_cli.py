@@ -158,13 +158,6 @@ def test_check_unreadable_certificate_exits_2(tmp_path):
     assert r.returncode == 2 and "not valid JSON" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_certify_refuses_noise_receiver_with_one_line(tmp_path):
-    r = run("certify", "paper-fig4", "--out", str(tmp_path / "o"))
-    assert r.returncode == 2
-    assert r.stderr.startswith("canav: error: channel.receiver:") and r.stderr.count("\n") == 1
-    assert not (tmp_path / "o").exists()
-
-
 def test_sweep_bad_parameter_exits_2(tmp_path):
     r = run("sweep", "ref-one-robot-empty", "--param", "bogus=1:2:2", "--out", str(tmp_path))
     assert r.returncode == 2 and "bogus" in r.stderr

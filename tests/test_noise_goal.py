@@ -65,10 +65,13 @@ def test_lemma_applicability_of_paper_fig4():
     assert feat == {"shadow_rays": (0, 1, 2), "near_field_kink": True}
 
 
-def test_lemma_applicability_depends_on_the_shadows_and_the_receiver():
+def test_lemma_applicability_depends_on_the_kinks_and_the_receiver():
     rows = {r.name: r for r in lemma_applicability(_one_robot_noise())}
-    assert rows["lemma5"].status == APPLIES_MODIFIED and rows["lemma1"].status == APPLIES_MODIFIED
+    # no shadow, but the near-field circle (a convex kink of J) is in the workspace
+    assert {rows[k].status for k in ("lemma1", "lemma4", "lemma5", "lemma6")} == {DOES_NOT_APPLY}
     assert "near_field_m" in rows["navigation"].reason
+    assert rows["navigation"].status == APPLIES_MODIFIED
+    assert nonsmooth_features(_one_robot_noise()) == {"shadow_rays": (), "near_field_kink": True}
     assert lemma_applicability(load_scenario("paper-fig3")) == ()
 
 

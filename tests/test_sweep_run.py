@@ -90,20 +90,21 @@ def test_resume_skips_finished_points(ws, local_run):
 
 def test_failing_points_are_recorded_and_the_sweep_continues(tmp_path):
     d = load_scenario("ref-one-robot-empty").to_dict()
-    d["channel"] = {"enabled": True, "receiver": "communication-noise"}
+    # valid, but no effective workspace remains: certify fails at the channel step
+    d["channel"] = {"enabled": True, "receiver": "packet-dropping", "threshold_db": 900.0}
     from canav_verify.workspace import Workspace
 
-    noisy = Workspace.from_dict(d)  # valid, but certify refuses this receiver
+    noisy = Workspace.from_dict(d)
     res = run_sweep(noisy, ["kappa=2:4:3"], workers=1, out_dir=tmp_path, **BUDGET)
     assert res.n_points == 3 and res.computed == 3 and res.n_failed == 3
     for rec in res.records:
         assert rec["status"] == "failed" and rec["error"]["stage"] == "certify"
-        assert rec["error"]["type"] == "CanavError"
-        assert "communication-noise" in rec["error"]["message"]
+        assert rec["error"]["type"] == "InfeasibleWorkspaceError"
+        assert "infeasible effective workspace" in rec["error"]["message"]
         on_disk = json.loads((tmp_path / "points" / f"{rec['key']}.json").read_text())
         assert on_disk["error"] == rec["error"]
     rows = list(csv.DictReader(io.StringIO((tmp_path / "results.csv").read_text())))
-    assert len(rows) == 3 and {r["error_type"] for r in rows} == {"CanavError"}
+    assert len(rows) == 3 and {r["error_type"] for r in rows} == {"InfeasibleWorkspaceError"}
     # a recorded failure is a result: skipped on resume, recomputed with retry_failed
     assert run_sweep(noisy, ["kappa=2:4:3"], workers=1, out_dir=tmp_path,
                      **BUDGET).computed == 0

@@ -138,8 +138,11 @@ def _subs(prepared, witness) -> dict:
 
 def _R_at(prepared, witness, *, epsilon) -> float:
     """``R`` at a witness, at 60 digits, rounded down by a relative 1e-30."""
-    v = ratio_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
-    v = mpmath.mpf(str(v))
+    try:
+        v = ratio_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
+        v = mpmath.mpf(str(v))
+    except (TypeError, ValueError):  # issue 17: a branch of eq 51's chord is complex there
+        return -math.inf
     return float(v - mpmath.mpf("1e-30") * (1 + abs(v)))
 
 
