@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from canav_verify.certificates.conditions import CONDITIONS
+from canav_verify.certificates.conditions.noise_goal import condition_advice
 from canav_verify.certificates.schema import BracketModel, ConditionsModel
 from canav_verify.report._format import fmt_bracket, fmt_down, fmt_point, fmt_up
 
@@ -90,7 +91,8 @@ def verdict_rows(conditions, quantities, *, n_robots: int) -> tuple[VerdictRow, 
         model = getattr(conditions, cond.KEY)
         if model is None:  # issue 17: noise_goal exists for eq 51's receiver only
             continue
-        a = cond.advice(model, quantities, _Fmt, n_robots=n_robots, epsilon=epsilon)
+        a = condition_advice(cond, model, quantities, _Fmt, n_robots=n_robots,
+                             epsilon=epsilon)  # issue 17: n/a hints for eq 51
         rows.append(VerdictRow(cond.KEY, a.condition, a.requirement, model.verdict,
                                a.bracket_label, a.bracket, a.gain_label, fmt_point(a.gain),
                                a.hint))

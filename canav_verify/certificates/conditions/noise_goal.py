@@ -21,6 +21,7 @@ which ``certify``, the checker and the registry use in place of a condition's ow
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from fractions import Fraction
 
@@ -55,7 +56,8 @@ _NOT_COMPUTED = {"lemma1"}
 """Lemmas whose eq 51 form this toolkit does not compute (Lemma 1's ||A|| needs grad sigma^2:
 ``canav_verify.channel.noise_goal.L_bracket_noise`` is not wired in)."""
 
-__all__ = ["F_PRIME", "INF_J", "KEY", "MODEL", "TITLE", "advice", "condition_findings",
+__all__ = ["F_PRIME", "INF_J", "KEY", "MODEL", "TITLE", "advice", "condition_advice",
+           "condition_findings",
            "derive", "derive_condition", "findings", "goal_level", "is_noise", "override",
            "quantities", "recheck", "recheck_condition"]
 
@@ -156,6 +158,15 @@ def recheck_condition(cond, ctx, model) -> list[Check]:
         restored = restored.model_copy(update={"verdict_printed": base.verdict_printed})
     return [Check(f"{cond.KEY}:applicability", ok, f"recorded {model.verdict}, eq 51 gives "
                   f"{ov[0]}"), *cond.recheck(ctx, restored)]
+
+
+def condition_advice(cond, model, quantities, fmt, **kw) -> Advice:
+    """``cond.advice``, with the hint of a lemma that does not apply to eq 51 replaced."""
+    a = cond.advice(model, quantities, fmt, **kw)
+    if getattr(model, "verdict", None) != NOT_APPLICABLE:
+        return a
+    return dataclasses.replace(a, hint="not applicable to eq 51: J is not C^1 on F' (see the "
+                               "objective-not-C1 finding); the bracket is for information")
 
 
 def _applicability(ws) -> dict:
