@@ -337,7 +337,8 @@ def _print_conditions(cert, ws):
     from canav_verify.report.advice import verdict_rows
 
     con = Console()
-    colour = {"holds": "green", "fails": "red", "inconclusive": "yellow"}
+    colour = {"holds": "green", "fails": "red", "inconclusive": "yellow",
+              "not-applicable": "blue"}  # issue 17
     table = Table(title=f"{escape(ws.name or 'workspace')}: {cert['verdict']}"
                         f"{' (certified)' if cert['certified'] else ' (not certified)'}")
     for col in ("condition", "verdict", "bracket", "gain", "what would make it hold"):
