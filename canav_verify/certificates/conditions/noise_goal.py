@@ -218,8 +218,8 @@ def recheck(ctx, model) -> list[Check]:
     p = ctx.prepared
     if not is_noise(p):
         return [Check("noise_goal:absent", model is None, "a noise goal for eq 22's receiver")]
-    if model is None:
-        return [Check("noise_goal:present", False, "eq 51 needs the noise goal")]
+    if model is None or INF_J not in ctx.quantities:
+        return [Check("noise_goal:present", False, "eq 51 needs the noise goal and inf_J")]
     lo, hi = ctx.bracket(INF_J)
     g = goal_level(p, ctx.quantities)
     out = [Check("noise_goal:inf_J", (unnum(model.inf_J_lower), unnum(model.inf_J_upper))
