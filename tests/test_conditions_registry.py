@@ -13,7 +13,8 @@ def test_every_condition_has_the_protocol_and_its_schema_field():
     assert [c.KEY for c in CONDITIONS] == list(fields)  # certificate order
     assert set(QUANTITY_ORDER) == set(CONDITIONS)
     for c in CONDITIONS:
-        assert fields[c.KEY].annotation is c.MODEL, c.KEY
+        # optional for conditions of one receiver only (noise_goal, issue 17)
+        assert fields[c.KEY].annotation in (c.MODEL, c.MODEL | None), c.KEY
         assert isinstance(c.TITLE, str) and c.TITLE
         for fn in ("quantities", "derive", "findings", "recheck", "advice"):
             assert callable(getattr(c, fn, None)), (c.KEY, fn)

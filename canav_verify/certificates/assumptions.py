@@ -119,7 +119,7 @@ def _Fd_region(model, key, delta_sym, eps_sym, delta: float, target, region_cls)
     N = model.N
     # J >= w (|q_i - x| - r_s)^2 with w = 1 (eq 14) or alpha (eq 51; issue 17)
     w = 1.0 if model.spec.receiver == "packet-dropping" else float(model.spec.alpha_value)
-    reach = rho + float(model.spec.r_s) + math.sqrt(delta / w) * (1 + 1e-12) + 1e-9
+    reach = rho + float(model.spec.r_s) + math.sqrt(delta / w) + 1e-9
     lo = np.concatenate([np.tile([cx - reach, cy - reach], N), [cx - rho, cy - rho]])
     hi = np.concatenate([np.tile([cx + reach, cy + reach], N), [cx + rho, cy + rho]])
     xx, xy = model.x
