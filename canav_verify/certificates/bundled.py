@@ -31,12 +31,15 @@ BUDGET_OVERRIDES = {
     "ref-one-robot-certified-moving": {"max_boxes": 200_000},
     # at kappa = 1500 NF stays undecided on half the root box after 1e6 boxes: the small budget
     "paper-fig2-moving": {"max_boxes": 200_000},
+    # eq 51 (issue 17): J is 17x dearer per box and its Hessians take a minute to build; with
+    # these budgets certify takes ~7 min and the check ~1.5 min on 2 busy cores (NF closes no
+    # box of its 5,000: the tangent rays and the team make it inconclusive at any budget tried)
+    "paper-fig4": {"max_boxes": 2_000, "navigation_max_boxes": 5_000},
 }
 
-SKIPPED = {
-    "paper-fig4": "communication-noise receiver: the engine encloses eq 51's log10 and erfc, but "
-                  "its goal set (inf J > 0) is not yet wired into the conditions",
-}
+SKIPPED: dict[str, str] = {}
+"""Bundled scenarios without a committed certificate, with the reason (none: paper-fig4, the
+communication-noise receiver, is certified since issue 17)."""
 
 
 def bundled_names() -> list[str]:
