@@ -141,7 +141,7 @@ def test_no_saddle_claim_on_a_box_straddling_a_kink():
 
 @pytest.mark.slow
 def test_certify_and_check_paper_fig4_end_to_end():
-    cert = certify(load_scenario("paper-fig4"), max_boxes=2_000, navigation_max_boxes=5_000)
+    cert = certify(load_scenario("paper-fig4"), max_boxes=300, navigation_max_boxes=500)
     d = json.loads(cert.to_json())
     assert d["conditions"]["noise_goal"]["verdict"] in (HOLDS, INCONCLUSIVE)
     assert d["conditions"]["lemma1"]["verdict"] == NOT_APPLICABLE

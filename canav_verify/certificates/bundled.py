@@ -33,7 +33,7 @@ BUDGET_OVERRIDES = {
     "paper-fig2-moving": {"max_boxes": 200_000},
     # eq 51 (issue 17): J is 17x dearer per box and its Hessians take a minute to build; with
     # these budgets certify takes ~7 min and the check ~1.5 min on 2 busy cores (NF closes no
-    # box of its 5,000: the tangent rays and the team make it inconclusive at any budget tried)
+    # box of its 5,000: inconclusive, as for the packet-dropping team of paper-fig3)
     "paper-fig4": {"max_boxes": 2_000, "navigation_max_boxes": 5_000},
 }
 
