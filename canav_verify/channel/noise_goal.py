@@ -320,8 +320,15 @@ def lemma_applicability(ws: Workspace) -> tuple[LemmaApplicability, ...]:
         LemmaApplicability(
             "navigation", APPLIES if smooth else APPLIES_MODIFIED,
             "The navigation-function certificate (psi = log J - log(beta')/kappa, DESIGN 6) "
-            "needs J > 0 (true everywhere here) and J in C^2 on the interior of F'. "
-            + ("That holds." if smooth else nonsmooth + ": the certificate covers the "
-               "complement of those curves only, and a separate argument is needed on them.")),
+            "needs J > 0 (true everywhere here) and J in C^2 where a leaf is closed as a saddle. "
+            + ("That holds." if smooth else nonsmooth + ". Its claims are re-derived from sound "
+               "enclosures of the derivatives (a kink gives Heaviside [0, 1] and DiracDelta "
+               "[0, inf] factors): the no-critical-point claim proves psi strictly monotone "
+               "along a direction on every segment of its box, which holds across a kink (J "
+               "is continuous, and absolutely continuous along segments), and a box that "
+               "straddles a convex kink is never closed as a saddle (its curvature enclosure "
+               "is unbounded above). What it does not give on the kinks is the flow: grad phi "
+               "jumps there (and is unbounded near the tangent rays), so the trajectories that "
+               "cross them need a nonsmooth (Filippov) argument the toolkit does not make.")),
     ]
     return tuple(rows)
