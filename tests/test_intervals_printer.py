@@ -213,8 +213,9 @@ def test_large_batches_are_chunked_transparently(monkeypatch):
 def test_unsupported_nodes_and_bad_arguments():
     with pytest.raises(NotImplementedError, match="sin"):
         interval_lambdify([X], [sp.sin(X)])
-    with pytest.raises(NotImplementedError, match="Pow"):
-        interval_lambdify([X], [X ** sp.Rational(1, 3)])
+    # a rational power other than p/2**k is exp(e log x) (issue 17): sound, not refused
+    cube = interval_lambdify([X], [X ** sp.Rational(1, 3)])(Interval(1.0, 8.0))[0]
+    assert float(cube.lo) <= 1.0 and float(cube.hi) >= 2.0 and float(cube.hi) < 2.0 + 1e-12
     with pytest.raises(NotImplementedError, match="gamma"):
         interval_lambdify([X], [sp.gamma(X)])
     with pytest.raises(NotImplementedError, match="EulerGamma"):

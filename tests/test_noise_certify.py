@@ -28,7 +28,7 @@ def _small(*, obstacle: bool = True, **certification) -> Workspace:
     d["obstacles"] = d["obstacles"][1:2] if obstacle else []  # building-south, 0.7 dB/m
     d["target"]["Phi"] = [[0.0, 0.0], [0.0, 0.0]]
     d["target"]["region"] = {"center": [70.0, 50.0], "radius": 0.5}
-    d["certification"].update(budget_s=5.0, navigation_max_boxes=300, **certification)
+    d["certification"].update({"budget_s": 5.0, "navigation_max_boxes": 300, **certification})
     return Workspace.from_dict(d)
 
 
@@ -91,7 +91,7 @@ def _certify_and_check(ws, **budgets):
 
 def test_certify_and_check_a_small_noise_world():
     """One robot, no obstacle: NF certifies eq 51's receiver (the route is navigation)."""
-    d = _certify_and_check(_small(obstacle=False), max_boxes=60)
+    d = _certify_and_check(_small(obstacle=False, budget_s=1.0), max_boxes=20)
     assert d["verdict"] == HOLDS and d["route"] == "navigation"
 
 
@@ -122,21 +122,31 @@ def _box(prepared, q_file, half):
     return c - h, c + h
 
 
-def test_no_saddle_claim_on_a_box_straddling_a_kink():
-    """eq 51's J is not C^1 on the tangent ray from the base station to building-south and on
-    the near-field circle: the saddle claim's enclosure there is unbounded above (a box
-    straddling a kink is never closed as a saddle), while it is finite on a box off them."""
-    p = prepare(_small())
+def _kink_check(p, kinks):
     ev = ClaimEvaluators(navigation_region(p, delta=1.0))
-    b, c, r = np.array([50.0, 50.0]), np.array([44.0, 28.0]), 5.0
-    w = c - b
-    a = math.atan2(w[1], w[0]) + math.asin(r / math.hypot(*w))
-    on_ray = b + 35.0 * np.array([math.cos(a), math.sin(a)])
-    for q_file in (on_ray, b + np.array([1.0, 0.0])):  # ray; circle ||q - q_b|| = d_0 = 1
+    for q_file in kinks:
         up = _curvature_upper(ev, *_box(p, q_file, 1e-3))
         assert np.all(up == np.inf), up
     off = _curvature_upper(ev, *_box(p, [62.0, 50.0], 1e-3))
     assert np.all(np.isfinite(off))
+
+
+def test_no_saddle_claim_on_a_box_straddling_the_near_field_kink():
+    """eq 51's J is not C^1 on the circle ||q - q_b|| = d_0 = 1 (a convex kink): the saddle
+    claim's enclosure there is unbounded above (a box straddling it is never closed as a
+    saddle), while it is finite on a box off it."""
+    _kink_check(prepare(_small(obstacle=False)), [np.array([51.0, 50.0])])
+
+
+@pytest.mark.slow
+def test_no_saddle_claim_on_a_box_straddling_a_tangent_ray():
+    """The same on the tangent ray from the base station to building-south (the chord grows
+    like the square root of the depth into the shadow) and on the near-field circle."""
+    b, c, r = np.array([50.0, 50.0]), np.array([44.0, 28.0]), 5.0
+    w = c - b
+    a = math.atan2(w[1], w[0]) + math.asin(r / math.hypot(*w))
+    _kink_check(prepare(_small()), [b + 35.0 * np.array([math.cos(a), math.sin(a)]),
+                                    b + np.array([1.0, 0.0])])
 
 
 @pytest.mark.slow
