@@ -54,6 +54,8 @@ def test_html_parses_and_names_every_verdict_and_quantity():
     text = " ".join(p.text)
     assert p.tags[0] == "html" and "table" in p.tags and "svg" in p.tags
     for key, cond in cert["conditions"].items():
+        if cond is None:  # noise_goal exists for eq 51's receiver only (issue 17)
+            continue
         assert cond["verdict"] in text, key
     for row in build_report(cert).verdict_rows:
         assert row.condition in text and row.hint in text
