@@ -36,7 +36,13 @@ from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
-from canav_verify.certificates.conditions import CONDITIONS, Context, overall
+from canav_verify.certificates.conditions import (
+    CONDITIONS,
+    Context,
+    derive_condition,
+    noise_goal,
+    overall,
+)
 from canav_verify.certificates.exact_forms import SOURCES
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
@@ -139,23 +145,18 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     t0 = time.perf_counter()
     report = progress or (lambda stage, frac: None)
 
-    if ws.channel.enabled and ws.channel.receiver == "communication-noise":
-        raise CanavError(
-            "channel.receiver: certify does not support the communication-noise receiver yet: "
-            "the engine now encloses eq 51's log10 and erfc, but its goal set (inf J > 0, "
-            "canav_verify.channel.noise_goal) is not yet wired into the conditions (the "
-            "simulator and `canav channel` do support it)")
     report("channel and model", 0.0)
     prepared = prepare(ws)
+    noise = noise_goal.is_noise(prepared)  # issue 17: eq 51's inf J first, the rest at its level
     specs = paper_quantities(prepared, delta=exact(delta, "delta"),
-                             epsilon=exact(eps, "epsilon"))
+                             epsilon=exact(eps, "epsilon"), of=(noise_goal,) if noise else None)
     provers = [cond for cond in CONDITIONS if getattr(cond, "PROVER", None)]
     total_w = sum(s.weight for s in specs) + sum(cond.WEIGHT for cond in provers)
     quantities, proofs, timings, brackets = {}, {}, {}, {}
     done_w = 0.0
     grad_floor = None
     geometry = SeedGeometry.of(prepared, delta=delta, epsilon=eps)
-    for spec in specs:
+    for k, spec in enumerate(specs):
         report(spec.name, done_w / total_w)
         share = budget_s * spec.weight / total_w
         run = bound_sup if spec.kind == "sup" else bound_inf
@@ -179,6 +180,11 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                 centered=kind == "centered")) for kind in spec.runs], spec.runs)
             b = _seeded(b, spec, forms, geometry, gap)
         b = _widen_sound_side(b)
+        if spec.name == noise_goal.INF_J:  # issue 17 (noise): later regions use J < goal level
+            specs[k + 1:] = [s for s in paper_quantities(
+                prepared, delta=exact(delta, "delta"), epsilon=exact(eps, "epsilon"),
+                goal=noise_goal.level_of(b.lower, delta)) if s.name != spec.name]
+            total_w = sum(s.weight for s in specs) + sum(cond.WEIGHT for cond in provers)
         if spec.name == "inf_grad_J" and b.lower > 0 and math.isfinite(b.lower):
             grad_floor = b.lower
         brackets[spec.name] = b
@@ -196,7 +202,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     for spec in specs:
         brackets[spec.name] = _snap_witness(brackets[spec.name], spec, prepared,
                                             grad_floor if spec.uses_floor else None)
-    critical = _exact_critical_point(prepared, specs, brackets)
+    # issue 17: the collinear critical point is eq 14's; sigma^2 (eq 51) breaks its symmetry
+    critical = None if noise_goal.is_noise(prepared) else _exact_critical_point(prepared, specs,
+                                                                                 brackets)
     for spec in specs:
         name, b = spec.name, brackets[spec.name]
         d = b.to_dict(offset=tuple(prepared.center))
@@ -215,8 +223,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             if cond.KEY == "navigation" else {}
         if cond.KEY == "moving_target":  # issue 18: its prover reads the navigation record
             extra = {"records": dict(records)}
-        rec = getattr(importlib.import_module(module), func)(
-            prepared, delta=delta, epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
+        rec = getattr(importlib.import_module(module), func)(  # eq 51: F_d at the goal level
+            prepared, delta=noise_goal.goal_level(prepared, brackets_pairs(brackets)),
+            epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,
             seed=seed, **extra)
         records[cond.KEY] = rec
         for name, (res, region) in rec.proofs.items():
@@ -228,7 +237,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     recorded = {name: BracketModel.model_validate(d) for name, d in quantities.items()}
     conditions, findings = {}, []
     for cond in CONDITIONS:  # registry order: a condition may use the ones before it
-        out = cond.derive(Context(prepared, recorded, dict(conditions), records.get(cond.KEY)))
+        out = derive_condition(cond, Context(prepared, recorded, dict(conditions),
+                                             records.get(cond.KEY)))
         conditions[cond.KEY] = out.model
         findings += out.findings
     verdict, route = overall(conditions)
@@ -387,6 +397,11 @@ SLACK = 2.0**-30
 side in arb ball arithmetic, whose radii are stored with 30-bit precision; a claim exactly at the
 engine's tightest enclosure could be out of reach of a different arithmetic, a widened claim is
 not (and it is weaker, so still sound)."""
+
+
+def brackets_pairs(brackets) -> dict:
+    """``name -> (lower, upper)`` of the engine's brackets."""
+    return {n: (b.lower, b.upper) for n, b in brackets.items()}
 
 
 def _widen_sound_side(b):

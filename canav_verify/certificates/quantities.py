@@ -77,7 +77,7 @@ class QuantitySpec:
         return callable(self.expr)
 
 
-def _built(prepared, defs, *, delta, epsilon) -> list[QuantitySpec]:
+def _built(prepared, defs, *, delta, epsilon, goal=None) -> list[QuantitySpec]:
     """The quantities with their regions, one Region object per region name."""
     regions = {}
     eps_hi = eps_s_of(prepared)[1]
@@ -85,16 +85,18 @@ def _built(prepared, defs, *, delta, epsilon) -> list[QuantitySpec]:
     for q in defs:
         if q.region.name not in regions:
             regions[q.region.name] = region_of(prepared, q.region, delta=delta,
-                                               epsilon=epsilon, eps_s_upper=eps_hi)
+                                               epsilon=epsilon, eps_s_upper=eps_hi, goal=goal)
         out.append(QuantitySpec(q.name, q.kind, regions[q.region.name], q.expr, q.weight,
                                 q.description))
     return out
 
 
-def paper_quantities(prepared, *, delta, epsilon) -> list[QuantitySpec]:
-    """Every condition's quantities for a prepared workspace (regions shared by name)."""
-    return _built(prepared, conditions.quantities(prepared, delta=delta, epsilon=epsilon),
-                  delta=delta, epsilon=epsilon)
+def paper_quantities(prepared, *, delta, epsilon, goal=None, of=None) -> list[QuantitySpec]:
+    """Every condition's quantities for a prepared workspace (regions shared by name); ``goal``
+    is the J-level of F_d (eq 51's goal level, issue 17; default ``delta``); ``of`` keeps the
+    quantities of those condition modules only (default: every one)."""
+    defs = conditions.quantities(prepared, delta=delta, epsilon=epsilon, of=of)
+    return _built(prepared, defs, delta=delta, epsilon=epsilon, goal=goal)
 
 
 def lemma1_region(prepared, delta):

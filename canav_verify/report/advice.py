@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 from canav_verify.certificates.conditions import CONDITIONS
+from canav_verify.certificates.conditions.noise_goal import condition_advice
 from canav_verify.certificates.schema import BracketModel, ConditionsModel
 from canav_verify.report._format import (
     fmt_bracket,
@@ -118,7 +119,10 @@ def verdict_rows(conditions, quantities, *, n_robots: int,
     rows = []
     for cond in CONDITIONS:
         model = getattr(conditions, cond.KEY)
-        a = cond.advice(model, quantities, _Fmt, n_robots=n_robots, epsilon=epsilon)
+        if model is None:  # issue 17: noise_goal exists for eq 51's receiver only
+            continue
+        a = condition_advice(cond, model, quantities, _Fmt, n_robots=n_robots,
+                             epsilon=epsilon)  # issue 17: n/a hints for eq 51
         mine = [f for f in findings if f.condition == cond.KEY]
         if cond.KEY == "lemma6" and a.bracket and a.bracket[0] == a.bracket[1] == -math.inf:
             # S = 0 is proved when T = +inf is: Lemma 4's impossibility is Lemma 6's too

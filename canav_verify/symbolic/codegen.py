@@ -8,7 +8,8 @@ here from :class:`~canav_verify.symbolic.model.Model`. The numpy code is produce
 ``UnitX(a, b)`` is inlined as ``a / max(||(a, b)||, |a|, |b|, tiny)`` (one division; the value
 of :func:`unit_x` unless ``a^2 + b^2`` underflows, and in [-1, 1] always) so that CSE shares the
 norm with J's; the module functions remain the fallback. The generated source is kept on the evaluator
-(``.source``) for inspection. The log-space evaluator of phi lives in :mod:`.logphi`.
+(``.source``) for inspection. The log-space evaluator of phi lives in :mod:`.logphi` (which
+imports this module; this module imports nothing of it).
 """
 
 from __future__ import annotations
@@ -46,9 +47,18 @@ def _mp_unit(component):
     return f
 
 
-NUMPY_UNITS = {"UnitX": unit_x, "UnitY": unit_y, "erfc": scipy.special.erfc}
+def dirac_delta(t, k=0):
+    """SymPy's ``DiracDelta(t, k)`` where it comes from differentiating a kink (eq 51's SNR):
+    0 away from ``t = 0``, NaN at it (no value: the witness search skips the point)."""
+    t = np.asarray(t, dtype=float)
+    return np.where(t == 0.0, np.nan, 0.0)
+
+
+NUMPY_UNITS = {"UnitX": unit_x, "UnitY": unit_y, "erfc": scipy.special.erfc,
+               "DiracDelta": dirac_delta}
 """Module functions of the generated numpy code; ``erfc`` (the communication-noise receiver's
-BER, eq 12) is SciPy's ufunc: lambdify's default binds it to the scalar ``math.erfc``."""
+BER, eq 12) is SciPy's ufunc: lambdify's default binds it to the scalar ``math.erfc``;
+``DiracDelta`` (the derivatives of eq 51's kinks) is :func:`dirac_delta`."""
 MPMATH_UNITS = {"UnitX": _mp_unit(0), "UnitY": _mp_unit(1)}
 
 
@@ -311,10 +321,3 @@ def mpmath_function(args: Sequence[sp.Symbol], exprs, *, extra: dict | None = No
     """
     return sp.lambdify(list(args), exprs, modules=[{**MPMATH_UNITS, **(extra or {})}, "mpmath"],
                        cse=True, docstring_limit=0)
-
-
-def __getattr__(name):  # LogPhiEvaluator is re-exported lazily (it imports this module)
-    if name in ("LogPhiEvaluator", "LogPhiResult"):
-        from canav_verify.symbolic import logphi
-        return getattr(logphi, name)
-    raise AttributeError(name)
