@@ -86,7 +86,12 @@ def piece_layout(model) -> PieceLayout:
         qj = model.robot(j)
         a = (qj[0] - model.x[0], qj[1] - model.x[1])
         ux, uy = UnitX(*a), UnitY(*a)
-        along.append(put(_along(ux * gJe[2 * j] + uy * gJe[2 * j + 1], ux, uy)))
+        # e_j . grad_j J expanded with ux^2 = 1 - uy^2. nav4's tighter _along (functions kept
+        # unexpanded) changed the shared subexpressions of the compiled pieces so that eq 51's
+        # grad J became whole-line on every box touching the base station (a removable
+        # Heaviside(r - 1) * q/r at r = 0), and the small noise world no longer closed
+        al = sp.expand(ux * gJe[2 * j] + uy * gJe[2 * j + 1])
+        along.append(put(sp.expand(al.subs(ux**2, 1 - uy**2))))
         e.append((put(ux), put(uy)))
     dgx = {}
     for a in range(n):
@@ -97,19 +102,6 @@ def piece_layout(model) -> PieceLayout:
     gxJ = tuple(put(g) for g in model.grad_x_J_engine)
     return PieceLayout(tuple(exprs), n, pairs, J, gJ, beta, gb, HJ, tuple(along), tuple(e), hb,
                        dgx, gxJ)
-
-
-def _along(expr, ux, uy) -> sp.Expr:
-    """``e_j . grad_j J`` with ``ux^2 + uy^2 = 1`` used exactly, expanded only outside the
-    functions (sqrt, Max, unit vectors): expanding their arguments too would give interval
-    enclosures of expanded squares, e.g. ``q0x**2 - 2*q0x*q1x + q1x**2``, far wider."""
-    funcs = {f for f in expr.atoms(UnitX, UnitY, sp.Max, sp.Min, sp.Abs, sp.Function)}
-    funcs |= {f for f in expr.atoms(sp.Pow) if not f.exp.is_Integer}
-    reps = {f: sp.Dummy() for f in funcs}
-    back = {d: f for f, d in reps.items()}
-    e = sp.expand(expr.xreplace(reps))
-    e = sp.expand(e.subs(reps[ux] ** 2, 1 - reps[uy] ** 2))
-    return e.xreplace(back)
 
 
 class _Weights:
