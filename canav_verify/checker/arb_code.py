@@ -2,12 +2,13 @@
 
 The checker's own printer, independent of the engine's interval printer and of
 ``canav_verify.intervals`` (tested: nothing under ``checker/`` imports them). One generated
-source serves two arithmetics, chosen by the namespace it is compiled in: arb balls
-(:mod:`.arb_balls`) or intervals with exact arb end points (:mod:`.arb_endpoints`, tighter on
-wide non-negative ranges). Nodes: numbers (an integer exactly; a rational as ``p / q``; a Float
-as the union of its binary value and of its decimal reading, so either meaning is enclosed), ``+``,
-``*``, integer and ``p/2**k`` powers, Abs, Max, Min, Heaviside, sign, Piecewise, ``UnitX``,
-``UnitY``, ``log``, ``erfc``, relations and And/Or/Not (ITE, Implies, Xor, Equivalent
+source serves three arithmetics, chosen by the namespace it is compiled in: arb balls
+(:mod:`.arb_balls`), intervals with exact arb end points (:mod:`.arb_endpoints`, tighter on
+wide non-negative ranges) and the fast vectorised directed-rounding intervals
+(:mod:`.directed_runtime`, a batch of boxes at once). Nodes: numbers (an integer exactly; a
+rational as ``p / q``; a Float as the union of its binary value and of its decimal reading,
+so either meaning is enclosed), ``+``, ``*``, integer and ``p/2**k`` powers, Abs, Max, Min,
+Heaviside, sign, Piecewise, ``UnitX``, ``UnitY``, ``log``, ``erfc``, relations and And/Or/Not (ITE, Implies, Xor, Equivalent
 rewritten). Anything else raises :class:`NotImplementedError` naming the SymPy class.
 """
 
@@ -21,7 +22,7 @@ import sympy as sp
 from sympy.logic.boolalg import Boolean
 from sympy.printing.codeprinter import CodePrinter
 
-from canav_verify.checker import arb_balls, arb_endpoints
+from canav_verify.checker import arb_balls, arb_endpoints, directed_runtime
 
 __all__ = ["ArbCodePrinter", "ArbCode", "arb_code"]
 
@@ -238,12 +239,16 @@ class ArbCode:
     source : str
     ball, interval : callable
         ``f(*values) -> tuple`` over arb balls / :class:`~.arb_endpoints.ArbInterval` values.
+    directed : callable
+        The same over :class:`~.directed.Batch` values (a batch of boxes in the fast
+        directed-rounding arithmetic; raises :class:`~.directed.Unsupported` outside it).
     """
 
     args: tuple
     source: str
     ball: object
     interval: object
+    directed: object = None
 
 
 def _compile(source: str, name: str, namespace: dict):
@@ -291,4 +296,5 @@ def _generate(args, items, name) -> ArbCode:
     lines.append(f"    return ({', '.join(outs)},)")
     source = "\n".join(lines) + "\n"
     return ArbCode(args, source, _compile(source, name, dict(arb_balls.NAMESPACE)),
-                   _compile(source, name, arb_endpoints.namespace()))
+                   _compile(source, name, arb_endpoints.namespace()),
+                   _compile(source, name, dict(directed_runtime.NAMESPACE)))

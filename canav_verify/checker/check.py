@@ -214,8 +214,16 @@ def _check_sound_side(name, kind, expr, b, region, proof, prec, add):
         add(f"{name}:sound-side", False, f"tree of kind {tree.kind!r}")
         return
     res = replay_tree(tree, _forms(expr), region, sound, prec=prec, refine_depth=REFINE_DEPTH)
-    add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved in arb "
-        f"({res.n_refined} refined)", time.perf_counter() - t)
+    add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved "
+        f"({_how(res)})", time.perf_counter() - t)
+
+
+def _how(res) -> str:
+    """How a replay re-proved its leaves (fast directed rounding, arb, refined, contractions)."""
+    text = f"{res.n_fast} by directed rounding, the rest in arb, {res.n_refined} refined"
+    if res.n_contractions:
+        text += f"; {res.n_contractions} contractions"
+    return text
 
 
 def _arb_point(prepared, witness, names):
@@ -299,8 +307,8 @@ class _Tools:
         if tree.kind != "empty":
             return Check(name, False, f"tree of kind {tree.kind!r}, expected 'empty'")
         res = replay_tree(tree, [], region, math.nan, prec=self.prec, refine_depth=REFINE_DEPTH)
-        return Check(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside",
-                     time.perf_counter() - t)
+        return Check(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside "
+                     f"({_how(res)})", time.perf_counter() - t)
 
     def witness_in(self, label, where, w) -> Check:
         """A file-frame witness is certainly in the region named ``where`` (arb, exact point):

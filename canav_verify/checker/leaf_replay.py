@@ -9,10 +9,20 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``.
 
-Each test runs in arb balls and in intervals with exact arb end points (:mod:`.arb_code`). A leaf
-that does not re-prove at once is bisected by the replay up to ``refine_depth`` levels (the
-pieces cover the leaf, so this cannot make a false claim pass); the replay stops at the first
-leaf that still does not re-prove (fail fast), naming it.
+Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
+constraint are evaluated for all leaves at once in the checker's vectorised directed-rounding
+intervals (:mod:`.directed`, the same generated code); only the leaves this cannot decide go on.
+Each test then runs in arb balls and in intervals with exact arb end points (:mod:`.arb_code`),
+leaf by leaf. A leaf that does not re-prove at once is bisected by the replay up to
+``refine_depth`` levels (the pieces cover the leaf, so this cannot make a false claim pass); the
+replay stops at the first leaf that still does not re-prove (fail fast), naming it.
+``arith="arb"`` (or ``CANAV_CHECKER_ARITH=arb``) skips the fast path.
+
+Contraction records (issue 21): the leaves are the contracted boxes; the part each contraction
+removed is cut into slabs (:mod:`.contraction_replay`) and every slab is re-proved like a leaf
+(``OUTSIDE`` for an emptiness tree, else ``BOUNDED``: outside the region or within the claim),
+fast path first, then arb with the same refinement, then the checker's arb HC4
+(:mod:`.contract`) on the record.
 """
 
 from __future__ import annotations
@@ -21,11 +31,14 @@ import math
 import time
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 from flint import arb, ctx
 
+from canav_verify.checker import contraction_replay, rounding
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
+from canav_verify.checker.directed import Unsupported, from_floats
 from canav_verify.checker.tree_reader import OUTSIDE
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -37,13 +50,16 @@ _SMOOTH = (sp.Max, sp.Min, sp.Abs, sp.exp, sp.log, UnitX, UnitY)
 
 @dataclass(frozen=True)
 class Replay:
-    """Outcome of :func:`replay_tree`: ok, leaves, refined leaves, the first failure."""
+    """Outcome of :func:`replay_tree`: ok, leaves, refined leaves, the first failure, the leaves
+    (and contraction slabs) the fast path decided, the contraction records re-proved."""
 
     ok: bool
     n_leaves: int
     n_refined: int
     seconds: float
     message: str = ""
+    n_fast: int = 0
+    n_contractions: int = 0
 
 
 def _ball(lo: float, hi: float):
@@ -167,6 +183,34 @@ class _Leaves:
                 return True
         return code != OUTSIDE and any(self._mean_value(a, lo, hi) for a in _SIDES)
 
+    def fast(self, lo, hi, codes, chunk: int = 32768) -> np.ndarray:
+        """Which boxes the directed-rounding natural enclosures decide (a boolean array)."""
+        out = np.zeros(len(codes), dtype=bool)
+        if not rounding.available() or not len(codes):
+            return out
+        try:
+            for a in range(0, len(codes), chunk):
+                b = min(a + chunk, len(codes))
+                out[a:b] = self._fast_chunk(lo[a:b], hi[a:b], codes[a:b])
+        except Unsupported:
+            out[:] = False  # an operation outside the fast arithmetic: arb decides
+        return out
+
+    def _fast_chunk(self, lo, hi, codes) -> np.ndarray:
+        X = [from_floats(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
+        ok = np.zeros(len(codes), dtype=bool)
+        bounded = codes != OUTSIDE
+        if self.trivial:
+            ok |= bounded
+        elif bounded.any():
+            vals = list(self.F.directed(*X)) + (list(self.R.directed(*X)) if self.R else [])
+            for v in vals:
+                ok |= bounded & ((v.hi <= self.claim) if self.kind == "sup"
+                                 else (v.lo >= self.claim))
+        if self.T is not None and not ok.all():
+            ok |= np.broadcast_to(self.T.directed(*X)[0].no, ok.shape)
+        return ok & ~np.isnan(lo).any(axis=1) & ~np.isnan(hi).any(axis=1)
+
     def F_of(self, arith, args):
         vals = list(getattr(self.F, arith)(*args))
         if self.R is not None:
@@ -188,8 +232,8 @@ class _Leaves:
 
 
 def replay_tree(tree, forms, region, claim: float, *, prec: int = 64,
-                refine_depth: int = 4) -> Replay:
-    """Re-prove every leaf of a recorded tree over ``region`` in arb.
+                refine_depth: int = 4, arith: str = "auto") -> Replay:
+    """Re-prove every leaf (and every contraction record) of a recorded tree over ``region``.
 
     Parameters
     ----------
@@ -203,35 +247,57 @@ def replay_tree(tree, forms, region, claim: float, *, prec: int = 64,
         arb working precision in bits.
     refine_depth : int
         Levels of extra bisection below a recorded leaf before it fails.
+    arith : {"auto", "arb"}
+        ``"auto"``: the fast directed-rounding pass first (when its self-test passed), arb for
+        the rest; ``"arb"``: arb only.
     """
     t0 = time.perf_counter()
+    if arith not in ("auto", "arb"):
+        raise ValueError(f"arith: must be 'auto' or 'arb', got {arith!r}")
+    n_leaves = tree.n_leaves
+    counts = {"fast": 0, "refined": 0, "contractions": 0}
 
-    def done(ok, msg="", refined=0):
-        return Replay(ok, len(tree.leaves), refined, time.perf_counter() - t0, msg)
+    def done(ok, msg=""):
+        return Replay(ok, n_leaves, counts["refined"], time.perf_counter() - t0, msg,
+                      counts["fast"], counts["contractions"])
 
     if tree.symbols != region.names:
         return done(False, f"tree dimensions {tree.symbols} are not the region's {region.names}")
     if any(a > b for a, b in zip(tree.root_lo, region.lo, strict=True)) or any(
             a < b for a, b in zip(tree.root_hi, region.hi, strict=True)):
         return done(False, "the tree's root box does not contain the region's root box")
-    if tree.kind == "empty" and any(leaf.code != OUTSIDE for leaf in tree.leaves):
+    if tree.kind == "empty" and np.any(tree.leaf_codes != OUTSIDE):
         return done(False, "an emptiness tree with a leaf not claimed outside")
     if tree.kind != "empty" and math.isnan(claim):
         return done(False, "no claim to prove")
     leaves = _Leaves(tree.kind, forms, region, claim, tree.multipliers, refine_depth)
-    refined = 0
     old = ctx.prec
     ctx.prec = prec
     try:
-        for n, leaf in enumerate(tree.leaves):
-            if leaves.prove(leaf.lo, leaf.hi, leaf.code, refine_depth):  # no refinement first
-                continue
-            if refine_depth and leaves.prove(leaf.lo, leaf.hi, leaf.code, 0):
-                refined += 1
-                continue
-            what = "outside the region" if leaf.code == OUTSIDE else "bounded by the claim"
-            return done(False, f"leaf {n} (box {leaf.box_id}) does not re-prove {what} within "
-                        f"{refine_depth} bisection levels", refined)
+        msg = _replay_leaves(leaves, tree, arith, refine_depth, counts)
+        if not msg and tree.contractions and tree.contractions[0].size:
+            msg = contraction_replay.replay(leaves, tree, forms, region, claim, arith,
+                                            refine_depth, prec, counts)
     finally:
         ctx.prec = old
-    return done(True, "", refined)
+    return done(not msg, msg)
+
+
+def _replay_leaves(leaves, tree, arith, refine_depth, counts) -> str:
+    """The first leaf that does not re-prove, named (empty: all re-proved)."""
+    lo, hi, codes = tree.leaf_lo, tree.leaf_hi, tree.leaf_codes
+    gone = np.isnan(lo).all(axis=1) & np.isnan(hi).all(axis=1)  # emptied: see the records
+    fast = leaves.fast(lo, hi, codes) if arith == "auto" else np.zeros(len(codes), bool)
+    counts["fast"] += int(fast.sum())
+    for n in np.flatnonzero(~(fast | gone)):
+        a, b, code = tuple(lo[n].tolist()), tuple(hi[n].tolist()), int(codes[n])
+        if leaves.prove(a, b, code, refine_depth):  # no refinement first
+            continue
+        if refine_depth and leaves.prove(a, b, code, 0):
+            counts["refined"] += 1
+            continue
+        what = "outside the region" if code == OUTSIDE else "bounded by the claim"
+        return (f"leaf {n} (box {int(tree.leaf_ids[n])}) does not re-prove {what} within "
+                f"{refine_depth} bisection levels")
+    return ""
+
