@@ -4,8 +4,10 @@ Rebuilds the region from the workspace (not from the record), the leaf boxes fro
 record, and re-proves every closed leaf's claim and the failure witness with evaluators that
 :mod:`canav_verify.checker.arb_code` generates from the same SymPy pieces: arb balls first,
 then intervals with exact arb end points (:mod:`canav_verify.checker.arb_endpoints`) where balls
-are too wide. It imports neither the bound engine nor the float interval arithmetic of the
-prover (the arb printer itself still imports the shared code generator, see the package notes).
+are too wide. A batched first pass in directed rounding (:mod:`.navigation_fast`) proves most
+leaves at once; only the others are re-proved here, leaf by leaf. It imports neither the bound
+engine nor the float interval arithmetic of the prover (the arb printer itself still imports the
+shared code generator, see the package notes).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import math
 import numpy as np
 from flint import arb
 
+from canav_verify.checker import navigation_fast
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.errors import ArgumentError, CanavError
@@ -298,8 +301,8 @@ def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
     return False
 
 
-def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | None = None
-                       ) -> list[str]:
+def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | None = None,
+                       arith: str = "auto") -> list[str]:
     """Re-prove a navigation record in arb; an empty list means verified.
 
     Parameters
@@ -310,6 +313,9 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         The deployment the record claims to certify; the region is rebuilt from it.
     max_failures : int, optional
         Stop after this many leaves failed to re-prove (default: check every leaf).
+    arith : {"auto", "arb"}
+        ``"auto"``: the batched directed-rounding pass first (:mod:`.navigation_fast`), arb
+        for the leaves it leaves open; ``"arb"``: arb for every leaf.
 
     Returns
     -------
@@ -372,6 +378,8 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
     n_und = int(np.count_nonzero(tree.claims == UNDECIDED))
     if verdict == "holds" and n_und:
         problems.append(f"tree: a 'holds' record has {n_und} undecided leaves")
+    fast = (navigation_fast.prove_leaves(ch, tree, lo, hi, kappa) if arith == "auto"
+            else np.zeros(len(tree.claims), dtype=bool))
     iv = im = ir = io = 0
     failed = []
     n_failed = 0
@@ -389,6 +397,8 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
             ir += 1
             im += 1
         else:
+            continue
+        if fast[i]:
             continue
         if not _leaf_ok(ch, lo[i], hi[i], kappa, code, data):
             n_failed += 1
