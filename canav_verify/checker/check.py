@@ -7,9 +7,11 @@ A certificate is accepted only when
    workspace exactly;
 3. every sound side of every bracket is re-proved: the checker builds the region from the name
    the bracket records (:mod:`.rebuilt_regions`), reads the recorded bisection tree
-   (:mod:`.tree_reader`) and replays it leaf by leaf in arb (:mod:`.leaf_replay`, code from
-   :mod:`.arb_code`); a finite sound side without a tree is rejected, and a leaf that does
-   not re-prove within :data:`REFINE_DEPTH` extra bisections fails the item at once;
+   (:mod:`.tree_reader`) and replays it (:mod:`.leaf_replay`, code from :mod:`.arb_code`):
+   all leaves at once in vectorised directed-rounding intervals (:mod:`.directed`), then leaf
+   by leaf in arb where that does not decide; recorded contractions are re-proved slab by slab
+   (:mod:`.contraction_replay`); a finite sound side without a tree is rejected, and a leaf
+   that does not re-prove within :data:`REFINE_DEPTH` extra bisections fails the item at once;
 4. every witness lies in its region and attains its witness side, re-evaluated in arb;
 5. every condition (:mod:`canav_verify.certificates.conditions`) re-checks its derived numbers
    in arb or exactly and re-decides its verdict by the rule that derived it; its findings are

@@ -8,8 +8,9 @@ each batch of numpy operations by :func:`rounding` and always restored (``try/fi
 The mode constants come from the platform: the C header ``bits/fenv.h`` (``fenv.h``) when it is
 installed, else the values the C library headers define for this architecture (glibc, musl and
 Apple). Either way :func:`self_test` then proves on this machine that the modes take effect in
-numpy (``1/3``, ``sqrt 2``, a subnormal quotient, products and sums round the right way, and
-the mode is restored); when anything fails, :func:`available` is False and the checker uses arb
+numpy, in its scalar and its SIMD loops (one element, 1031 contiguous, a strided view):
+``1/3``, ``sqrt 2``, a subnormal quotient, a product and a sum round the right way, and the
+mode is restored; when anything fails, :func:`available` is False and the checker uses arb
 only. ``CANAV_CHECKER_ARITH=arb`` forces arb.
 """
 
@@ -89,24 +90,37 @@ def _checks() -> str:
         return f"no fesetround or no known rounding-mode constants on {platform.machine()}"
     if _LIB.fegetround() != _MODES[2]:
         return "the FPU is not in round-to-nearest at start-up"
-    one, three, two = np.array([1.0]), np.array([3.0]), np.array([2.0])
-    tiny, big = np.array([5e-324]), np.array([1.0 + 2.0**-52])
+    # one element (numpy's scalar loops), 1031 contiguous and a strided view (its SIMD loops)
+    for n, step in ((1, 1), (1031, 1), (2062, 2)):
+        why = _check_arrays(n, step)
+        if why:
+            return f"{why} (numpy arrays of {n // step}, stride {step})"
+    return ""
+
+
+def _check_arrays(n: int, step: int) -> str:
+    def full(v):
+        return np.full(n, v)[::step]
+
+    one, three, two, tiny, big = full(1.0), full(3.0), full(2.0), full(5e-324), full(1 + 2**-52)
     with np.errstate(all="ignore"):
         with rounding(DOWN):
-            d3, ds, dt, dm, da = (one / three, np.sqrt(two), tiny / two, big * big,
-                                  one + tiny)
+            d3, ds, dt, dm, da = one / three, np.sqrt(two), tiny / two, big * big, one + tiny
         mid = _LIB.fegetround()
         with rounding(UP):
-            u3, us, ut, um, ua = (one / three, np.sqrt(two), tiny / two, big * big,
-                                  one + tiny)
+            u3, us, ut, um, ua = one / three, np.sqrt(two), tiny / two, big * big, one + tiny
     if mid != _MODES[2] or _LIB.fegetround() != _MODES[2]:
         return "the rounding mode was not restored"
-    third, b2 = Fraction(1, 3), Fraction(big[0]) ** 2
+    third, b2 = Fraction(1, 3), Fraction(float(big[0])) ** 2
+    for arr in (d3, u3, ds, us, dt, ut, dm, um, da, ua):
+        if np.unique(arr).size != 1:
+            return "elements of one operation were rounded differently"
     tests = [
-        (Fraction(d3[0]) < third < Fraction(u3[0]), "1/3 is not bracketed"),
-        (Fraction(ds[0]) ** 2 < 2 < Fraction(us[0]) ** 2, "sqrt(2) is not bracketed"),
+        (Fraction(float(d3[0])) < third < Fraction(float(u3[0])), "1/3 is not bracketed"),
+        (Fraction(float(ds[0])) ** 2 < 2 < Fraction(float(us[0])) ** 2,
+         "sqrt(2) is not bracketed"),
         (dt[0] == 0.0 and ut[0] == 5e-324, "a subnormal quotient is not rounded down and up"),
-        (Fraction(dm[0]) < b2 < Fraction(um[0]), "a product is not bracketed"),
+        (Fraction(float(dm[0])) < b2 < Fraction(float(um[0])), "a product is not bracketed"),
         (da[0] == 1.0 and ua[0] == np.nextafter(1.0, 2.0), "a sum is not rounded down and up"),
         (float((one / three)[0]) == 1.0 / 3.0, "round to nearest is not back"),
     ]

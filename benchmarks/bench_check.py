@@ -1,0 +1,107 @@
+"""Benchmark: `canav check` against `canav certify`, per committed certificate (issues 16, 20).
+
+    python benchmarks/bench_check.py [--only NAME ...] [--fresh] [--skip-arb] [--false-claim NAME]
+
+Per certificate: the certify seconds (``--fresh``: a fresh ``certify`` of the certificate's own
+workspace in this run, whose certificate is then the one checked; else the timings the
+certificate records), the check seconds on the fast path (directed rounding first, arb for the
+rest) and on the arb path (``CANAV_CHECKER_ARITH=arb``), and the ratios check/certify (target
+<= 1, issue 16 item 5). Then issue 20's false-claim case: the certificate with a stronger but
+false ``sup_J`` claim (the sound side moved to just above the witness side), its check time
+against the untouched one (target <= 2x) and that it is rejected.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import time
+from pathlib import Path
+
+from canav_verify.certificates.certify import certify
+from canav_verify.checker import check_certificate, rounding
+from canav_verify.workspace import Workspace
+
+ROOT = Path(__file__).resolve().parents[1] / "certificates"
+MARK = "== key figures =="
+
+
+def _check(data, arith: str):
+    old = os.environ.get("CANAV_CHECKER_ARITH")
+    os.environ["CANAV_CHECKER_ARITH"] = arith
+    try:
+        t = time.perf_counter()
+        rep = check_certificate(data)
+        return time.perf_counter() - t, rep
+    finally:
+        if old is None:
+            os.environ.pop("CANAV_CHECKER_ARITH")
+        else:
+            os.environ["CANAV_CHECKER_ARITH"] = old
+
+
+def _certified(name: str, fresh: bool):
+    data = json.loads((ROOT / name / "certificate.json").read_text())
+    if not fresh:
+        return data, float(data["provenance"]["timings_s"]["total"]), "recorded"
+    t = time.perf_counter()
+    cert = certify(Workspace.from_dict(data["workspace"]))
+    return json.loads(cert.to_json()), time.perf_counter() - t, "fresh"
+
+
+def _false_claim(data):
+    """The certificate with sup_J's sound side just above its witness side (stronger)."""
+    bad = copy.deepcopy(data)
+    b = bad["quantities"]["sup_J"]
+    lo, hi = float(b["lower"]), float(b["upper"])
+    b["upper"] = lo + 1e-6 * (hi - lo)
+    return bad, b["upper"], hi
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--fresh", action="store_true", help="certify afresh in this run")
+    ap.add_argument("--skip-arb", action="store_true", help="skip the arb-only path")
+    ap.add_argument("--false-claim", default="paper-fig2")
+    args = ap.parse_args(argv)
+    names = args.only if args.only is not None else sorted(p.name for p in ROOT.iterdir()
+                                                           if (p / "certificate.json").exists())
+    print(f"fast arithmetic: {'on' if rounding.available() else 'off: ' + rounding.reason()}")
+    rows = []
+    for name in names:
+        data, cert_s, how = _certified(name, args.fresh)
+        fast_s, rep = _check(data, "auto")
+        arb_s, rep_arb = (None, None) if args.skip_arb else _check(data, "arb")
+        rows.append((name, cert_s, how, fast_s, rep.ok, arb_s,
+                     None if rep_arb is None else rep_arb.ok))
+        print(f"{name}: certify {cert_s:.1f} s ({how}), check fast {fast_s:.1f} s "
+              f"({'ok' if rep.ok else 'FAILED'})" + ("" if arb_s is None else
+              f", check arb {arb_s:.1f} s ({'ok' if rep_arb.ok else 'FAILED'})"), flush=True)
+    false_line = ""
+    if args.false_claim:
+        data, _, _ = _certified(args.false_claim, False)
+        bad, claim, was = _false_claim(data)
+        good_s, _ = _check(data, "auto")
+        bad_s, rep = _check(bad, "auto")
+        named = [i.name for i in rep.failures]
+        false_line = (f"false sup_J claim on {args.false_claim} ({claim:.6g} < proved {was:.6g}): "
+                      f"{'rejected' if not rep.ok else 'ACCEPTED'} ({', '.join(named[:3])}) in "
+                      f"{bad_s:.1f} s vs {good_s:.1f} s untouched, ratio {bad_s / good_s:.2f} "
+                      f"(target <= 2)")
+    print(MARK)
+    print("| certificate | certify s | check s (fast) | ratio | check s (arb) | ratio |")
+    print("|---|---|---|---|---|---|")
+    for name, cs, how, fs, ok, a_s, a_ok in rows:
+        arb = "-" if a_s is None else f"{a_s:.1f}{'' if a_ok else ' FAILED'}"
+        ar = "-" if a_s is None else f"{a_s / cs:.2f}"
+        print(f"| {name} | {cs:.1f} ({how}) | {fs:.1f}{'' if ok else ' FAILED'} | "
+              f"{fs / cs:.2f} | {arb} | {ar} |")
+    if false_line:
+        print(false_line)
+
+
+if __name__ == "__main__":
+    main()
