@@ -6,9 +6,11 @@ Per certificate: the certify seconds (``--fresh``: a fresh ``certify`` of the ce
 workspace in this run, whose certificate is then the one checked; else the timings the
 certificate records), the check seconds on the fast path (directed rounding first, arb for the
 rest) and on the arb path (``CANAV_CHECKER_ARITH=arb``), and the ratios check/certify (target
-<= 1, issue 16 item 5). Then issue 20's false-claim case: the certificate with a stronger but
-false ``sup_J`` claim (the sound side moved to just above the witness side), its check time
-against the untouched one (target <= 2x) and that it is rejected.
+<= 1, issue 16 item 5). Every certify and every check runs in its own fresh Python process
+(as ``canav certify`` and ``canav check`` do: cold SymPy caches, imports done before the clock
+starts), one after the other. Then issue 20's false-claim case: the certificate with a stronger
+but false ``sup_J`` claim (the sound side moved to just above the witness side), its check
+time against the untouched one (target <= 2x) and that it is rejected.
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ import argparse
 import copy
 import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -28,27 +33,45 @@ ROOT = Path(__file__).resolve().parents[1] / "certificates"
 MARK = "== key figures =="
 
 
-def _check(data, arith: str):
-    old = os.environ.get("CANAV_CHECKER_ARITH")
-    os.environ["CANAV_CHECKER_ARITH"] = arith
-    try:
+def _worker(args) -> None:
+    """In a fresh process: time one certify (``certify WS_JSON OUT``) or one check
+    (``check CERT_JSON``), print ``{"seconds": ..., "ok": ...}``."""
+    what, path = args[0], args[1]
+    data = json.loads(Path(path).read_text())
+    if what == "certify":
+        ws = Workspace.from_dict(data["workspace"])
         t = time.perf_counter()
-        rep = check_certificate(data)
-        return time.perf_counter() - t, rep
-    finally:
-        if old is None:
-            os.environ.pop("CANAV_CHECKER_ARITH")
-        else:
-            os.environ["CANAV_CHECKER_ARITH"] = old
-
-
-def _certified(name: str, fresh: bool):
-    data = json.loads((ROOT / name / "certificate.json").read_text())
-    if not fresh:
-        return data, float(data["provenance"]["timings_s"]["total"]), "recorded"
+        cert = certify(ws)
+        dt = time.perf_counter() - t
+        Path(args[2]).write_text(cert.to_json())
+        print(json.dumps({"seconds": dt, "ok": True}))
+        return
     t = time.perf_counter()
-    cert = certify(Workspace.from_dict(data["workspace"]))
-    return json.loads(cert.to_json()), time.perf_counter() - t, "fresh"
+    rep = check_certificate(data)
+    dt = time.perf_counter() - t
+    print(json.dumps({"seconds": dt, "ok": rep.ok, "failed": [i.name for i in rep.failures]}))
+
+
+def _spawn(args, arith: str = "auto") -> dict:
+    env = dict(os.environ, CANAV_CHECKER_ARITH=arith)
+    out = subprocess.run([sys.executable, __file__, "--worker", *args], env=env,
+                         capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _check(path, arith: str):
+    r = _spawn(["check", str(path)], arith)
+    return r["seconds"], r
+
+
+def _certified(name: str, fresh: bool, tmp: Path):
+    path = ROOT / name / "certificate.json"
+    if not fresh:
+        data = json.loads(path.read_text())
+        return path, float(data["provenance"]["timings_s"]["total"]), "recorded"
+    out = tmp / f"{name}.json"
+    r = _spawn(["certify", str(path), str(out)])
+    return out, r["seconds"], "fresh"
 
 
 def _false_claim(data):
@@ -61,6 +84,10 @@ def _false_claim(data):
 
 
 def main(argv=None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--worker"]:
+        _worker(argv[1:])
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", default=None)
     ap.add_argument("--fresh", action="store_true", help="certify afresh in this run")
@@ -71,26 +98,29 @@ def main(argv=None) -> None:
                                                            if (p / "certificate.json").exists())
     print(f"fast arithmetic: {'on' if rounding.available() else 'off: ' + rounding.reason()}")
     rows = []
+    tmp = Path(tempfile.mkdtemp(prefix="bench_check_"))
     for name in names:
-        data, cert_s, how = _certified(name, args.fresh)
-        fast_s, rep = _check(data, "auto")
-        arb_s, rep_arb = (None, None) if args.skip_arb else _check(data, "arb")
-        rows.append((name, cert_s, how, fast_s, rep.ok, arb_s,
-                     None if rep_arb is None else rep_arb.ok))
+        path, cert_s, how = _certified(name, args.fresh, tmp)
+        fast_s, rep = _check(path, "auto")
+        arb_s, rep_arb = (None, None) if args.skip_arb else _check(path, "arb")
+        rows.append((name, cert_s, how, fast_s, rep["ok"], arb_s,
+                     None if rep_arb is None else rep_arb["ok"]))
         print(f"{name}: certify {cert_s:.1f} s ({how}), check fast {fast_s:.1f} s "
-              f"({'ok' if rep.ok else 'FAILED'})" + ("" if arb_s is None else
-              f", check arb {arb_s:.1f} s ({'ok' if rep_arb.ok else 'FAILED'})"), flush=True)
+              f"({'ok' if rep['ok'] else 'FAILED ' + str(rep['failed'][:3])})" + (
+                  "" if arb_s is None else f", check arb {arb_s:.1f} s "
+                  f"({'ok' if rep_arb['ok'] else 'FAILED'})"), flush=True)
     false_line = ""
     if args.false_claim:
-        data, _, _ = _certified(args.false_claim, False)
-        bad, claim, was = _false_claim(data)
-        good_s, _ = _check(data, "auto")
-        bad_s, rep = _check(bad, "auto")
-        named = [i.name for i in rep.failures]
+        path = ROOT / args.false_claim / "certificate.json"
+        bad, claim, was = _false_claim(json.loads(path.read_text()))
+        bad_path = tmp / "false-claim.json"
+        bad_path.write_text(json.dumps(bad))
+        good_s, _ = _check(path, "auto")
+        bad_s, rep = _check(bad_path, "auto")
         false_line = (f"false sup_J claim on {args.false_claim} ({claim:.6g} < proved {was:.6g}): "
-                      f"{'rejected' if not rep.ok else 'ACCEPTED'} ({', '.join(named[:3])}) in "
-                      f"{bad_s:.1f} s vs {good_s:.1f} s untouched, ratio {bad_s / good_s:.2f} "
-                      f"(target <= 2)")
+                      f"{'rejected' if not rep['ok'] else 'ACCEPTED'} "
+                      f"({', '.join(rep['failed'][:3])}) in {bad_s:.1f} s vs {good_s:.1f} s "
+                      f"untouched, ratio {bad_s / good_s:.2f} (target <= 2)")
     print(MARK)
     print("| certificate | certify s | check s (fast) | ratio | check s (arb) | ratio |")
     print("|---|---|---|---|---|---|")

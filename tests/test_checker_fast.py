@@ -290,3 +290,15 @@ def test_slabs_and_the_contracted_box_cover_the_created_box():
         inside_box = ((pts[r] >= lo[r]) & (pts[r] <= hi[r])).all(axis=1)
         assert np.all(inside_slab | inside_box)
         assert np.all((s_lo[mine] >= pre_lo[r]) & (s_hi[mine] <= pre_hi[r]))
+
+
+@pytest.mark.slow
+def test_both_paths_accept_the_paper_fig2_nf_record_and_the_fast_one_decides_every_leaf():
+    """paper-fig2's NF record (about 124k closed leaves): accepted by both paths, and the
+    fast pass alone proves every closed leaf."""
+    rec, prepared, ch, tree = _nav("paper-fig2")
+    lo, hi, _ = tree.boxes()
+    fast = prove_leaves(ch, tree, lo, hi, float.fromhex(rec["kappa"]))
+    assert fast[tree.claims != 4].all()
+    assert recheck_navigation(rec, prepared) == []
+    assert recheck_navigation(rec, prepared, arith="arb") == []
