@@ -302,3 +302,17 @@ def test_both_paths_accept_the_paper_fig2_nf_record_and_the_fast_one_decides_eve
     assert fast[tree.claims != 4].all()
     assert recheck_navigation(rec, prepared) == []
     assert recheck_navigation(rec, prepared, arith="arb") == []
+
+
+def test_nested_modes_restore_every_level_and_huge_integers_are_enclosed():
+    from canav_verify.checker.directed import _D, _U, const
+
+    with _D:
+        with _U:
+            assert rounding._LIB.fegetround() == rounding.UP
+        assert rounding._LIB.fegetround() == rounding.DOWN
+    assert rounding._LIB.fegetround() == NEAREST
+    huge = const(10**400)
+    assert huge.lo == np.finfo(np.float64).max and huge.hi == math.inf
+    odd = const(2**60 + 1)  # not a double: two neighbours around it
+    assert Fraction(odd.lo) < 2**60 + 1 < Fraction(odd.hi)

@@ -37,15 +37,15 @@ class _Mode:
     __slots__ = ("mode", "old")
 
     def __init__(self, mode):
-        self.mode = mode
+        self.mode, self.old = mode, []
 
     def __enter__(self):
-        self.old = rounding._LIB.fegetround()
+        self.old.append(rounding._LIB.fegetround())  # a stack: nesting restores each level
         rounding._LIB.fesetround(self.mode)
         return self
 
     def __exit__(self, *exc):
-        rounding._LIB.fesetround(self.old)
+        rounding._LIB.fesetround(self.old.pop())
         return False
 
 
@@ -68,7 +68,11 @@ def _clean(lo, hi):
 
 def _enclose(x: Fraction) -> tuple[float, float]:
     """The two doubles around an exact rational (both equal when it is a double)."""
-    f = float(x)  # correctly rounded, then checked exactly
+    try:
+        f = float(x)  # correctly rounded, then checked exactly
+    except OverflowError:
+        big = float(np.finfo(np.float64).max)
+        return (big, _INF) if x > 0 else (-_INF, -big)
     lo = hi = f
     while Fraction(lo) > x:
         lo = math.nextafter(lo, -_INF)
