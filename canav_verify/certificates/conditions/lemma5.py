@@ -84,7 +84,9 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
             xi = m.Xi(i, j, as_printed=False).xreplace({m.kappa: kappa})
             out.append(Quantity(
                 f"{PREFIX}robot{i}-obstacle{o}", "inf", eps_ij_region(i, o),
-                -m.Gamma(i, j) / sp.Abs(xi), 1.0,
+                # fastcheck: Abs unevaluated (its sign simplification costs ~6 s per pair and
+                # returns the same tree, checked on ref-two-robots-one-obstacle and paper-fig3)
+                -m.Gamma(i, j) / sp.Abs(xi, evaluate=False), 1.0,
                 f"Lemma 5, eq 42: inf -Gamma / |Xi| over B'_ij(eps_s) - F_d(delta) for robot {i} "
                 f"and obstacle {o} (Xi with the term eq 39 drops; a lower bound of eps_ij)"))
     return out
