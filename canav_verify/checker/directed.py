@@ -7,7 +7,8 @@ result encloses the exact one. Only ``+``, ``-``, ``*``, ``/``, ``sqrt``, intege
 repeated products) and the exact operations ``neg``, ``abs``, ``min``, ``max``, union and
 intersection are used: nothing from libm, whose functions are not guaranteed to honour the
 mode. NaN never survives an operation: such an end makes the whole line ``[-inf, inf]``, which
-proves nothing. A division by an interval containing 0 gives the whole line.
+proves nothing. A division by an interval containing 0 gives the whole line, or a half-line
+when 0 is one end of the divisor and the numerator has one sign (0 is outside the domain).
 
 Anything else (``log``, ``erfc``, ...) raises :class:`Unsupported`; the checker then uses arb.
 """
@@ -181,15 +182,26 @@ class Batch:
     __rmul__ = __mul__
 
     def __truediv__(self, other):
+        """Outward quotient; a divisor touching 0 at one end (0 itself is outside the
+        domain, as in the arb end-point arithmetic and the engine) gives a half-line when the
+        numerator has one sign, else the whole line."""
         o = const(other)
         a, b, c, d = self.lo, self.hi, o.lo, o.hi
         zero = (c <= 0) & (d >= 0)
         with _err():
             with _D:
                 lo = np.minimum(np.minimum(a / c, a / d), np.minimum(b / c, b / d))
+                lo_d, hi_c = a / d, b / c  # [0, d] with a >= 0; [c, 0] with b <= 0
             with _U:
                 hi = np.maximum(np.maximum(a / c, a / d), np.maximum(b / c, b / d))
+                hi_d, hi_cc = b / d, a / c  # [0, d] with b <= 0; [c, 0] with a >= 0
+        up0 = (c == 0) & (d > 0)
+        dn0 = (d == 0) & (c < 0)
+        cases = [(up0 & (a >= 0), lo_d, _INF), (up0 & (b <= 0), -_INF, hi_d),
+                 (dn0 & (a >= 0), -_INF, hi_cc), (dn0 & (b <= 0), hi_c, _INF)]
         lo, hi = np.where(zero, -_INF, lo), np.where(zero, _INF, hi)
+        for mask, l_, h_ in cases:
+            lo, hi = np.where(mask, l_, lo), np.where(mask, h_, hi)
         return Batch(*_clean(lo, hi))
 
     def __rtruediv__(self, other):
