@@ -316,3 +316,18 @@ def test_nested_modes_restore_every_level_and_huge_integers_are_enclosed():
     assert huge.lo == np.finfo(np.float64).max and huge.hi == math.inf
     odd = const(2**60 + 1)  # not a double: two neighbours around it
     assert Fraction(odd.lo) < 2**60 + 1 < Fraction(odd.hi)
+
+
+def test_a_divisor_touching_zero_gives_the_half_line_of_the_arb_end_point_arithmetic():
+    """0 itself is outside the domain: [1, 2] / [0, 4] = [1/4, inf); [-2, -1] / [0, 4] =
+    (-inf, -1/4]; [1, 2] / [-4, 0] = (-inf, -1/4]; a numerator of both signs: the whole line."""
+    def q(a, b, c, d):
+        r = _one(Batch(a, b) / Batch(c, d))
+        return r.lo, r.hi
+
+    assert q(1.0, 2.0, 0.0, 4.0) == (0.25, math.inf)
+    assert q(-2.0, -1.0, 0.0, 4.0) == (-math.inf, -0.25)
+    assert q(1.0, 2.0, -4.0, 0.0) == (-math.inf, -0.25)
+    assert q(-2.0, -1.0, -4.0, 0.0) == (0.25, math.inf)
+    assert q(-1.0, 1.0, 0.0, 4.0) == (-math.inf, math.inf)
+    assert q(1.0, 2.0, -1.0, 4.0) == (-math.inf, math.inf)
