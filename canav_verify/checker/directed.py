@@ -82,9 +82,13 @@ def _enclose(x: Fraction) -> tuple[float, float]:
     return lo, hi
 
 
+def _point(lo: float, hi: float) -> Batch:
+    return Batch(np.float64(lo), np.float64(hi))  # numpy scalars: x / 0 is inf, not an error
+
+
 def rat(p: int, q: int) -> Batch:
     """The rational ``p / q``, enclosed exactly."""
-    return Batch(*_enclose(Fraction(p, q)))
+    return _point(*_enclose(Fraction(p, q)))
 
 
 def const(v) -> Batch:
@@ -95,10 +99,9 @@ def const(v) -> Batch:
     if isinstance(v, bool | np.bool_):
         v = int(v)
     if isinstance(v, int | np.integer):
-        lo, hi = _enclose(Fraction(int(v)))
-        return Batch(lo, hi)
+        return _point(*_enclose(Fraction(int(v))))
     if isinstance(v, float | np.floating):
-        return Batch(float(v), float(v))
+        return _point(float(v), float(v))
     if isinstance(v, np.ndarray) and v.dtype.kind == "f":
         return Batch(v, v)
     raise Unsupported(f"not a number of the fast arithmetic: {type(v).__name__}")
@@ -186,7 +189,7 @@ class Batch:
         domain, as in the arb end-point arithmetic and the engine) gives a half-line when the
         numerator has one sign, else the whole line."""
         o = const(other)
-        a, b, c, d = self.lo, self.hi, o.lo, o.hi
+        a, b, c, d = (np.asarray(v, dtype=np.float64) for v in (self.lo, self.hi, o.lo, o.hi))
         zero = (c <= 0) & (d >= 0)
         with _err():
             with _D:
