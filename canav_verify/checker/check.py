@@ -7,9 +7,11 @@ A certificate is accepted only when
    workspace exactly;
 3. every sound side of every bracket is re-proved: the checker builds the region from the name
    the bracket records (:mod:`.rebuilt_regions`), reads the recorded bisection tree
-   (:mod:`.tree_reader`) and replays it leaf by leaf in arb (:mod:`.leaf_replay`, code from
-   :mod:`.arb_code`); a finite sound side without a tree is rejected, and a leaf that does
-   not re-prove within :data:`REFINE_DEPTH` extra bisections fails the item at once;
+   (:mod:`.tree_reader`) and replays it (:mod:`.leaf_replay`, code from :mod:`.arb_code`):
+   all leaves at once in vectorised directed-rounding intervals (:mod:`.directed`), then leaf
+   by leaf in arb where that does not decide; recorded contractions are re-proved slab by slab
+   (:mod:`.contraction_replay`); a finite sound side without a tree is rejected, and a leaf
+   that does not re-prove within :data:`REFINE_DEPTH` extra bisections fails the item at once;
 4. every witness lies in its region and attains its witness side, re-evaluated in arb;
 5. every condition (:mod:`canav_verify.certificates.conditions`) re-checks its derived numbers
    in arb or exactly and re-decides its verdict by the rule that derived it; its findings are
@@ -235,8 +237,16 @@ def _check_sound_side(name, kind, expr, b, region, proof, prec, add):
         add(f"{name}:sound-side", False, f"tree of kind {tree.kind!r}")
         return
     res = replay_tree(tree, _forms(expr), region, sound, prec=prec, refine_depth=REFINE_DEPTH)
-    add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved in arb "
-        f"({res.n_refined} refined)", time.perf_counter() - t)
+    add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved "
+        f"({_how(res)})", time.perf_counter() - t)
+
+
+def _how(res) -> str:
+    """How a replay re-proved its leaves (fast directed rounding, arb, refined, contractions)."""
+    text = f"{res.n_fast} by directed rounding, the rest in arb, {res.n_refined} refined"
+    if res.n_contractions:
+        text += f"; {res.n_contractions} contractions"
+    return text
 
 
 def _arb_point(prepared, witness, names):
@@ -326,8 +336,8 @@ class _Tools:
         if tree.kind != "empty":
             return Check(name, False, f"tree of kind {tree.kind!r}, expected 'empty'")
         res = replay_tree(tree, [], region, math.nan, prec=self.prec, refine_depth=REFINE_DEPTH)
-        return Check(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside",
-                     time.perf_counter() - t)
+        return Check(name, res.ok, res.message or f"{res.n_leaves} leaves re-proved outside "
+                     f"({_how(res)})", time.perf_counter() - t)
 
     def witness_in(self, label, where, w) -> Check:
         """A file-frame witness is certainly in the region named ``where`` (arb, exact point):
