@@ -5,13 +5,18 @@ dimensions (the same expressions the interval evaluators are generated from). Ca
 of boxes with a range ``[a_k, b_k]`` per expression (per box), it narrows every box to a
 sub-box that still contains every point of the box where all the ``e_k`` lie in their ranges:
 
-1. the forward pass encloses every node of the DAG on the box (outward rounded,
-   :mod:`canav_verify.intervals.arith`);
+1. the forward pass encloses every node of the DAG on the box (outward rounded);
 2. each root is intersected with its range;
 3. the backward pass, from the roots to the leaves, narrows each child to what is consistent
-   with its parent (:mod:`canav_verify.intervals.backward`: inverses of +, *, 1/x, x**n, sqrt,
-   abs, max, min; the model's unit-vector nodes and anything else are forward only);
+   with its parent (inverses of +, c + x, -x, c x, x y, 1/x, x**n, sqrt, abs, max, min; the
+   model's unit-vector nodes and anything else are forward only);
 4. the narrowed leaves are the new box; a few rounds, or until nothing moves.
+
+The pass is generated straight-line Python over raw end arrays (one ``lo``/``hi`` array pair
+per node, :mod:`canav_verify.intervals.raw`; rare nodes go through
+:mod:`canav_verify.intervals.arith` and :mod:`canav_verify.intervals.backward`), so a call
+costs the numpy operations and no per-node objects; the source is kept (``.source``). Sums and
+products are binary chains; a constant term or factor that is a double is a shift or a scaling.
 
 A node that becomes empty empties its box: the box holds no point satisfying the constraints.
 Every step only drops points that violate some constraint, so the contraction is sound whatever
@@ -29,10 +34,9 @@ import numpy as np
 import sympy as sp
 from sympy.logic.boolalg import to_nnf
 
+from canav_verify.intervals import _codegen, raw
 from canav_verify.intervals import backward as bw
-from canav_verify.intervals.arith import Interval, _make, iabs, imax, imin, intersect, pow_int
-from canav_verify.intervals.arith import sqr as isqr
-from canav_verify.intervals.arith import sqrt as isqrt
+from canav_verify.intervals.arith import _make, pow_int
 from canav_verify.intervals.constants import double_enclosure, exact_values
 from canav_verify.intervals.printer import interval_lambdify
 from canav_verify.intervals.special import unit_x, unit_y
@@ -64,6 +68,13 @@ def relations(constraint) -> list[tuple[sp.Expr, float, float]]:
     return out
 
 
+def _exact_double(value) -> float | None:
+    """``value`` as a double when it is one exactly (else None)."""
+    ends = [double_enclosure(q) for q in exact_values(value, name="constant")]
+    lo, hi = min(e[0] for e in ends), max(e[1] for e in ends)
+    return lo if lo == hi and math.isfinite(lo) else None
+
+
 class _Dag:
     """The expression DAG: nodes ``(op, children, payload)`` in topological order."""
 
@@ -90,6 +101,13 @@ class _Dag:
         fn = interval_lambdify(list(self.symbols), [e])
         return self.add(e, "opaque", (), fn)
 
+    def chain(self, op, ks) -> int:
+        """A left fold of the binary ``op`` over the nodes ``ks``."""
+        k = ks[0]
+        for j in ks[1:]:
+            k = self.add((op, k, j), op, [k, j])
+        return k
+
     def node(self, e) -> int:
         if e in self.memo:
             return self.memo[e]
@@ -98,24 +116,39 @@ class _Dag:
         if isinstance(e, sp.Number):
             return self.const(e)
         if isinstance(e, sp.Add):
-            return self.add(e, "add", [self.node(a) for a in e.args])
-        if isinstance(e, sp.Mul):
-            return self.add(e, "mul", [self.node(a) for a in e.args])
-        if isinstance(e, sp.Pow):
-            return self.power(e)
-        if isinstance(e, sp.Abs):
-            return self.add(e, "abs", [self.node(e.args[0])])
-        if isinstance(e, sp.Max | sp.Min):
+            k = self.linear(e, *e.as_coeff_Add(), "add", "shift", 0.0)
+        elif isinstance(e, sp.Mul):
+            k = self.linear(e, *e.as_coeff_Mul(), "mul", "scale", 1.0)
+        elif isinstance(e, sp.Pow):
+            k = self.power(e)
+        elif isinstance(e, sp.Abs):
+            k = self.add(e, "abs", [self.node(e.args[0])])
+        elif isinstance(e, sp.Max | sp.Min):
             op = "max" if isinstance(e, sp.Max) else "min"
             k = self.node(e.args[-1])
             for a in reversed(e.args[:-1]):
                 k = self.add((op, self.node(a), k), op, [self.node(a), k])
-            self.memo[e] = k
-            return k
-        if isinstance(e, UnitX | UnitY):
+        elif isinstance(e, UnitX | UnitY):
             op = "unit_x" if isinstance(e, UnitX) else "unit_y"
-            return self.add(e, op, [self.node(a) for a in e.args])
-        return self.opaque(e)
+            k = self.add(e, op, [self.node(a) for a in e.args])
+        else:
+            k = self.opaque(e)
+        self.memo[e] = k
+        return k
+
+    def linear(self, e, coeff, rest, op, with_double, neutral) -> int:
+        """``coeff (op) rest`` of an Add or a Mul: a binary chain over the non-constant terms,
+        then a shift/scaling by ``coeff`` when it is a double (a negation for ``-1``)."""
+        terms = rest.args if isinstance(rest, type(e)) else (rest,)
+        k = self.chain(op, [self.node(a) for a in terms])
+        c = _exact_double(coeff)
+        if c == neutral:
+            return k
+        if c is None:
+            return self.add((op, self.const(coeff), k), op, [self.const(coeff), k])
+        if op == "mul" and c == -1.0:
+            return self.add(("neg", k), "neg", [k])
+        return self.add((with_double, k, c), with_double, [k], c)
 
     def power(self, e) -> int:
         base, exp = e.args
@@ -123,9 +156,7 @@ class _Dag:
             n = int(exp)
             b = self.node(base)
             p = b if abs(n) == 1 else self.add(("pow", b, abs(n)), "pow", [b], abs(n))
-            k = p if n > 0 else self.add(("recip", p), "recip", [p])
-            self.memo[e] = k
-            return k
+            return p if n > 0 else self.add(("recip", p), "recip", [p])
         q = int(exp.q) if exp.is_Rational else 0
         if q > 1 and q & (q - 1) == 0:  # p / 2**k: k square roots, then the integer power p
             p = int(exp.p)
@@ -136,66 +167,114 @@ class _Dag:
                 k = self.add(("pow", k, abs(p)), "pow", [k], abs(p))
             if p < 0:
                 k = self.add(("recip", k), "recip", [k])
-            self.memo[e] = k
             return k
         return self.opaque(e)
 
 
-def _forward(op, args, payload, box, n):
-    if op == "var":
-        return box[payload]
-    if op == "const":
-        lo, hi = payload
-        return _make(np.full(n, lo), np.full(n, hi))
-    if op == "add":
-        out = args[0]
-        for a in args[1:]:
-            out = out + a
-        return out
-    if op == "mul":
-        out = args[0]
-        for a in args[1:]:
-            out = out * a
-        return out
-    if op == "pow":
-        return isqr(args[0]) if payload == 2 else pow_int(args[0], payload)
-    if op == "recip":
-        return 1.0 / args[0]
-    if op == "sqrt":
-        return isqrt(args[0])
-    if op == "abs":
-        return iabs(args[0])
-    if op == "max":
-        return imax(args[0], args[1])
-    if op == "min":
-        return imin(args[0], args[1])
-    if op == "unit_x":
-        return unit_x(args[0], args[1])
-    if op == "unit_y":
-        return unit_y(args[0], args[1])
-    (out,) = payload(*box)  # opaque
-    return _make(np.broadcast_to(out.lo, (n,)), np.broadcast_to(out.hi, (n,)))
+# ---- rare nodes through the Interval objects of arith/backward --------------------------------
+def _wrap(fn, *ends):
+    out = fn(*(_make(ends[i], ends[i + 1]) for i in range(0, len(ends), 2)))
+    return out.lo, out.hi
 
 
-def _backward(op, z, args, payload) -> list | None:
-    """Narrowed children of a node whose value is known to lie in ``z`` (None: no inverse)."""
-    if op == "add":
-        return bw.add_inv(z, args)
-    if op == "mul":
-        return bw.mul_inv(z, args)
-    if op == "pow":
-        return [bw.pow_inv(z, args[0], payload)]
-    if op == "recip":
-        return [bw.recip_inv(z, args[0])]
-    if op == "sqrt":
-        return [bw.sqrt_inv(z, args[0])]
-    if op == "abs":
-        return [bw.abs_inv(z, args[0])]
-    if op == "max":
-        return list(bw.max_inv(z, args[0], args[1]))
-    if op == "min":
-        return list(bw.min_inv(z, args[0], args[1]))
-    return None
+def _pow_fwd(n):
+    return lambda l, h: _wrap(lambda x: pow_int(x, n), l, h)
+
+
+def _pow_bwd(n):
+    return lambda zl, zh, xl, xh: _wrap(lambda z, x: bw.pow_inv(z, x, n), zl, zh, xl, xh)
+
+
+def _recip(l, h):
+    return _wrap(lambda x: 1.0 / x, l, h)
+
+
+def _recip_inv(zl, zh, xl, xh):
+    return _wrap(bw.recip_inv, zl, zh, xl, xh)
+
+
+def _unit_x(al, ah, bl, bh):
+    return _wrap(unit_x, al, ah, bl, bh)
+
+
+def _unit_y(al, ah, bl, bh):
+    return _wrap(unit_y, al, ah, bl, bh)
+
+
+def _opaque(fn, box, n):
+    (out,) = fn(*box)
+    return np.broadcast_to(out.lo, (n,)), np.broadcast_to(out.hi, (n,))
+
+
+_FORWARD = {"add": "raw.add", "mul": "raw.mul", "shift": "raw.shift", "scale": "raw.scale",
+            "neg": "raw.neg", "sqrt": "raw.sqrt", "abs": "raw.iabs", "max": "raw.imax",
+            "min": "raw.imin", "recip": "_recip", "unit_x": "_unit_x", "unit_y": "_unit_y"}
+_BACKWARD = {"add": "raw.add_inv", "mul": "raw.mul_inv", "shift": "raw.shift_inv",
+             "scale": "raw.scale_inv", "neg": "raw.neg_inv", "sqrt": "raw.sqrt_inv",
+             "abs": "raw.iabs_inv", "max": "raw.imax_inv", "min": "raw.imin_inv",
+             "recip": "_recip_inv"}
+
+
+def _generate(nodes, roots, d: int):
+    """Source and namespace of ``_pass(L, H, A, B, empty, n)``: one forward-backward round.
+
+    ``L``, ``H``: the box's end columns; ``A``, ``B``: the ranges of the roots; ``empty`` is
+    updated in place. Returns the narrowed end columns (the box's own where a dimension does
+    not occur).
+    """
+    ns = {"raw": raw, "np": np, "_recip": _recip, "_recip_inv": _recip_inv,
+          "_unit_x": _unit_x, "_unit_y": _unit_y, "_opaque": _opaque, "_make": _make}
+    lines = []
+    if any(op == "opaque" for op, _, _ in nodes):
+        lines.append(f"box = [_make(L[j], H[j]) for j in range({d})]")
+    var_of = {}
+    for k, (op, ch, payload) in enumerate(nodes):
+        args = ", ".join(f"l{c}, h{c}" for c in ch)
+        if op == "var":
+            var_of[payload] = k
+            lines.append(f"l{k}, h{k} = L[{payload}], H[{payload}]")
+        elif op == "const":
+            lines.append(f"l{k}, h{k} = {payload[0]!r}, {payload[1]!r}")
+        elif op in ("shift", "scale"):
+            lines.append(f"l{k}, h{k} = {_FORWARD[op]}({args}, {payload!r})")
+        elif op == "pow":
+            if payload == 2:
+                lines.append(f"l{k}, h{k} = raw.sqr({args})")
+            else:
+                ns[f"_pow{payload}"], ns[f"_pow{payload}_inv"] = (_pow_fwd(payload),
+                                                                  _pow_bwd(payload))
+                lines.append(f"l{k}, h{k} = _pow{payload}({args})")
+        elif op == "opaque":
+            ns[f"_fn{k}"] = payload
+            lines.append(f"l{k}, h{k} = _opaque(_fn{k}, box, n)")
+        else:
+            lines.append(f"l{k}, h{k} = {_FORWARD[op]}({args})")
+    for i, r in enumerate(roots):
+        lines.append(f"l{r}, h{r} = raw.narrow(l{r}, h{r}, A[{i}], B[{i}], empty)")
+    live = set(roots)
+    for k in range(len(nodes) - 1, -1, -1):
+        op, ch, payload = nodes[k]
+        if k not in live or not ch or op in ("unit_x", "unit_y"):
+            continue
+        if op == "pow":
+            fn = "raw.sqr_inv" if payload == 2 else f"_pow{payload}_inv"
+        else:
+            fn = _BACKWARD[op]
+        extra = f", {payload!r}" if op in ("shift", "scale") else ""
+        child_args = "" if op in ("shift", "scale", "neg") else \
+            ", " + ", ".join(f"l{c}, h{c}" for c in ch)
+        cands = ", ".join(f"c{i}l, c{i}h" for i in range(len(ch)))
+        lines.append(f"{cands} = {fn}(l{k}, h{k}{child_args}{extra})")
+        for i, c in enumerate(ch):
+            if nodes[c][0] == "const":
+                continue
+            live.add(c)
+            lines.append(f"l{c}, h{c} = raw.narrow(l{c}, h{c}, c{i}l, c{i}h, empty)")
+    outs = [f"(l{var_of[j]}, h{var_of[j]})" if j in var_of else f"(L[{j}], H[{j}])"
+            for j in range(d)]
+    lines.append(f"return [{', '.join(outs)}]")
+    src = "def _pass(L, H, A, B, empty, n):\n" + "".join(f"    {s}\n" for s in lines)
+    return src, ns
 
 
 class Contractor:
@@ -214,7 +293,8 @@ class Contractor:
         self.roots = [self.dag.node(sp.sympify(e)) for e in exprs]
         self.exprs = tuple(exprs)
         self.nodes = tuple(self.dag.nodes)
-        self.vars = [(k, node[2]) for k, node in enumerate(self.nodes) if node[0] == "var"]
+        self.source, ns = _generate(self.nodes, self.roots, len(self.dag.symbols))
+        self._pass = _codegen.compile_function(self.source, "_pass", ns, tag="contractor")
 
     def __call__(self, lo, hi, ranges, *, rounds: int = 3, min_gain: float = 0.0):
         """Contract the boxes ``[lo, hi]`` (shape ``(n, d)``).
@@ -238,61 +318,25 @@ class Contractor:
         empty : numpy.ndarray of bool
             Boxes proved to hold no point satisfying the constraints.
         """
-        lo = np.array(lo, dtype=np.float64)
-        hi = np.array(hi, dtype=np.float64)
-        n, d = lo.shape
+        L = np.array(lo, dtype=np.float64).T.copy()  # one contiguous row per dimension
+        H = np.array(hi, dtype=np.float64).T.copy()
+        d, n = L.shape
+        A = [np.broadcast_to(np.asarray(a, np.float64), (n,)) for a, _ in ranges]
+        B = [np.broadcast_to(np.asarray(b, np.float64), (n,)) for _, b in ranges]
         empty = np.zeros(n, dtype=bool)
         with np.errstate(all="ignore"):
             for _ in range(rounds):
-                box = [_make(lo[:, j], hi[:, j]) for j in range(d)]
-                vals = self._pass(box, ranges, n, empty)
-                new_lo, new_hi = lo.copy(), hi.copy()
-                for k, j in self.vars:
-                    v = vals[k]
-                    new_lo[:, j] = np.where(empty, lo[:, j], np.maximum(lo[:, j], v.lo))
-                    new_hi[:, j] = np.where(empty, hi[:, j], np.minimum(hi[:, j], v.hi))
-                w = hi - lo
-                gain = np.where(w > 0, ((new_lo - lo) + (hi - new_hi)) / np.where(w > 0, w, 1),
+                cols = self._pass(L, H, A, B, empty, n)
+                new_L = np.array([np.where(empty, L[j], c[0]) for j, c in enumerate(cols)])
+                new_H = np.array([np.where(empty, H[j], c[1]) for j, c in enumerate(cols)])
+                w = H - L
+                gain = np.where(w > 0, ((new_L - L) + (H - new_H)) / np.where(w > 0, w, 1),
                                 0.0)
-                lo, hi = new_lo, new_hi
+                L, H = new_L, new_H
                 live = ~empty
-                if not live.any() or not (gain[live] > min_gain).any():
+                if not live.any() or not (gain[:, live] > min_gain).any():
                     break
-        return lo, hi, empty
-
-    def _pass(self, box, ranges, n, empty) -> list:
-        nodes = self.nodes
-        vals: list = [None] * len(nodes)
-        for k, (op, ch, payload) in enumerate(nodes):
-            vals[k] = _forward(op, [vals[c] for c in ch], payload, box, n)
-        touched = np.zeros(len(nodes), dtype=bool)
-        for r, (a, b) in zip(self.roots, ranges, strict=True):
-            target = _make(np.broadcast_to(np.asarray(a, np.float64), (n,)),
-                           np.broadcast_to(np.asarray(b, np.float64), (n,)))
-            vals[r] = self._narrow(vals[r], target, empty)
-            touched[r] = True
-        for k in range(len(nodes) - 1, -1, -1):
-            op, ch, payload = nodes[k]
-            if not touched[k] or not ch:
-                continue
-            new = _backward(op, vals[k], [vals[c] for c in ch], payload)
-            if new is None:
-                continue
-            for c, v in zip(ch, new, strict=True):
-                vals[c] = self._narrow(vals[c], v, empty)
-                touched[c] = True
-        return vals
-
-    @staticmethod
-    def _narrow(old: Interval, cand: Interval, empty: np.ndarray) -> Interval:
-        """``old`` intersected with ``cand``; elements that become empty empty their box (and
-        keep ``old``, so later arithmetic stays well defined)."""
-        new = intersect(old, cand)
-        dead = ~(new.lo <= new.hi)
-        if dead.any():
-            empty |= dead
-            new = _make(np.where(dead, old.lo, new.lo), np.where(dead, old.hi, new.hi))
-        return new
+        return L.T.copy(), H.T.copy(), empty
 
 
 _CACHE: dict = {}
