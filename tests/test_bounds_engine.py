@@ -73,10 +73,10 @@ def test_empty_region_is_proved_empty():
     assert b.witness is None and np.all(b.proof.leaf_codes == OUTSIDE)
     s = bound_sup(x, empty, budget_s=30)
     assert s.status == "empty-region" and s.lower == s.upper == -math.inf
-    e = empty.is_empty_proof()
+    e = prove_empty(empty)
     assert e.empty is True and e.tree.kind == "empty"
     assert np.all(e.tree.leaf_codes == OUTSIDE)
-    found = HALF.is_empty_proof()
+    found = prove_empty(HALF)
     assert found.empty is False
     assert found.witness["x"] + found.witness["y"] >= 1
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from canav_verify.bounds.engine import bound_inf, bound_sup
+from canav_verify.bounds.engine import bound_inf, bound_sup, prove_empty
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.replay import replay
@@ -111,7 +111,7 @@ def test_replay_rejects_false_outside_claims(inf_bracket):
 
 
 def test_emptiness_trees_replay_only_on_empty_regions():
-    e = EMPTY.is_empty_proof()
+    e = prove_empty(EMPTY)
     assert e.empty is True
     assert replay(e.tree, None, EMPTY).ok
     assert not replay(e.tree, None, HALF).ok  # the same tree does not prove HALF empty

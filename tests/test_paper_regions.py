@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from canav_verify.bounds.engine import bound_inf
+from canav_verify.bounds.engine import bound_inf, prove_empty
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.replay import replay
 from canav_verify.certificates import paper_regions as pr
@@ -158,6 +158,6 @@ def test_fd_meets_no_b_prime_far_from_the_target():
     target = pr.Target((-4.0, 0.0), 0.5)
     meet = pr.region_F_d(m, 0.5, target).with_constraint(pr.cond_B_prime(m, (0, 1), 2.0),
                                                          name="F_d & B'_01")
-    e = meet.is_empty_proof(budget_s=60)
+    e = prove_empty(meet, budget_s=60)
     assert e.empty is True
     assert replay(e.tree, None, meet).ok

@@ -4,7 +4,7 @@
   are built in :mod:`canav_verify.certificates.paper_regions`.
 * :func:`bound_sup` / :func:`bound_inf` (``engine``): a :class:`Bracket` whose sound side comes
   from outward-rounded interval branch and bound and whose witness side from a certainly
-  feasible point; :func:`prove_empty` (also ``Region.is_empty_proof``). With ``centered=True``
+  feasible point; :func:`prove_empty`. With ``centered=True``
   the enclosures add mean-value forms and a Lagrangian relaxation (``centered``).
 * :func:`relative_to_target` / :func:`reduce_rotation` (``frames``): the target-relative frame
   and the proved rotation reduction (a relaxation whose sound side is the original's).

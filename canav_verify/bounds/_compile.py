@@ -21,6 +21,8 @@ import sympy as sp
 from sympy.logic.boolalg import BooleanFalse, BooleanTrue, to_nnf
 
 from canav_verify.errors import ArgumentError, CanavError
+from canav_verify.intervals.arith import Interval
+from canav_verify.intervals.printer import interval_lambdify, truth_lambdify
 from canav_verify.symbolic.codegen import NUMPY_UNITS
 
 __all__ = ["as_forms", "enclosure_evaluator", "interval_evaluator", "margin_function",
@@ -66,15 +68,11 @@ def _numpy_code(symbols: tuple, exprs: tuple):
 
 @lru_cache(maxsize=_CACHE_SIZE)
 def _interval_code(symbols: tuple, exprs: tuple):
-    from canav_verify.intervals.printer import interval_lambdify
-
     return interval_lambdify(list(symbols), list(exprs), cse=True)
 
 
 @lru_cache(maxsize=_CACHE_SIZE)
 def _truth_code(symbols: tuple, constraint):
-    from canav_verify.intervals.printer import truth_lambdify
-
     return truth_lambdify(list(symbols), [constraint])
 
 
@@ -169,8 +167,6 @@ def interval_evaluator(symbols: Sequence[sp.Symbol], exprs: Sequence[sp.Expr]) -
     :func:`canav_verify.intervals.printer.interval_lambdify` (outward rounded); an element that
     could not be enclosed is the whole line ``[-inf, inf]``.
     """
-    from canav_verify.intervals.arith import Interval
-
     exprs = [sp.sympify(e) for e in exprs]
     fn = _interval_code(tuple(symbols), tuple(exprs))
     m = len(exprs)
@@ -228,8 +224,6 @@ def truth_evaluator(symbols: Sequence[sp.Symbol], constraint) -> Callable:
 
     ``yes``: certainly true on the whole box; ``no``: certainly false on the whole box.
     """
-    from canav_verify.intervals.arith import Interval
-
     constraint = sp.sympify(constraint)
     if constraint is sp.true:
         return lambda lo, hi: (np.ones(len(lo), bool), np.zeros(len(lo), bool))

@@ -28,9 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
+from scipy.optimize import nnls
 
+from canav_verify.bounds._compile import point_function
 from canav_verify.bounds.proof import split_point
 from canav_verify.errors import ArgumentError, CanavError
+from canav_verify.intervals.arith import Interval, intersect, sqrt
+from canav_verify.intervals.printer import interval_lambdify
+from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["CenteredParts", "centered_evaluator", "centered_parts", "choose_multipliers",
            "conjuncts", "is_mean_value_safe", "relaxed_forms"]
@@ -55,8 +60,6 @@ class CenteredParts:
 
 
 def _continuous_heads():
-    from canav_verify.symbolic.functions import UnitX, UnitY
-
     return (sp.Max, sp.Min, sp.Abs, sp.exp, sp.log, UnitX, UnitY)
 
 
@@ -101,9 +104,6 @@ def centered_evaluator(symbols: Sequence[sp.Symbol], forms, *, one_sided=(),
         From the call, when two enclosures of one function are disjoint on a box (a form or its
         derivative is wrong).
     """
-    from canav_verify.intervals.arith import Interval, intersect, sqrt
-    from canav_verify.intervals.printer import interval_lambdify
-
     symbols = list(symbols)
     d = len(symbols)
     forms, one_sided = tuple(forms), tuple(one_sided)
@@ -225,10 +225,6 @@ def choose_multipliers(form, constraint, symbols, point, kind: str, *,
     ...)`` for the positive multipliers (empty when none helps). A float heuristic: any choice
     is sound, a good one makes the relaxed bound tight near the extremum.
     """
-    from scipy.optimize import nnls
-
-    from canav_verify.bounds._compile import point_function
-
     if point is None:
         return ()
     g = conjuncts(constraint)

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from canav_verify.bounds import _compile
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree
 
 __all__ = ["coarsen"]
@@ -25,8 +26,6 @@ _CHUNK = 65_536
 
 def _provable(tree: ProofTree, region, f_expr, claim: float):
     """Per box id: (proves the claim, is certainly outside)."""
-    from canav_verify.bounds import _compile
-
     lo, hi = tree.box_arrays()
     n = lo.shape[0]
     outside = np.zeros(n, dtype=bool)

@@ -29,6 +29,7 @@ import sympy as sp
 from canav_verify.bounds._compile import as_forms
 from canav_verify.bounds.region import Region
 from canav_verify.errors import ArgumentError
+from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["is_rotation_invariant", "reduce_rotation", "relative_to_target"]
 
@@ -96,8 +97,6 @@ def is_rotation_invariant(e, moving: Sequence[sp.Symbol]) -> bool:
     the unit vectors, in particular for the convention ``U = 0`` where the argument is 0 (which
     rotation keeps at 0): the function the interval printers enclose is invariant too.
     """
-    from canav_verify.symbolic.functions import UnitX, UnitY
-
     moving = list(moving)
     c, s = sp.symbols("_rot_c _rot_s", real=True)
     rot = {}

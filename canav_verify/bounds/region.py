@@ -165,20 +165,6 @@ class Region:
             ok[np.flatnonzero(ok)] = inside
         return ok
 
-    def is_empty_proof(self, *, budget_s: float = 30.0, max_boxes: int = 1_000_000,
-                       seed: int = 0, progress=None):
-        """Prove the region empty (every leaf certainly outside) or find a feasible point.
-
-        Returns
-        -------
-        canav_verify.bounds.engine.EmptinessResult
-            ``empty`` is True (proved, with the tree), False (with a witness) or None (budget).
-        """
-        from canav_verify.bounds.engine import prove_empty
-
-        return prove_empty(self, budget_s=budget_s, max_boxes=max_boxes, seed=seed,
-                           progress=progress)
-
     def __repr__(self) -> str:
         return (f"Region(name={self.name!r}, symbols={self.names}, "
                 f"constraint={self.constraint})")

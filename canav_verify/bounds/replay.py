@@ -36,11 +36,14 @@ import numpy as np
 import sympy as sp
 from flint import arb, ctx
 
+from canav_verify.bounds._compile import as_forms
 from canav_verify.bounds.centered import centered_parts, is_mean_value_safe, relaxed_forms
 from canav_verify.bounds.proof import OUTSIDE, ProofTree, TreeStructureError, split_point
 from canav_verify.bounds.region import Region
 from canav_verify.checker.contract import check_contractions
 from canav_verify.errors import ArgumentError
+from canav_verify.intervals.arb_interval import ArbInterval
+from canav_verify.intervals.arb_printer import arb_lambdify, arb_truth_lambdify, box_to_arb
 
 __all__ = ["FailedLeaf", "ReplayResult", "replay"]
 
@@ -107,9 +110,6 @@ class _Prover:
     """
 
     def __init__(self, tree, f_expr, region, claim, refine_depth):
-        from canav_verify.intervals.arb_interval import ArbInterval
-        from canav_verify.intervals.arb_printer import arb_lambdify, arb_truth_lambdify, box_to_arb
-
         self.sides = {"ball": box_to_arb, "interval": ArbInterval.from_floats}
         self.kind = tree.kind
         self.claim = claim
@@ -124,8 +124,6 @@ class _Prover:
         if tree.kind != "empty":
             self.trivial = (claim == math.inf) if tree.kind == "sup" else (claim == -math.inf)
             if not self.trivial:
-                from canav_verify.bounds._compile import as_forms
-
                 forms = list(as_forms(f_expr, region.symbols, name="f_expr"))
                 self.F = {a: arb_lambdify(syms, forms, arithmetic=a) for a in self.sides}
                 self.forms = forms
@@ -160,8 +158,6 @@ class _Prover:
 
     def _mean_value(self, arith, lo, hi) -> bool:
         """The claim by the mean-value form of some (one-sided) form, in arb."""
-        from canav_verify.intervals.arb_printer import arb_lambdify
-
         if self._mv is None:
             self._mv = []
             for f in self.forms + self.one_sided:

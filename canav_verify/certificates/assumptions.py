@@ -23,6 +23,7 @@ import numpy as np
 import sympy as sp
 from mpmath import iv
 
+from canav_verify.bounds.engine import prove_empty
 from canav_verify.bounds.region import Region
 from canav_verify.certificates.formulas import _workprec, down, enclose, up
 from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, combine
@@ -176,7 +177,7 @@ def _assumption1(model, eps_sym, eps: float, budget_s: float, seed: int, region_
     per = budget_s / max(len(shared), 1)
     for P, Q in shared:
         region = regions[f"validity:disjoint:{_disjoint_region(model, P, Q, eps_sym, eps, region_cls).name}"]
-        res = region.is_empty_proof(budget_s=per, seed=seed)
+        res = prove_empty(region, budget_s=per, seed=seed)
         if res.empty is True:
             proved.append(region.name)
             proofs[f"validity:disjoint:{region.name}"] = (res, region)
@@ -211,7 +212,7 @@ def _assumption2(model, budget_s, seed, regions):
     per = budget_s / max(len(names), 1)
     for name in names:
         region = regions[name]
-        res = region.is_empty_proof(budget_s=per, seed=seed)
+        res = prove_empty(region, budget_s=per, seed=seed)
         if res.empty is True:
             proved.append(name)
             proofs[name] = (res, region)

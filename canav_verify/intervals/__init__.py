@@ -1,8 +1,8 @@
 """Outward-rounded vectorized interval arithmetic and the SymPy printers built on it.
 
 * :mod:`~canav_verify.intervals.arith`: :class:`Interval` (float64 arrays ``lo``/``hi``, one ulp
-  outward per operation) and its primitives;
-* :mod:`~canav_verify.intervals.truth`: :class:`Truth`, three-valued comparisons;
+  outward per operation), its primitives and the three-valued comparisons;
+* :mod:`~canav_verify.intervals.truth`: :class:`Truth`, the three-valued answer;
 * :mod:`~canav_verify.intervals.special`: Heaviside, Piecewise and unit-vector enclosures;
 * :mod:`~canav_verify.intervals.printer`: SymPy -> interval code (the bound engine);
 * :mod:`~canav_verify.intervals.arb_printer`: SymPy -> python-flint arb code (the checker).
@@ -20,11 +20,17 @@ from canav_verify.intervals.arith import (
     Interval,
     as_interval,
     const,
+    eq,
+    ge,
+    gt,
     hull,
     iabs,
     imax,
     imin,
     intersect,
+    le,
+    lt,
+    ne,
     pow_int,
     sqr,
     sqrt,
@@ -36,7 +42,7 @@ from canav_verify.intervals.printer import (
     truth_lambdify,
 )
 from canav_verify.intervals.special import heaviside, piecewise, unit_x, unit_y
-from canav_verify.intervals.truth import Truth, eq, ge, gt, le, lt, ne
+from canav_verify.intervals.truth import Truth
 
 __all__ = [
     "ArbFunction",

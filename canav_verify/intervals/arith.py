@@ -31,16 +31,23 @@ import numpy as np
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals.constants import double_enclosure, exact_values
 from canav_verify.intervals.rounding import _down, _up
+from canav_verify.intervals.truth import Truth
 
 __all__ = [
     "Interval",
     "as_interval",
     "const",
+    "eq",
+    "ge",
+    "gt",
     "hull",
     "iabs",
     "imax",
     "imin",
     "intersect",
+    "le",
+    "lt",
+    "ne",
     "pow_int",
     "sqr",
     "sqrt",
@@ -299,25 +306,17 @@ class Interval:
             return pow_int(self, int(n))
         return NotImplemented
 
-    # -- comparisons (three-valued, see canav_verify.intervals.truth) -------------------------
+    # -- comparisons (three-valued, see the end of this module) ------------------------------
     def __lt__(self, other):
-        from canav_verify.intervals.truth import lt
-
         return lt(self, other)
 
     def __le__(self, other):
-        from canav_verify.intervals.truth import le
-
         return le(self, other)
 
     def __gt__(self, other):
-        from canav_verify.intervals.truth import gt
-
         return gt(self, other)
 
     def __ge__(self, other):
-        from canav_verify.intervals.truth import ge
-
         return ge(self, other)
 
 
@@ -541,3 +540,51 @@ def intersect(a, b) -> Interval:
 
 
 _ONE = _make(1.0, 1.0)
+
+
+# -- three-valued comparisons (canav_verify.intervals.truth) -------------------------------------
+def _ends(value, name: str):
+    c = _scalar(value)
+    if c is not None:
+        return c, c
+    iv = _operand(value)
+    if iv is None:
+        raise ArgumentError(f"{name}: expected an Interval or a number, got {type(value).__name__}")
+    return iv.lo, iv.hi
+
+
+def lt(a: Interval | float, b: Interval | float) -> Truth:
+    """``a < b``: yes where ``a.hi < b.lo``, no where ``a.lo >= b.hi``."""
+    alo, ahi = _ends(a, "a")
+    blo, bhi = _ends(b, "b")
+    return Truth(ahi < blo, alo >= bhi)
+
+
+def le(a: Interval | float, b: Interval | float) -> Truth:
+    """``a <= b``: yes where ``a.hi <= b.lo``, no where ``a.lo > b.hi``."""
+    alo, ahi = _ends(a, "a")
+    blo, bhi = _ends(b, "b")
+    return Truth(ahi <= blo, alo > bhi)
+
+
+def gt(a: Interval | float, b: Interval | float) -> Truth:
+    """``a > b`` (that is ``b < a``)."""
+    return lt(b, a)
+
+
+def ge(a: Interval | float, b: Interval | float) -> Truth:
+    """``a >= b`` (that is ``b <= a``)."""
+    return le(b, a)
+
+
+def eq(a: Interval | float, b: Interval | float) -> Truth:
+    """``a == b``: yes only for equal points, no where the intervals are disjoint."""
+    alo, ahi = _ends(a, "a")
+    blo, bhi = _ends(b, "b")
+    yes = (alo == ahi) & (blo == bhi) & (alo == blo)
+    return Truth(yes, (ahi < blo) | (alo > bhi))
+
+
+def ne(a: Interval | float, b: Interval | float) -> Truth:
+    """``a != b`` (the negation of :func:`eq`)."""
+    return ~eq(a, b)

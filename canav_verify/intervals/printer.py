@@ -34,9 +34,15 @@ from canav_verify.intervals.arith import (
     Interval,
     _make,
     as_interval,
+    eq,
+    ge,
+    gt,
     iabs,
     imax,
     imin,
+    le,
+    lt,
+    ne,
     pow_int,
     sqr,
     sqrt,
@@ -51,7 +57,7 @@ from canav_verify.intervals.special import (
     unit_x,
     unit_y,
 )
-from canav_verify.intervals.truth import Truth, eq, ge, gt, le, lt, ne
+from canav_verify.intervals.truth import Truth
 from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["IntervalFunction", "TruthFunction", "interval_lambdify", "truth_lambdify"]

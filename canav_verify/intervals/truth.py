@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from canav_verify.errors import ArgumentError
-from canav_verify.intervals.arith import Interval, _operand, _scalar
 
-__all__ = ["Truth", "eq", "ge", "gt", "le", "lt", "ne"]
+__all__ = ["Truth"]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -78,50 +77,3 @@ def _as_truth(value) -> Truth:
     if isinstance(value, bool | np.bool_):
         return Truth.constant(bool(value))
     raise ArgumentError(f"other: expected a Truth or bool, got {type(value).__name__}")
-
-
-def _ends(value, name: str):
-    c = _scalar(value)
-    if c is not None:
-        return c, c
-    iv = _operand(value)
-    if iv is None:
-        raise ArgumentError(f"{name}: expected an Interval or a number, got {type(value).__name__}")
-    return iv.lo, iv.hi
-
-
-def lt(a: Interval | float, b: Interval | float) -> Truth:
-    """``a < b``: yes where ``a.hi < b.lo``, no where ``a.lo >= b.hi``."""
-    alo, ahi = _ends(a, "a")
-    blo, bhi = _ends(b, "b")
-    return Truth(ahi < blo, alo >= bhi)
-
-
-def le(a: Interval | float, b: Interval | float) -> Truth:
-    """``a <= b``: yes where ``a.hi <= b.lo``, no where ``a.lo > b.hi``."""
-    alo, ahi = _ends(a, "a")
-    blo, bhi = _ends(b, "b")
-    return Truth(ahi <= blo, alo > bhi)
-
-
-def gt(a: Interval | float, b: Interval | float) -> Truth:
-    """``a > b`` (that is ``b < a``)."""
-    return lt(b, a)
-
-
-def ge(a: Interval | float, b: Interval | float) -> Truth:
-    """``a >= b`` (that is ``b <= a``)."""
-    return le(b, a)
-
-
-def eq(a: Interval | float, b: Interval | float) -> Truth:
-    """``a == b``: yes only for equal points, no where the intervals are disjoint."""
-    alo, ahi = _ends(a, "a")
-    blo, bhi = _ends(b, "b")
-    yes = (alo == ahi) & (blo == bhi) & (alo == blo)
-    return Truth(yes, (ahi < blo) | (alo > bhi))
-
-
-def ne(a: Interval | float, b: Interval | float) -> Truth:
-    """``a != b`` (the negation of :func:`eq`)."""
-    return ~eq(a, b)
