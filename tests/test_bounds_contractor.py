@@ -15,6 +15,8 @@ from canav_verify.bounds.proof import BOUNDED, ProofTree
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.replay import replay
 from canav_verify.checker.contract import check_contractions
+from canav_verify.intervals import raw
+from canav_verify.intervals.rounding import round_down, round_up
 
 X, Y, Z = sp.symbols("x y z", real=True)
 SYMS = (X, Y, Z)
@@ -63,6 +65,7 @@ def test_contraction_never_removes_a_satisfying_point():
     digits) lies in the contracted box; boxes found empty hold no satisfying sample."""
     rng = np.random.default_rng(21)
     n_kept = n_checked = 0
+    ops = set()
     for trial in range(60):
         cons = []
         for _ in range(int(rng.integers(1, 3))):
@@ -73,6 +76,7 @@ def test_contraction_never_removes_a_satisfying_point():
         if not rels:
             continue
         C = Contractor(SYMS, [e for e, _, _ in rels])
+        ops |= {node[0] for node in C.nodes}
         lo = rng.uniform(-3, 1, size=(8, 3))
         hi = lo + rng.uniform(0.1, 3, size=(8, 3))
         clo, chi, empty = C(lo, hi, [(a, b) for _, a, b in rels])
@@ -92,7 +96,24 @@ def test_contraction_never_removes_a_satisfying_point():
                 assert not empty[k], (trial, cons, lo[k], hi[k], p)
                 assert np.all(clo[k] <= p) and np.all(p <= chi[k]), (trial, cons, p)
     assert n_kept > 100  # the test did exercise satisfying points
+    # ... and every inverse of the generated raw-array pass (intervals.raw and the wrapped ones)
+    assert ops >= {"add", "shift", "neg", "scale", "mul", "pow", "recip", "sqrt", "abs", "max",
+                   "min"}, ops
     assert n_checked > 10 * n_kept // 10
+
+
+def test_raw_narrowing_ignores_nan_candidates():
+    """A NaN candidate end (inf - inf in a backward step) means no information, never empty;
+    rounding a NaN outward gives no information either (+inf/NaN up, -inf/NaN down)."""
+    empty = np.zeros(3, dtype=bool)
+    lo, hi = raw.narrow(np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.0]),
+                        np.array([np.nan, 0.5, 2.0]), np.array([np.nan, np.nan, 3.0]), empty)
+    assert list(lo[:2]) == [0.0, 0.5] and list(hi[:2]) == [1.0, 1.0]
+    assert list(empty) == [False, False, True]
+    for v in (np.nan, -np.nan):
+        u, d = round_up(np.array([v]))[0], round_down(np.array([v]))[0]
+        assert np.isnan(u) or u == np.inf
+        assert np.isnan(d) or d == -np.inf
 
 
 def test_contractor_known_answer_disc():

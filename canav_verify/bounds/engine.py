@@ -54,7 +54,9 @@ SPLIT_RULES = ("scaled", "absolute", "smear")
 _TINY = 1e-300
 _N_CANDIDATES = 16  # midpoints of the best children tried as witnesses per batch
 _POLISH_EVERY = 64  # batches between local polishes of a new incumbent
-_MAX_BACKOFF = 16  # at most this many batches between two witness-candidate attempts
+_N_SAMPLES_IN_BOX = 8  # ... and, with contraction, seeded samples in each of those children
+_MAX_BACKOFF = 16
+_DEFER_BATCHES = 2  # with contraction: batches before the witness search's local polish  # at most this many batches between two witness-candidate attempts
 _MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
 
@@ -266,10 +268,19 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
 
     # incumbent from the witness search
     inc, inc_point = -math.inf, None
-    if search is not None and n_samples + n_starts > 0:
+    # With contraction the local polish of the witness search waits _DEFER_BATCHES batches
+    # (same seed, same starts): a query the contractor settles at once never pays for it.
+    deferred = contract is not None and n_starts > 0 and not stop_at_witness
+
+    def witness_search(starts):
         # local polishing may use at most a quarter of the budget
-        w = search.run(seed=seed, n_samples=n_samples, n_starts=n_starts,
-                       deadline=t0 + 0.25 * budget_s)
+        return search.run(seed=seed, n_samples=n_samples, n_starts=starts,
+                          deadline=t0 + 0.25 * budget_s)
+
+    if search is not None and n_samples + n_starts > 0:
+        w = witness_search(0 if deferred else n_starts)
+        if w.point is None and deferred:  # no feasible sample: the full search at once
+            deferred, w = False, witness_search(n_starts)
         if w.point is not None:
             inc, inc_point = search.sign * w.value, w.point
     if prepare is not None:
@@ -281,6 +292,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                     np.array([BOUNDED], np.uint8), ())
 
     codes = _Codes()
+    cand_rng = np.random.default_rng(seed)  # witness candidates inside contracted boxes
     rec_ids: list[np.ndarray] = []   # contractions: box ids and contracted corners
     rec_lo: list[np.ndarray] = []
     rec_hi: list[np.ndarray] = []
@@ -331,7 +343,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                    _preferred_dim(sm, r_hi - r_lo, scale, r_id, inside0))
 
     status, message = "budget", ""
-    since_polish, inc_polished = 0, True
+    since_polish, inc_polished = 0, not deferred
     it, next_try, interval = 0, 0, 1  # witness candidates: exponential back-off when useless
     while True:
         it += 1
@@ -350,6 +362,10 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         if elapsed() >= budget_s:
             status, message = "budget", f"time budget {budget_s:g} s"
             break
+        if deferred and it > _DEFER_BATCHES:
+            deferred, w = False, witness_search(n_starts)
+            if w.point is not None and search.sign * w.value > inc:
+                inc, inc_point, inc_polished = search.sign * w.value, w.point, True
         if boxes >= max_boxes:
             status, message = "budget", f"box budget {max_boxes}"
             break
@@ -424,6 +440,9 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         if search is not None and it >= next_try:
             top = np.argsort(-ghi, kind="stable")[:_N_CANDIDATES]
             P = split_point(clo[top], chi[top])
+            if contract is not None:  # contracted boxes hug the optimum: sample them too
+                u = cand_rng.random((_N_SAMPLES_IN_BOX, *clo[top].shape))
+                P = np.concatenate([P, (clo[top] + u * (chi[top] - clo[top])).reshape(-1, d)])
             feas = region.feasible(P)
             improved = False
             if feas.any():
