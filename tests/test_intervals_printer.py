@@ -219,6 +219,14 @@ def test_unsupported_nodes_and_bad_arguments():
         interval_lambdify([X], [sp.gamma(X)])
     with pytest.raises(NotImplementedError, match="EulerGamma"):
         interval_lambdify([X], [sp.EulerGamma * X])
+    # nodes SymPy's other printers know (the CodePrinter base) are not silently printed
+    for node, name in ((sp.Integral(X, Y), "Integral"), (sp.oo + X, "Infinity"),
+                       (sp.Derivative(sp.Function("u")(X), X), "Derivative"),
+                       (sp.Sum(X, (Y, 1, 3)), "Sum"), (sp.Dummy("d") * sp.zoo, "ComplexInfinity")):
+        with pytest.raises(NotImplementedError, match=name):
+            interval_lambdify(sorted(node.free_symbols, key=str), [node])
+    with pytest.raises(NotImplementedError, match="StrictGreaterThan"):  # a condition as number
+        interval_lambdify([X], [sp.Piecewise((X > 0, X > 1), (X, True))])
     with pytest.raises(ArgumentError, match="free symbols not in args: y"):
         interval_lambdify([X], [X + Y])
     with pytest.raises(ArgumentError, match="distinct"):

@@ -3,7 +3,9 @@
 :func:`interval_lambdify` turns SymPy expressions into a Python function over
 :class:`~canav_verify.intervals.arith.Interval` arrays, like ``sympy.lambdify`` but every node is
 enclosed soundly. The generated source is kept (``.source``) and uses common-subexpression
-elimination. Supported nodes:
+elimination. The translation is a SymPy :class:`~sympy.printing.codeprinter.CodePrinter`
+subclass (one ``_print_<Class>`` method per node; the checker has its own, ``arb_code``).
+Supported nodes:
 
 * Symbol; Integer (a float literal when it is a double); Rational and Float (enclosed with
   :func:`~canav_verify.intervals.arith.const`, hoisted out of the body as explicit end points);
@@ -27,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
+from sympy.printing.codeprinter import CodePrinter
 
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals import _codegen
@@ -58,7 +61,6 @@ from canav_verify.intervals.special import (
     unit_y,
 )
 from canav_verify.intervals.truth import Truth
-from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["IntervalFunction", "TruthFunction", "interval_lambdify", "truth_lambdify"]
 
@@ -100,17 +102,86 @@ _NAMESPACE = {
 }
 
 
-class _Translator:
-    """SymPy node -> Python source over Intervals (``expr``) or Truths (``cond``)."""
+class _IntervalPrinter(CodePrinter):
+    """SymPy node -> Python source over Intervals (:meth:`expr`) or Truths (:meth:`cond`).
+
+    A :class:`~sympy.printing.codeprinter.CodePrinter`: one ``_print_<Class>`` method per
+    supported node; every other printing method of SymPy's printers raises (names the class).
+    A node printed where the other kind is expected (a condition as a number, or a number as a
+    condition) is unsupported as well.
+    """
+
+    printmethod = "_canav_interval_code"
+    language = "Python"
+    _default_settings = {**CodePrinter._default_settings, "strict": True}
 
     def __init__(self, names: dict, boolean_temps: frozenset):
+        super().__init__()
         self.names = names
         self.boolean_temps = boolean_temps
         self.constants: dict[tuple[float, float], str] = {}
         self.header: list[str] = []
+        self._condition = False  # printing a condition (Truth) rather than a number
 
-    # -- numbers ----------------------------------------------------------------------------
+    # -- entry points -----------------------------------------------------------------------
+    def expr(self, e) -> str:
+        """Source of an Interval-valued expression."""
+        return self._in_context(e, False)
+
+    def cond(self, c) -> str:
+        """Source of a Truth-valued condition."""
+        return self._in_context(c, True)
+
+    def _in_context(self, e, condition: bool) -> str:
+        outer, self._condition = self._condition, condition
+        try:
+            return self._print(e)
+        finally:
+            self._condition = outer
+
+    def _print(self, e, **kwargs):
+        if not isinstance(e, sp.Symbol) and _codegen.is_condition(e) != self._condition:
+            raise _codegen.unsupported(e)
+        return super()._print(e, **kwargs)
+
+    # -- what CodePrinter asks of a language ---------------------------------------------------
+    def _get_statement(self, codestring):
+        return codestring
+
+    def _get_comment(self, text):
+        return f"# {text}"
+
+    def _declare_number_const(self, name, value):
+        return f"{name} = {value}"
+
+    def _format_code(self, lines):
+        return lines
+
+    def _traverse_matrix_indices(self, mat):  # pragma: no cover - matrices are not printed
+        raise NotImplementedError("matrices")
+
+    def _get_loop_opening_ending(self, indices):  # pragma: no cover
+        raise NotImplementedError("loops")
+
+    def _unsupported(self, e, *args, **kwargs):
+        raise _codegen.unsupported(e)
+
+    emptyPrinter = _unsupported
+
+    # -- atoms ------------------------------------------------------------------------------
+    def _print_Symbol(self, e):
+        if self._condition:
+            if e in self.boolean_temps:
+                return self.names[e]
+            raise _codegen.unsupported(e)
+        if e in self.boolean_temps:
+            raise ArgumentError(f"exprs: condition {e} used as a number")
+        return self.names[e]
+
+    _print_Dummy = _print_Symbol
+
     def number(self, e) -> str:
+        """A Rational or Float: a double literal when exact, else hoisted end points."""
         if not isinstance(e, sp.Rational | sp.Float):
             raise _codegen.unsupported(e)
         ends = [double_enclosure(q) for q in exact_values(e, name="constant")]
@@ -124,49 +195,11 @@ class _Translator:
             self.header.append(f"{name} = _iv({lo!r}, {hi!r})  # {e}")
         return self.constants[key]
 
-    # -- expressions ------------------------------------------------------------------------
-    def expr(self, e) -> str:
-        if isinstance(e, sp.Symbol):
-            if e in self.boolean_temps:
-                raise ArgumentError(f"exprs: condition {e} used as a number")
-            return self.names[e]
-        if isinstance(e, sp.Number):
-            return self.number(e)
-        if isinstance(e, sp.Add):
-            return self.add(e)
-        if isinstance(e, sp.Mul):
-            return self.mul(e)
-        if isinstance(e, sp.Pow):
-            return self.pow(e)
-        if isinstance(e, sp.Abs):
-            return f"_abs({self.expr(e.args[0])})"
-        if isinstance(e, sp.Max | sp.Min):
-            fn = "_max" if isinstance(e, sp.Max) else "_min"
-            out = self.expr(e.args[-1])
-            for a in reversed(e.args[:-1]):
-                out = f"{fn}({self.expr(a)}, {out})"
-            return out
-        if isinstance(e, sp.Heaviside):
-            x, h0 = (e.args + (sp.S.Half,))[:2]
-            return f"_heaviside({self.expr(x)}, {self.expr(h0)})"
-        if isinstance(e, sp.sign):
-            return f"_sign({self.expr(e.args[0])})"
-        if isinstance(e, sp.Piecewise):
-            pairs = ", ".join(f"({self.expr(v)}, {self.cond(c)})" for v, c in e.args)
-            return f"_piecewise({pairs})"
-        if isinstance(e, UnitX | UnitY):
-            fn = "_unit_x" if isinstance(e, UnitX) else "_unit_y"
-            return f"{fn}({self.expr(e.args[0])}, {self.expr(e.args[1])})"
-        if isinstance(e, sp.exp | sp.log | sp.erfc) and len(e.args) == 1:  # elementary.py
-            return f"_{type(e).__name__}({self.expr(e.args[0])})"
-        if isinstance(e, sp.DiracDelta):  # from differentiating a kink (eq 51's SNR)
-            k = int(e.args[1]) if len(e.args) > 1 else 0
-            return f"_dirac({self.expr(e.args[0])}, {k})"
-        if e is sp.pi:
-            return self.interval_constant(PI, "pi")
-        if e is sp.E:
-            return "_exp(1.0)"
-        raise _codegen.unsupported(e)
+    def _print_Number(self, e):
+        return self.number(e)
+
+    _print_Integer = _print_Rational = _print_Float = _print_Zero = _print_One = _print_Number
+    _print_NegativeOne = _print_Half = _print_Number
 
     def interval_constant(self, ends, label) -> str:
         key = (float(ends[0]), float(ends[1]))
@@ -175,24 +208,31 @@ class _Translator:
             self.header.append(f"{name} = _iv({key[0]!r}, {key[1]!r})  # {label}")
         return self.constants[key]
 
-    def add(self, e) -> str:
+    def _print_Pi(self, e):
+        return self.interval_constant(PI, "pi")
+
+    def _print_Exp1(self, e):
+        return "_exp(1.0)"
+
+    # -- arithmetic -------------------------------------------------------------------------
+    def _print_Add(self, e, order=None):
         parts = []
         for k, term in enumerate(_codegen.ordered_terms(e)):
             coeff, _ = term.as_coeff_Mul()
             if k and coeff.is_negative:
-                parts.append(f" - {self.expr(-term)}")
+                parts.append(f" - {self._print(-term)}")
             else:
-                parts.append((" + " if k else "") + self.expr(term))
+                parts.append((" + " if k else "") + self._print(term))
         return f"({''.join(parts)})"
 
-    def mul(self, e) -> str:
+    def _print_Mul(self, e):
         coeff, rest = e.as_coeff_Mul()
         num, den = [], []
         for f in sp.Mul.make_args(rest):
             if isinstance(f, sp.Pow) and f.exp.is_Rational and f.exp.is_negative:
-                den.append(self.expr(sp.Pow(f.base, -f.exp)))
+                den.append(self._print(sp.Pow(f.base, -f.exp)))
             else:
-                num.append(self.expr(f))
+                num.append(self._print(f))
         negate = coeff == -1
         if coeff not in (1, -1):
             num.insert(0, self.number(coeff))
@@ -202,56 +242,117 @@ class _Translator:
             text = f"{text} / {divisor}"
         return f"(-({text}))" if negate else f"({text})"
 
-    def pow(self, e) -> str:
+    def _print_Pow(self, e, rational=False):
         base, exp = e.args
         if exp.is_Integer:
             n = int(exp)
-            b = self.expr(base)
+            b = self._print(base)
             power = f"_sqr({b})" if abs(n) == 2 else f"_pow({b}, {abs(n)})" if abs(n) != 1 else b
             return f"(1.0 / {power})" if n < 0 else power
         q = int(exp.q) if exp.is_Rational else 0
         if q > 1 and q & (q - 1) == 0:  # p / 2**k: k square roots, then the integer power p
             p = int(exp.p)
-            root = self.expr(base)
+            root = self._print(base)
             for _ in range(q.bit_length() - 1):
                 root = f"_sqrt({root})"
             power = root if abs(p) == 1 else f"_pow({root}, {abs(p)})"
             return f"(1.0 / {power})" if p < 0 else power
         if not exp.is_Rational:  # a symbolic exponent: exp(exponent * log(base))
             if base is sp.E:
-                return f"_exp({self.expr(exp)})"
-            return f"_powc({self.expr(base)}, {self.expr(exp)})"
+                return f"_exp({self._print(exp)})"
+            return f"_powc({self._print(base)}, {self._print(exp)})"
         raise NotImplementedError(
             f"cannot enclose SymPy Pow with exponent {exp} (integer or p/2**k only): {e}"
         )
 
+    def _print_Abs(self, e):
+        return f"_abs({self._print(e.args[0])})"
+
+    def _fold(self, fn, args):
+        out = self._print(args[-1])
+        for a in reversed(args[:-1]):
+            out = f"{fn}({self._print(a)}, {out})"
+        return out
+
+    def _print_Max(self, e):
+        return self._fold("_max", e.args)
+
+    def _print_Min(self, e):
+        return self._fold("_min", e.args)
+
+    def _print_Heaviside(self, e):
+        x, h0 = (e.args + (sp.S.Half,))[:2]
+        return f"_heaviside({self._print(x)}, {self._print(h0)})"
+
+    def _print_sign(self, e):
+        return f"_sign({self._print(e.args[0])})"
+
+    def _print_Piecewise(self, e):
+        pairs = ", ".join(f"({self.expr(v)}, {self.cond(c)})" for v, c in e.args)
+        return f"_piecewise({pairs})"
+
+    def _print_UnitX(self, e):
+        return f"_unit_x({self._print(e.args[0])}, {self._print(e.args[1])})"
+
+    def _print_UnitY(self, e):
+        return f"_unit_y({self._print(e.args[0])}, {self._print(e.args[1])})"
+
+    def _print_elementary(self, e):  # elementary.py
+        if len(e.args) != 1:
+            raise _codegen.unsupported(e)
+        return f"_{type(e).__name__}({self._print(e.args[0])})"
+
+    _print_exp = _print_log = _print_erfc = _print_elementary
+
+    def _print_DiracDelta(self, e):  # from differentiating a kink (eq 51's SNR)
+        k = int(e.args[1]) if len(e.args) > 1 else 0
+        return f"_dirac({self._print(e.args[0])}, {k})"
+
     # -- conditions -------------------------------------------------------------------------
-    def cond(self, c) -> str:
-        if c is sp.true:
-            return "_TRUE"
-        if c is sp.false:
-            return "_FALSE"
-        if isinstance(c, sp.Symbol) and c in self.boolean_temps:
-            return self.names[c]
+    def _print_BooleanTrue(self, c):
+        return "_TRUE"
+
+    def _print_BooleanFalse(self, c):
+        return "_FALSE"
+
+    def _print_Relational(self, c):
         fn = _RELATIONS.get(type(c))
-        if fn is not None:
-            return f"{fn}({self.expr(c.lhs)}, {self.expr(c.rhs)})"
-        if isinstance(c, sp.And | sp.Or):
-            op = " & " if isinstance(c, sp.And) else " | "
-            return f"({op.join(self.cond(a) for a in c.args)})"
-        if isinstance(c, sp.Not):
-            return f"(~{self.cond(c.args[0])})"
+        if fn is None:
+            raise _codegen.unsupported(c)
+        return f"{fn}({self.expr(c.lhs)}, {self.expr(c.rhs)})"
+
+    def _print_And(self, c):
+        return f"({' & '.join(self._print(a) for a in c.args)})"
+
+    def _print_Or(self, c):
+        return f"({' | '.join(self._print(a) for a in c.args)})"
+
+    def _print_Not(self, c):
+        return f"(~{self._print(c.args[0])})"
+
+    def _print_BooleanFunction(self, c):
+        """ITE, Xor, Implies, Equivalent: rewritten with And/Or/Not."""
         rewritten = _codegen.rewrite_connective(c)
-        if rewritten is not None:
-            return self.cond(rewritten)
-        raise _codegen.unsupported(c)
+        if rewritten is None:
+            raise _codegen.unsupported(c)
+        return self._print(rewritten)
+
+    _print_ITE = _print_Xor = _print_Implies = _print_Equivalent = _print_BooleanFunction
+
+
+# Every printing method inherited from SymPy's printers that is not defined above prints some
+# other node (Function, Infinity, NaN, Integral, ...): none of them can be enclosed.
+for _name in dir(CodePrinter):
+    if _name.startswith("_print_") and _name not in _IntervalPrinter.__dict__:
+        setattr(_IntervalPrinter, _name, _IntervalPrinter._unsupported)
+del _name
 
 
 def _generate(args, exprs, *, cse, name, boolean):
     what = "conditions" if boolean else "exprs"
     name = _codegen.check_name(name)
     prep = _codegen.prepare(args, exprs, cse=cse, boolean=boolean, what=what)
-    tr = _Translator(prep.names, prep.boolean_temps)
+    tr = _IntervalPrinter(prep.names, prep.boolean_temps)
     body = []
     for sym, value in prep.replacements:
         text = tr.cond(value) if sym in prep.boolean_temps else tr.expr(value)
