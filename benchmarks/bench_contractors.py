@@ -5,8 +5,9 @@ Run from the repository root::
     .venv/bin/python benchmarks/bench_contractors.py [--budget 60] [--repeat 3] [--replay]
 
 The four queries of issue 21, each with and without contraction (``contract=True``): boxes,
-seconds (median of ``--repeat`` runs after a first run that compiles the evaluators) and the
-ratio. The symbolic model is the one of bench_bounds (R = 10, r_s = 3, d = 4, nu = 10):
+seconds (median of ``--repeat`` runs after a first run that compiles the evaluators; wall clock
+and this process's CPU time, the machine being shared) and the ratio; first, Q0, the fixed
+overhead of a query settled at the root box. The symbolic model is the one of bench_bounds (R = 10, r_s = 3, d = 4, nu = 10):
 
 1. one robot, target-relative frame ``y = q - x``, ``q`` in ``[-10, 10]^2``, ``x`` in
    ``[0.9, 1.1] x [-0.1, 0.1]``: prove ``||grad_q J||^2 >= 3.9`` on ``{J >= 1}``, i.e. that
@@ -77,24 +78,36 @@ def query4():
     return region, [expanded, components], red, list(red_forms)
 
 
+class Seconds(float):
+    """Median wall-clock seconds, with the median CPU seconds of this process as ``cpu`` (the
+    machine is shared: CPU time is the steadier figure)."""
+
+    cpu: float
+
+    def __str__(self):
+        return f"{float(self):.4f} s (cpu {self.cpu:.4f} s)"
+
+
 def timed(fn, repeat):
     fn()  # compile (evaluators are cached by expression)
     runs = []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
-        runs.append((time.perf_counter() - t, out))
-    med = statistics.median(s for s, _ in runs)
-    return med, runs[-1][1]
+        runs.append((time.perf_counter() - t, time.process_time() - c, out))
+    med = Seconds(statistics.median(s for s, _, _ in runs))
+    med.cpu = statistics.median(c for _, c, _ in runs)
+    return med, runs[-1][2]
 
 
 def row(k, name, with_c, without, s_with, s_without):
     dreal = DREAL_S[k]
-    vs = "no answer in 300 s" if dreal is None else f"{dreal:.4f} s ({s_with / dreal:.1f}x dReal)"
-    print(f"  Q{k} {name}\n     contraction   : {with_c}  {s_with:.4f} s\n"
-          f"     bisection only: {without}  {s_without:.4f} s\n"
-          f"     speed-up {s_without / s_with:.1f}x; issue 21's engine {ENGINE_BEFORE_S[k]} s; "
-          f"dReal {vs}")
+    vs = "no answer in 300 s" if dreal is None else \
+        f"{dreal:.4f} s (wall {s_with / dreal:.1f}x, cpu {s_with.cpu / dreal:.1f}x dReal)"
+    print(f"  Q{k} {name}\n     contraction   : {with_c}  {s_with}\n"
+          f"     bisection only: {without}  {s_without}\n"
+          f"     speed-up {s_without / s_with:.1f}x (cpu {s_without.cpu / s_with.cpu:.1f}x); "
+          f"issue 21's engine {ENGINE_BEFORE_S[k]} s; dReal {vs}")
 
 
 def describe(b):
@@ -111,6 +124,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     skip = {int(s) for s in args.skip.split(",") if s}
     print("== bench_contractors: HC4-revise contraction vs bisection only ==")
+
+    if 0 not in skip:  # fixed overhead: a query settled at the root box
+        m1 = model(1)
+        reg0 = pr.region_E(m1, target=pr.Target((1.0, 0.0), 0.5))
+        for c in (True, False):
+            s, b = timed(lambda c=c: bound_sup(m1.q[0], reg0, gap=1e-2, contract=c),
+                         max(args.repeat, 5))
+            print(f"  Q0 fixed overhead, sup q_0x over E (one robot), gap 1e-2, "
+                  f"contract={c}: {describe(b)}  {s}")
 
     if 1 not in skip:
         reg = query1()

@@ -269,8 +269,9 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     # incumbent from the witness search
     inc, inc_point = -math.inf, None
     # With contraction the local polish of the witness search waits _DEFER_BATCHES batches
-    # (same seed, same starts): a query the contractor settles at once never pays for it.
-    deferred = contract is not None and n_starts > 0 and not stop_at_witness
+    # (same seed, same starts): a query the contractor settles at once never pays for it. Not
+    # with ``prepare`` (centred forms choose their multipliers from the polished witness).
+    deferred = contract is not None and n_starts > 0 and not stop_at_witness and prepare is None
 
     def witness_search(starts):
         # local polishing may use at most a quarter of the budget

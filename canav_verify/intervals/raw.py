@@ -157,9 +157,13 @@ def _branches(xl, xh, rl, rh):
 
 def sqr_inv(zl, zh, xl, xh):
     """``z = x**2``: ``|x|`` in ``sqrt(z)``; empty where ``z < 0``."""
-    rl = np.maximum(_down(np.sqrt(np.maximum(zl, 0.0))), 0.0)
+    pos = zl > 0.0
     rh = _up(np.sqrt(np.maximum(zh, 0.0)))
-    lo, hi = _branches(xl, xh, rl, rh)
+    if pos.any():
+        rl = np.maximum(_down(np.sqrt(np.maximum(zl, 0.0))), 0.0)
+        lo, hi = _branches(xl, xh, rl, rh)
+    else:  # |x| in [0, rh]: the two branches meet at 0, their union is [-rh, rh]
+        lo, hi = np.maximum(xl, -rh), np.minimum(xh, rh)
     neg_z = zh < 0.0
     return np.where(neg_z, _INF, lo), np.where(neg_z, -_INF, hi)
 
