@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from canav_verify.bounds import witness
 from canav_verify.bounds.contractor import Contractor, relations
 from canav_verify.bounds.engine import bound_sup, prove_empty
 from canav_verify.bounds.proof import BOUNDED, ProofTree
@@ -194,3 +195,29 @@ def test_coarsened_contracted_tree_replays():
     c = coarsen(b.proof, reg, f, b.upper)
     assert c.n_leaves <= b.proof.n_leaves
     assert replay(c, f, reg, b.upper).ok
+
+
+def test_witness_polish_waits_for_the_contractor(monkeypatch):
+    """With contraction the witness search's local polish is deferred: a query settled at the
+    root never polishes (the witness side is still a feasible point's rounded value); a query
+    that needs more batches polishes once; without contraction the polish runs first."""
+    calls = []
+    original = witness.WitnessSearch.polish
+
+    def counting(self, starts, **kw):
+        if np.atleast_2d(starts).shape[0]:  # the search calls it with no start when it has none
+            calls.append(np.atleast_2d(starts).shape[0])
+        return original(self, starts, **kw)
+
+    monkeypatch.setattr(witness.WitnessSearch, "polish", counting)
+    disc = Region((X, Y), ([-10.0, -10.0], [10.0, 10.0]), X**2 + Y**2 <= 81, name="disc")
+    b = bound_sup(X, disc, gap=1e-2, contract=True, budget_s=30)
+    assert b.status == "converged" and b.lower <= 9 <= b.upper and b.boxes <= 3
+    assert calls == []
+    assert disc.feasible(np.array([[b.witness["x"], b.witness["y"]]]))[0]
+    b = bound_sup(X, disc, gap=1e-2, contract=False, budget_s=30)
+    assert b.lower <= 9 <= b.upper and calls  # the eager search polished
+    calls.clear()
+    _, reg = _one_robot_region()
+    b = bound_sup(X + 2 * Y, reg, gap=1e-6, contract=True, budget_s=30)
+    assert b.lower <= 9 * mpmath.sqrt(5) <= b.upper and len(calls) >= 1
