@@ -9,12 +9,15 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from canav_verify.bounds import witness
 from canav_verify.bounds.contractor import Contractor, relations
 from canav_verify.bounds.engine import bound_sup, prove_empty
 from canav_verify.bounds.proof import BOUNDED, ProofTree
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.replay import replay
 from canav_verify.checker.contract import check_contractions
+from canav_verify.intervals import raw
+from canav_verify.intervals.rounding import round_down, round_up
 
 X, Y, Z = sp.symbols("x y z", real=True)
 SYMS = (X, Y, Z)
@@ -63,6 +66,7 @@ def test_contraction_never_removes_a_satisfying_point():
     digits) lies in the contracted box; boxes found empty hold no satisfying sample."""
     rng = np.random.default_rng(21)
     n_kept = n_checked = 0
+    ops = set()
     for trial in range(60):
         cons = []
         for _ in range(int(rng.integers(1, 3))):
@@ -73,6 +77,7 @@ def test_contraction_never_removes_a_satisfying_point():
         if not rels:
             continue
         C = Contractor(SYMS, [e for e, _, _ in rels])
+        ops |= {node[0] for node in C.nodes}
         lo = rng.uniform(-3, 1, size=(8, 3))
         hi = lo + rng.uniform(0.1, 3, size=(8, 3))
         clo, chi, empty = C(lo, hi, [(a, b) for _, a, b in rels])
@@ -92,7 +97,24 @@ def test_contraction_never_removes_a_satisfying_point():
                 assert not empty[k], (trial, cons, lo[k], hi[k], p)
                 assert np.all(clo[k] <= p) and np.all(p <= chi[k]), (trial, cons, p)
     assert n_kept > 100  # the test did exercise satisfying points
+    # ... and every inverse of the generated raw-array pass (intervals.raw and the wrapped ones)
+    assert ops >= {"add", "shift", "neg", "scale", "mul", "pow", "recip", "sqrt", "abs", "max",
+                   "min"}, ops
     assert n_checked > 10 * n_kept // 10
+
+
+def test_raw_narrowing_ignores_nan_candidates():
+    """A NaN candidate end (inf - inf in a backward step) means no information, never empty;
+    rounding a NaN outward gives no information either (+inf/NaN up, -inf/NaN down)."""
+    empty = np.zeros(3, dtype=bool)
+    lo, hi = raw.narrow(np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.0]),
+                        np.array([np.nan, 0.5, 2.0]), np.array([np.nan, np.nan, 3.0]), empty)
+    assert list(lo[:2]) == [0.0, 0.5] and list(hi[:2]) == [1.0, 1.0]
+    assert list(empty) == [False, False, True]
+    for v in (np.nan, -np.nan):
+        u, d = round_up(np.array([v]))[0], round_down(np.array([v]))[0]
+        assert np.isnan(u) or u == np.inf
+        assert np.isnan(d) or d == -np.inf
 
 
 def test_contractor_known_answer_disc():
@@ -173,3 +195,29 @@ def test_coarsened_contracted_tree_replays():
     c = coarsen(b.proof, reg, f, b.upper)
     assert c.n_leaves <= b.proof.n_leaves
     assert replay(c, f, reg, b.upper).ok
+
+
+def test_witness_polish_waits_for_the_contractor(monkeypatch):
+    """With contraction the witness search's local polish is deferred: a query settled at the
+    root never polishes (the witness side is still a feasible point's rounded value); a query
+    that needs more batches polishes once; without contraction the polish runs first."""
+    calls = []
+    original = witness.WitnessSearch.polish
+
+    def counting(self, starts, **kw):
+        if np.atleast_2d(starts).shape[0]:  # the search calls it with no start when it has none
+            calls.append(np.atleast_2d(starts).shape[0])
+        return original(self, starts, **kw)
+
+    monkeypatch.setattr(witness.WitnessSearch, "polish", counting)
+    disc = Region((X, Y), ([-10.0, -10.0], [10.0, 10.0]), X**2 + Y**2 <= 81, name="disc")
+    b = bound_sup(X, disc, gap=1e-2, contract=True, budget_s=30)
+    assert b.status == "converged" and b.lower <= 9 <= b.upper and b.boxes <= 3
+    assert calls == []
+    assert disc.feasible(np.array([[b.witness["x"], b.witness["y"]]]))[0]
+    b = bound_sup(X, disc, gap=1e-2, contract=False, budget_s=30)
+    assert b.lower <= 9 <= b.upper and calls  # the eager search polished
+    calls.clear()
+    _, reg = _one_robot_region()
+    b = bound_sup(X + 2 * Y, reg, gap=1e-6, contract=True, budget_s=30)
+    assert b.lower <= 9 * mpmath.sqrt(5) <= b.upper and len(calls) >= 1
