@@ -331,3 +331,22 @@ def test_a_divisor_touching_zero_gives_the_half_line_of_the_arb_end_point_arithm
     assert q(-2.0, -1.0, -4.0, 0.0) == (0.25, math.inf)
     assert q(-1.0, 1.0, 0.0, 4.0) == (-math.inf, math.inf)
     assert q(1.0, 2.0, -1.0, 4.0) == (-math.inf, math.inf)
+
+
+def test_data_index_counts_the_vector_of_every_saddle_form():
+    """The fast pass reads leaf i's vector at row iv[i]: saddle_centred/saddle_radial leaves carry
+    a vector too (record.py), so a leaf after one of them must not read its neighbour's."""
+    from canav_verify.checker.navigation_fast import _data_index
+    from canav_verify.navigation.record import (
+        NO_CRITICAL,
+        OUTSIDE,
+        RADIAL,
+        SADDLE,
+        SADDLE_CENTRED,
+        SADDLE_RADIAL,
+    )
+
+    claims = np.array([NO_CRITICAL, SADDLE_RADIAL, OUTSIDE, SADDLE_CENTRED, SADDLE, RADIAL])
+    io, iv, im, ir = _data_index(claims, None)
+    assert iv[4] == 3 and iv[0] == 0  # three vectors before the natural saddle leaf
+    assert im[5] == 4 and ir[5] == 0 and io[2] == 0

@@ -14,9 +14,9 @@ from pathlib import Path
 import canav_verify
 
 PACKAGE = Path(canav_verify.__file__).parent
-# A cycle still being removed on another branch (issue 13: the noise helper's codegen/logphi).
-# The second test fails once it is gone, so that this entry is deleted with it.
-KNOWN = {frozenset({"canav_verify.symbolic.codegen", "canav_verify.symbolic.logphi"})}
+# Cycles still being removed (none: codegen/logphi went in round 4). The second test fails once
+# a listed cycle is gone, so that its entry is deleted with it.
+KNOWN: set[frozenset[str]] = set()
 
 
 def _modules() -> dict[str, Path]:

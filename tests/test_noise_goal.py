@@ -11,6 +11,7 @@ import scipy.special
 import sympy as sp
 
 from canav_verify.bounds.engine import bound_inf
+from canav_verify.certificates.noise_specs import inf_J_spec
 from canav_verify.certificates.paper_regions import cond_F_d
 from canav_verify.channel.comm_noise import _chord_sympy
 from canav_verify.channel.noise_goal import (
@@ -19,7 +20,6 @@ from canav_verify.channel.noise_goal import (
     DOES_NOT_APPLY,
     cond_F3_noise,
     cond_tracking,
-    inf_J_spec,
     lemma_applicability,
     nonsmooth_features,
 )
@@ -135,8 +135,8 @@ def test_tracking_set_with_zero_is_eq22_and_shrinks_the_goal_with_a_positive_lev
 
 def test_sup_A_norm2_is_the_squared_gradient_of_sum_f(numpy_erfc):
     from canav_verify.bounds.engine import bound_sup
+    from canav_verify.certificates.noise_specs import sup_A_norm2_spec
     from canav_verify.channel.comm_noise import objective_f
-    from canav_verify.channel.noise_goal import sup_A_norm2_spec
 
     ws = _one_robot_noise()
     prepared = prepare(ws)

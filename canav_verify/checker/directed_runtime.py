@@ -3,7 +3,7 @@
 The same source the arb ball and arb end-point runtimes run, over :class:`.directed.Batch`
 values (a batch of leaves at once): Max/Min, Abs, Heaviside, sign, Piecewise and the unit
 vectors by exact comparisons and selections, relations as three-valued :class:`.directed.Truth`
-arrays. ``log`` and ``erfc`` raise :class:`.directed.Unsupported` (arb takes over).
+arrays. ``log``, ``erfc``, ``exp``, ``DiracDelta`` and ``pi`` raise :class:`.directed.Unsupported` (arb takes over).
 """
 
 from __future__ import annotations
@@ -164,4 +164,8 @@ NAMESPACE = {
     "_FALSE": Truth(False, True),
     "_log": _unsupported("log"),
     "_erfc": _unsupported("erfc"),
+    # eq 51's nodes (issue 17): arb decides them
+    "_exp": _unsupported("exp"),
+    "_dirac": _unsupported("DiracDelta"),
+    "_pi": _unsupported("pi"),
 }

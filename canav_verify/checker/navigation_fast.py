@@ -20,7 +20,14 @@ from canav_verify.checker import rounding
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import Batch, Unsupported
 from canav_verify.navigation import compose
-from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, RADIAL, SADDLE, split_point
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    OUTSIDE,
+    RADIAL,
+    SADDLE,
+    SADDLES,
+    split_point,
+)
 
 __all__ = ["prove_leaves"]
 
@@ -155,7 +162,9 @@ def _data_index(claims, tree):
     def rows(sel):
         return np.cumsum(sel) - 1
 
-    is_v = (claims == NO_CRITICAL) | (claims == SADDLE)
+    # every saddle form carries a vector (record.py: SADDLES); the fast pass proves the natural
+    # form only and leaves the others to arb, but their rows must be counted
+    is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
     return (rows(claims == OUTSIDE), rows(is_v), rows(is_v | (claims == RADIAL)),
             rows(claims == RADIAL))
 
