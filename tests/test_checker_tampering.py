@@ -169,3 +169,15 @@ def test_every_top_level_alteration_is_rejected_or_documented_metadata(field, k)
     else:
         assert not rep.ok, field
         assert all(i.name for i in rep.failures)
+
+
+def test_a_validity_verdict_needs_every_emptiness_proof():
+    """Deleting one emptiness tree of a 'holds' assumption fails the check by name: the checker
+    lists the proofs the verdict needs from the workspace, not from the certificate."""
+    data = _load("ref-one-robot-empty")
+    names = [n for n in data["proof"] if n.startswith("validity:Fd:")]
+    assert names and data["conditions"]["validity"]["entries"]["F_d-B'-disjoint"][
+        "verdict"] == "holds"
+    del data["proof"][names[0]]
+    failed = [i.name for i in check_certificate(data).failures]
+    assert "validity:F_d-B'-disjoint:proofs" in failed

@@ -164,9 +164,11 @@ def _assumption1(model, eps_sym, eps: float, budget_s: float, seed: int, region_
     keys = list(model.beta_terms)
     witnesses, proved, undecided, proofs = [], [], [], {}
     # Shells that involve different robots intersect: build the witness directly.
+    unshared = []
     for P, Q in itertools.combinations(keys, 2):
         if _robots_of(model, P) & _robots_of(model, Q):
             continue
+        unshared.append((P, Q))
         q = np.zeros(2 * model.N)
         for k, key in enumerate((P, Q)):
             _point_in_shell(model, key, q, eps, direction=0.3 + 2.1 * k)
@@ -175,6 +177,9 @@ def _assumption1(model, eps_sym, eps: float, budget_s: float, seed: int, region_
             witnesses.append((P, Q, dict(zip(region.names, q, strict=True)),
                               f"validity:disjoint:{region.name}"))
             break
+    if not witnesses:  # no witness built and no proof tried: those pairs stay undecided
+        undecided += [_disjoint_region(model, P, Q, eps_sym, eps, region_cls).name
+                      for P, Q in unshared]
     shared = _shared_pairs(model)
     per = budget_s / max(len(shared), 1)
     for P, Q in shared:

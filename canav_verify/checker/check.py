@@ -54,7 +54,11 @@ from canav_verify.checker.exact_witness import verify_exact_witness
 from canav_verify.checker.leaf_replay import replay_tree
 from canav_verify.checker.moving_replay import recheck_moving_witness
 from canav_verify.checker.navigation_replay import recheck_navigation
-from canav_verify.checker.rebuilt_regions import quantity_region, validity_region
+from canav_verify.checker.rebuilt_regions import (
+    quantity_region,
+    required_emptiness,
+    validity_region,
+)
 from canav_verify.checker.tree_reader import TreeError, read_tree
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
@@ -313,6 +317,10 @@ class _Tools:
 
     def _region(self, name):
         return validity_region(self.prepared, name, delta=self.delta, epsilon=self.epsilon)
+
+    def required_emptiness(self, entry: str) -> list[str]:
+        """The emptiness proofs (names) a ``holds`` of validity entry ``entry`` needs."""
+        return required_emptiness(self.prepared, entry, delta=self.delta, epsilon=self.epsilon)
 
     def recheck_navigation(self, record) -> list[str]:
         """Re-prove a navigation-function record (:mod:`.navigation_replay`, arb,

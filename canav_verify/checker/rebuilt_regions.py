@@ -24,7 +24,7 @@ import sympy as sp
 
 from canav_verify.symbolic.spec import exact
 
-__all__ = ["CheckRegion", "quantity_region", "validity_region"]
+__all__ = ["CheckRegion", "quantity_region", "required_emptiness", "validity_region"]
 
 
 @dataclass(frozen=True)
@@ -217,3 +217,18 @@ def validity_region(prepared, name: str, *, delta: float, epsilon: float):
             if name == f"validity:Fd:{r.name}":
                 return r
     return None
+
+
+def required_emptiness(prepared, entry: str, *, delta: float, epsilon: float) -> list[str]:
+    """The emptiness proofs a ``holds`` verdict of the validity entry ``entry`` needs, built by
+    the checker from the workspace (not read from the certificate): every pair of shells for
+    assumption 1 (``B'-disjoint``), every robot-obstacle/boundary shell for assumption 2
+    (``F_d-B'-disjoint``); none for the entries decided in closed form."""
+    m = prepared.model
+    if entry == "B'-disjoint":
+        return [f"validity:disjoint:{_disjoint(m, P, Q, epsilon).name}"
+                for P, Q in itertools.combinations(list(m.beta_terms), 2)]
+    if entry == "F_d-B'-disjoint":
+        return [f"validity:Fd:{_Fd_shell(m, key, delta, epsilon, _target(prepared)).name}"
+                for key in m.beta_terms if key[1] >= m.N]
+    return []

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from canav_verify.certificates.conditions._base import Advice, Check, Context, Derived
 from canav_verify.certificates.schema import FindingModel, ValidityEntry, ValidityModel
-from canav_verify.certificates.verdicts import FAILS, combine
+from canav_verify.certificates.verdicts import FAILS, HOLDS, combine
 
 KEY = "validity"
 TITLE = "Valid workspace (Sec. III-A)"
@@ -66,6 +66,11 @@ def recheck(ctx, model: ValidityModel) -> list[Check]:
     out = [ctx.tools.replay_empty(name, tree) for name, tree in ctx.proof.items()
            if name.startswith(PREFIX)]
     for name, e in model.entries.items():
+        if e.verdict == HOLDS:  # every emptiness proof the verdict needs is present (and replayed)
+            missing = [r for r in ctx.tools.required_emptiness(name) if r not in ctx.proof]
+            out.append(Check(f"{PREFIX}{name}:proofs", not missing,
+                             f"holds without the emptiness proof(s) {missing}" if missing else
+                             "every emptiness proof it needs is present"))
         if e.witness is not None:
             out.append(ctx.tools.witness_in(f"{PREFIX}{name}:witness", e.witness_region,
                                             e.witness))
