@@ -282,9 +282,11 @@ def provenance_extras(workspace_path=None, *, repo=None) -> dict[str, Any]:
     now = datetime.datetime.now(datetime.UTC).replace(microsecond=0)
     repo = Path(repo) if repo is not None else Path(__file__).resolve().parent
     try:
+        # the package's own source only: regenerating the committed artifacts (certificates/,
+        # reports/) must not mark the later ones dirty
         status = subprocess.run(["git", "-C", str(repo), "status", "--porcelain",
-                                 "--untracked-files=no"], capture_output=True, text=True,
-                                timeout=10)
+                                 "--untracked-files=no", "--", "."], capture_output=True,
+                                text=True, timeout=10)
         dirty = bool(status.stdout.strip()) if status.returncode == 0 else None
     except (OSError, subprocess.SubprocessError):
         dirty = None
