@@ -48,7 +48,7 @@ from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.check import UNCHECKED
-from canav_verify.errors import CanavError
+from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.spec import exact
 from canav_verify.workspace import Workspace
@@ -176,8 +176,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                              f"epsilon = {eps:g}, which settles Lemma 5 for this pair (no "
                              "sound side could prove eps_ij > epsilon)")
         if b is None:
-            b = _best_of([run(forms, spec.region, options=options.replace(
-                centered=kind == "centered")) for kind in spec.runs], spec.runs)
+            b = _best_of(*_runs(run, forms, spec, options))
             b = _seeded(b, spec, forms, geometry, gap)
         b = _widen_sound_side(b)
         if spec.name == noise_goal.INF_J:  # issue 17 (noise): later regions use J < goal level
@@ -275,6 +274,24 @@ def _first(forms):
 def _last(forms):
     """The last form: the proved exact form where there is one (exact_forms), else the only."""
     return forms[-1] if isinstance(forms, tuple | list) else forms
+
+
+def _runs(run, forms, spec, options):
+    """The quantity's engine runs (``spec.runs``); a centred run the engine refuses (a jump the
+    mean-value form cannot see, e.g. eq 51's shadow chords) is left out, the original kept."""
+    runs, kinds = [], []
+    for kind in spec.runs:
+        try:
+            runs.append(run(forms, spec.region, options=options.replace(
+                centered=kind == "centered")))
+        except ArgumentError as exc:
+            if kind != "centered" or "jump" not in str(exc):
+                raise
+            continue
+        kinds.append(kind)
+    if not runs:  # only a refused centred run was asked for: the original form
+        runs, kinds = [run(forms, spec.region, options=options)], ["original"]
+    return runs, kinds
 
 
 def _best_of(runs, kinds):
