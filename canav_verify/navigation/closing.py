@@ -42,6 +42,7 @@ MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
 CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
+SLIVER = 1.0 / 64.0  # smallest side ratio that smear_dims still bisects
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,13 @@ def smear_dims(ev, lo, hi, kappa) -> np.ndarray:
         S *= hi - lo
     bad = ~np.all(np.isfinite(S), axis=1)
     S[bad] = (hi - lo)[bad]
-    return np.argmax(S, axis=1)
+    j = np.argmax(S, axis=1)
+    # a side narrower than SLIVER x the widest one is not split again (near beta' = 0 the smear
+    # of one side blows up and would bisect it down to zero width): split the widest side
+    w = hi - lo
+    sliver = w[np.arange(n), j] < SLIVER * w.max(axis=1)
+    j[sliver] = np.argmax(w[sliver], axis=1)
+    return j
 
 
 def _const(a) -> Interval:
