@@ -209,6 +209,31 @@ def render_derivation(n_robots: int = 2, n_obstacles: int = 1) -> str:
             "form a set of measure zero (stable-manifold theorem; Lee, Simchowitz, Jordan and "
             "Recht 2016), so from almost every start the robots converge to critical points with "
             "J < delta, as for the navigation functions of Koditschek and Rimon (1990).\n")
+    section("NF's saddle claim, per term and centred (round 4)", "With $M = \\kappa J^2 "
+            "\\nabla^2\\psi$: $\\eta^T M \\eta = P - \\kappa S^2$, where $P = \\kappa J\\, "
+            "H[\\eta,\\eta] - J^2 (\\nabla^2 \\log\\beta')[\\eta,\\eta]$ and $S = \\nabla J "
+            "\\cdot \\eta$, so $\\sup P - \\kappa \\inf S^2 < 0$ on a box proves claim (c) "
+            "(`saddle_radial`; $\\inf S^2 = 0$ when S's enclosure holds 0). Each term of J is "
+            "$f(n)$, $n = \\|a\\|$, $u = a/n$, with a affine in (q, x) and $da/dq_k = s_k I$; then "
+            "$\\nabla_a^2 f = A\\, u u^T + B\\, I$ with $A = f'' - f'/n$, $B = f'/n$, so "
+            "$H[\\eta,\\eta] = \\sum_t A_t (u_t \\cdot e_t)^2 + B_t |e_t|^2$ and $S = \\sum_t "
+            "f'_t (u_t \\cdot e_t)$ with $e_t = \\sum_k s_k \\eta_k$. Sensing term "
+            "$w (n - r_s)^2$: $A = 2 w r_s / n$, $B = 2 w (n - r_s)/n$; pair term "
+            "$\\nu \\max(0, d - n)^3$ with $m = \\max(0, d - n)$: $A = 6 \\nu m + 3 \\nu m^2/n$, "
+            "$B = -3 \\nu m^2 / n$; and $(\\nabla^2 \\log\\beta')[\\eta,\\eta] = \\sum_k "
+            "h_k[\\eta,\\eta]/\\beta'_k - (g_k \\cdot \\eta)^2/\\beta_k'^2$. The centred form "
+            "(`saddle_centred`) encloses $Q(B) \\subseteq Q(c) + \\sum_\\gamma \\partial_\\gamma "
+            "Q(B) (z_\\gamma - c_\\gamma)$ at the split point c, with the third derivatives "
+            "$\\partial^3 f/\\partial a_i \\partial a_j \\partial a_k = c_1 u_i u_j u_k + c_2 "
+            "(\\delta_{ij} u_k + \\delta_{ik} u_j + \\delta_{jk} u_i)$, $c_1 = f^{(3)} - 3 f''/n + "
+            "3 f'/n^2$, $c_2 = f''/n - f'/n^2$ (the pair term's $f^{(3)} = -6\\nu\\, "
+            "\\mathrm{Heaviside}(d - n)$ is enclosed by [0, 1] at n = d: Clarke's mean-value "
+            "theorem). Checked: $c_1, c_2$ against closed forms, the composed gradient against "
+            "40-digit central differences of the composed curvature "
+            "(tests/test_navigation_centred.py); both claims are re-proved by the checker in its "
+            "own arithmetic, and records with an altered direction, box or code are rejected. "
+            "The centred form is off in the prover by default (on paper-fig3 it closed none of "
+            "the boxes the per-term form left open).\n")
     dbeta_dx = [sp.diff(m.beta, v) for v in m.x]
     section("Moving target along psi (issue 18)", "beta' does not depend on x (SymPy: "
             f"$\\partial \\beta' / \\partial x = {_tex(sp.Matrix(dbeta_dx))}$), so "
@@ -227,7 +252,17 @@ def render_derivation(n_robots: int = 2, n_obstacles: int = 1) -> str:
     noise = build_model(ModelSpec.symbolic(n_robots, n_obstacles, receiver="communication-noise"))
     section("Communication-noise receiver (eq 51)", "With $f(q_j) = \\alpha (\\|q_j - x\\| - "
             "r_s)^2 + \\sigma_j^2$ ($\\sigma_j^2 = 0$ here; pluggable in `ModelSpec.sigma2`):\n\n"
-            "$$\nJ = " + _tex(noise.J) + "\n$$\n")
+            "$$\nJ = " + _tex(noise.J) + "\n$$\n\nHere $J \\ge \\inf J > 0$, so the goal is "
+            "not eq 22's $F_d = \\{J < \\delta\\}$ but the tracking set $J < \\inf J + \\delta$: "
+            "certify bounds $\\inf J$ over F' first and builds F3, Lemma 5's shells, the "
+            "valid-workspace $F_d$ and NF's region $J \\ge g$ at the goal level "
+            "$g = \\mathrm{fl}_\\downarrow(\\max(\\ell, 0) + \\delta) \\le \\inf J + \\delta$, "
+            "$\\ell$ the sound lower side (`certificates/conditions/noise_goal.py`). eq 51's J is "
+            "continuous but not $C^1$ (a kink on $\\|q - q_b\\|$ = near_field_m, and "
+            "$\\|\\nabla J\\|$ unbounded on the rays from the base station tangent to each "
+            "attenuating obstacle), so Lemmas 1, 4, 5 and 6, whose arguments need critical points "
+            "of a $C^1$ function, are `not-applicable`; NF applies, and a box straddling a kink is "
+            "never closed as a saddle.\n")
     return "\n".join(out).rstrip() + "\n"
 
 
