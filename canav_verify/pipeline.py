@@ -14,15 +14,17 @@ from typing import Any
 
 import numpy as np
 
+from canav_verify.channel import effective_workspace
+from canav_verify.channel.comm_noise import sigma2_for_spec
 from canav_verify.errors import CanavError
+from canav_verify.symbolic.model import build_model
+from canav_verify.symbolic.spec import ModelSpec
 from canav_verify.workspace import Workspace
 
 __all__ = ["Prepared", "prepare", "model_spec_for"]
 
 
 def _effective(ws: Workspace):
-    from canav_verify.channel import effective_workspace
-
     return effective_workspace(ws)
 
 
@@ -32,8 +34,6 @@ def model_spec_for(ws: Workspace, effective) -> Any:
     Coordinates are translated to the effective workspace's centre. Numbers are passed as the
     doubles of the file (the spec turns each into the shortest decimal it stands for).
     """
-    from canav_verify.symbolic.spec import ModelSpec
-
     c = np.asarray(effective.center, dtype=float)
     obstacles = tuple(
         (float(o.center[0] - c[0]), float(o.center[1] - c[1]), float(o.radius))
@@ -42,8 +42,6 @@ def model_spec_for(ws: Workspace, effective) -> Any:
     receiver = ws.channel.receiver if ws.channel.enabled else "packet-dropping"
     sigma2 = None
     if receiver == "communication-noise":
-        from canav_verify.channel.comm_noise import sigma2_for_spec
-
         if not np.allclose(c, ws.workspace.center, rtol=0, atol=0):
             raise CanavError("channel: a communication-noise receiver needs the effective "
                              "workspace centred at the workspace centre")
@@ -84,8 +82,6 @@ class Prepared:
     @cached_property
     def model(self):
         """The SymPy model (built once)."""
-        from canav_verify.symbolic.model import build_model
-
         return build_model(self.spec)
 
     @property

@@ -13,6 +13,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from canav_verify._io import atomic_write_text
+from canav_verify.certificates.certify import certify
+from canav_verify.scenarios import list_scenarios, load_scenario, scenario_text
+
 __all__ = ["BUDGET_OVERRIDES", "BUNDLED_BUDGET", "SKIPPED", "bundled_names", "regenerate"]
 
 BUNDLED_BUDGET = {"budget_s": 1800.0, "gap": 1e-3, "max_boxes": 20_000,
@@ -47,17 +51,11 @@ communication-noise receiver, is certified since issue 17)."""
 
 def bundled_names() -> list[str]:
     """The bundled scenarios that have a committed certificate."""
-    from canav_verify.scenarios import list_scenarios
-
     return [n for n in list_scenarios() if n not in SKIPPED]
 
 
 def regenerate(out_dir="certificates", names=None, *, echo=print) -> list[Path]:
     """Certify the bundled scenarios and write their certificates."""
-    from canav_verify._io import atomic_write_text
-    from canav_verify.certificates.certify import certify
-    from canav_verify.scenarios import load_scenario, scenario_text
-
     out = []
     for name in names or bundled_names():
         cert = certify(load_scenario(name), **{**BUNDLED_BUDGET, **BUDGET_OVERRIDES.get(name, {})},

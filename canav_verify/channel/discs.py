@@ -106,7 +106,7 @@ def enclosing_discs(pieces) -> list[tuple[tuple[float, float], float]]:
 
 
 def _solve_socp(pieces) -> list[tuple[float, float]]:
-    import cvxpy as cp  # imported here: cvxpy takes ~0.7 s to import
+    import cvxpy as cp  # heavy: cvxpy (~0.7 s), only when cells need an enclosing disc
 
     refs = np.array([_fallback_center(p) for p in pieces])
     pts, pidx, dsc, didx = [], [], [], []

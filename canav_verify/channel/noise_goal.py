@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from canav_verify.errors import ArgumentError
+from canav_verify.symbolic.spec import exact
 from canav_verify.workspace import Workspace
 
 __all__ = [
@@ -59,8 +61,6 @@ DOES_NOT_APPLY = "does-not-apply"
 
 
 def _exact(value, name):
-    from canav_verify.symbolic.spec import exact
-
     return exact(value, name)
 
 
@@ -116,8 +116,6 @@ def cond_tracking(model, inf_J_lower, delta):
         Sound lower side of ``inf J`` (finite; ``-inf`` is not a usable goal set).
     delta : float or sympy.Rational
     """
-    from canav_verify.errors import ArgumentError
-
     if not math.isfinite(float(inf_J_lower)):
         raise ArgumentError(f"inf_J_lower: must be finite, got {inf_J_lower!r}")
     level = sp.Rational(float(inf_J_lower)) + _exact(delta, "delta")  # the exact double

@@ -38,13 +38,14 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
     -------
     matplotlib.figure.Figure
     """
-    # matplotlib is imported here, not at module import (it takes ~0.5 s)
-    from matplotlib import patheffects
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.colors import ListedColormap
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle, Patch
+    # matplotlib is imported here, not at module import (it takes ~0.5 s; the checker and
+    # certify load this package but never plot)
+    from matplotlib import patheffects  # heavy: matplotlib, only for plots
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # heavy: matplotlib, only for plots
+    from matplotlib.colors import ListedColormap  # heavy: matplotlib, only for plots
+    from matplotlib.figure import Figure  # heavy: matplotlib, only for plots
+    from matplotlib.lines import Line2D  # heavy: matplotlib, only for plots
+    from matplotlib.patches import Circle, Patch  # heavy: matplotlib, only for plots
 
     outline = [patheffects.Stroke(linewidth=2.2, foreground="black"), patheffects.Normal()]
     fig = Figure(figsize=figsize, layout="constrained")

@@ -12,6 +12,7 @@ shared code generator, see the package notes).
 
 from __future__ import annotations
 
+import base64
 import math
 
 import numpy as np
@@ -36,6 +37,8 @@ from canav_verify.navigation.record import (
     split_point,
 )
 from canav_verify.navigation.region import navigation_region
+from canav_verify.pipeline import prepare
+from canav_verify.workspace import Workspace
 
 __all__ = ["recheck_navigation"]
 
@@ -318,8 +321,6 @@ class _Checker:
 
 
 def _b64(s) -> bytes:
-    import base64
-
     try:
         return base64.b64decode(str(s).encode("ascii"), validate=True)
     except ValueError as err:
@@ -329,8 +330,6 @@ def _b64(s) -> bytes:
 def _prepared(obj):
     if hasattr(obj, "model") and hasattr(obj, "workspace"):
         return obj
-    from canav_verify.pipeline import prepare
-    from canav_verify.workspace import Workspace
 
     if isinstance(obj, Workspace):
         return prepare(obj)

@@ -14,14 +14,14 @@ import os
 import sys
 from pathlib import Path
 
+from canav_verify.report import render_report
+
 __all__ = ["regenerate_reports"]
 
 
 def regenerate_reports(cert_dir="certificates", out_dir="reports", names=None, *,
                        formats=("html", "pdf"), echo=print) -> list[Path]:
     """Render the report of every committed certificate (or of ``names``)."""
-    from canav_verify.report import render_report
-
     os.environ.setdefault("SOURCE_DATE_EPOCH", "0")
     written = []
     folders = sorted(p for p in Path(cert_dir).iterdir() if (p / "certificate.json").exists())

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
+from canav_verify.channel import compute_snr_map, plot_snr_map
 from canav_verify.report.scene import (
     Scene,
     Witness,
@@ -176,8 +177,6 @@ def plot_snr(ws, effective: dict) -> Figure:
     :func:`~canav_verify.channel.compute_snr_map` (seeded, so deterministic; the certificate does
     not store the grid); ``R'`` and the virtual discs are the certificate's.
     """
-    from canav_verify.channel import compute_snr_map, plot_snr_map
-
     title = (f"SNR map ({ws.channel.receiver}, threshold {ws.channel.threshold_db:g} dB) and "
              "effective workspace")
     return plot_snr_map(compute_snr_map(ws), effective_view(effective), ws, title=title,

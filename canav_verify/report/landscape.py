@@ -21,7 +21,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
+from canav_verify.pipeline import model_spec_for
 from canav_verify.report.scene import Scene, draw_scene, finish_axes, robot_color
+from canav_verify.symbolic.logphi import LogPhiEvaluator
+from canav_verify.symbolic.model import build_model
 
 __all__ = ["PhiSlice", "phi_slice", "plot_phi_slice"]
 
@@ -62,9 +65,6 @@ def _effective(effective: dict):
 @lru_cache(maxsize=8)
 def _evaluator(spec):
     """The log-space phi evaluator of a (frozen, hashable) ModelSpec, compiled once."""
-    from canav_verify.symbolic.logphi import LogPhiEvaluator
-    from canav_verify.symbolic.model import build_model
-
     return LogPhiEvaluator(build_model(spec))
 
 
@@ -79,8 +79,6 @@ def phi_slice(ws, effective: dict, *, resolution: int = 161) -> PhiSlice:
     resolution : int
         Grid points per axis.
     """
-    from canav_verify.pipeline import model_spec_for
-
     eff = _effective(effective)
     ev = _evaluator(model_spec_for(ws, eff))
     c = np.asarray(eff.center, dtype=float)

@@ -15,6 +15,7 @@ from datetime import UTC, datetime
 import matplotlib
 from fpdf import FPDF
 from fpdf.fonts import FontFace
+from PIL import Image
 
 from canav_verify.report._format import fmt_bracket, fmt_point, fmt_seconds
 from canav_verify.report.contents import Report, kappa_comparison
@@ -196,8 +197,6 @@ class _Doc(FPDF):
         """Height (mm) of figure ``f`` drawn ``width`` mm wide (0 when it has no image)."""
         if f is None or f.png is None:
             return 0.0
-        from PIL import Image
-
         with Image.open(io.BytesIO(f.png)) as im:
             w_px, h_px = im.size
         return width * h_px / w_px

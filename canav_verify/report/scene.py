@@ -17,6 +17,7 @@ from matplotlib.patches import Circle, Patch
 
 from canav_verify._mpltext import plain  # noqa: F401 (re-exported: used by report modules)
 from canav_verify.errors import ArgumentError
+from canav_verify.report._format import fmt_xy
 
 __all__ = ["Disc", "Scene", "Witness", "draw_scene", "robot_color", "finish_axes", "plain"]
 
@@ -60,8 +61,6 @@ class Witness:
 
     def text(self, names=()) -> str:
         """``a (x, y), b (x, y); x (x, y)`` with 4 significant digits."""
-        from canav_verify.report._format import fmt_xy
-
         parts = [f"{names[i] if i < len(names) else f'q{i}'} {fmt_xy(p)}"
                  for i, p in enumerate(self.q)]
         s = ", ".join(parts)

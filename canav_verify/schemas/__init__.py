@@ -5,13 +5,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from canav_verify._io import atomic_write_text
+from canav_verify.certificates.schema import certificate_json_schema
+from canav_verify.workspace import workspace_json_schema
+
 HERE = Path(__file__).parent
 
 
 def write_schemas() -> list[Path]:
     """Regenerate every shipped schema from the models."""
-    from canav_verify._io import atomic_write_text
-
     out = []
     for name, schema in current_schemas().items():
         path = HERE / name
@@ -22,9 +24,6 @@ def write_schemas() -> list[Path]:
 
 def current_schemas() -> dict:
     """File name -> JSON Schema, exported from the models now."""
-    from canav_verify.certificates.schema import certificate_json_schema
-    from canav_verify.workspace import workspace_json_schema
-
     return {"workspace.schema.json": workspace_json_schema(),
             "certificate.schema.json": certificate_json_schema()}
 

@@ -18,6 +18,8 @@ from matplotlib.patches import Circle, Patch
 
 from canav_verify._mpltext import plain
 from canav_verify.errors import ArgumentError
+from canav_verify.symbolic.logphi import LogPhiEvaluator
+from canav_verify.symbolic.model import build_model
 
 __all__ = ["plot_trajectories", "plot_phi_landscape", "phi_landscape"]
 
@@ -134,9 +136,6 @@ def plot_trajectories(result, system, *, max_runs: int = 20, title: str | None =
 
 def _single_robot_system(system):
     """A one-robot model of the same effective workspace (robot 0), for the landscape."""
-    from canav_verify.symbolic.logphi import LogPhiEvaluator
-    from canav_verify.symbolic.model import build_model
-
     spec = system.prepared.spec
     one = dataclasses.replace(spec, n_robots=1, robot_radii=spec.robot_radii[:1], d=1)
     return LogPhiEvaluator(build_model(one))

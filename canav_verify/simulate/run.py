@@ -29,6 +29,7 @@ from canav_verify.simulate.montecarlo import monte_carlo
 from canav_verify.simulate.movingcheck import moving_check, moving_target_of
 from canav_verify.simulate.navcheck import navigation_check, plot_kappa_scan, workspace_differences
 from canav_verify.simulate.options import SimOptions
+from canav_verify.simulate.plots import plot_trajectories
 from canav_verify.simulate.system import build_system
 
 __all__ = ["certificate_check", "run_simulation", "simulate_and_write", "summary_lines",
@@ -84,11 +85,11 @@ def _png(fig) -> bytes:
 
 def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
     """Write the files of :func:`run_simulation` into ``out_dir``; returns name -> path."""
-    # the report's modules import the simulator: imported here, not at the top (a cycle)
-    from canav_verify.report.landscape import plot_phi_slice
-    from canav_verify.report.scene import Scene
-    from canav_verify.report.trajectories import ring_phi_slice
-    from canav_verify.simulate.plots import plot_trajectories
+    # the report package imports the simulator (report.trajectories) and loads fpdf, jinja2 and
+    # the bound engine: at module level it would make the two packages import each other
+    from canav_verify.report.landscape import plot_phi_slice  # heavy + cycle: report package
+    from canav_verify.report.scene import Scene  # heavy + cycle: report package
+    from canav_verify.report.trajectories import ring_phi_slice  # heavy + cycle: report package
 
     out = Path(out_dir)
     paths = {}

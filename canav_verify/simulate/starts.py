@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from canav_verify.errors import ArgumentError
+from canav_verify.simulate.metrics import MetricAccumulator
 
 __all__ = ["sample_starts", "start_regions"]
 
@@ -158,7 +159,6 @@ def start_regions(system, q, x, *, delta: float, epsilon: float) -> list[str]:
     """
     out = system.aux(q, np.broadcast_to(x, (q.shape[0], 2)))
     J, beta = out["J"], out["beta_terms"]
-    from canav_verify.simulate.metrics import MetricAccumulator
 
     g = MetricAccumulator(system, q.shape[0], delta=delta).fd_margin(J, beta)
     N = system.n_robots

@@ -19,7 +19,11 @@ from typing import Any
 
 import numpy as np
 
+from canav_verify.channel.snrmap import compute_snr_map
 from canav_verify.errors import ArgumentError
+from canav_verify.pipeline import prepare
+from canav_verify.symbolic.codegen import numpy_evaluator
+from canav_verify.symbolic.logphi import LogPhiEvaluator
 from canav_verify.workspace import Workspace
 
 __all__ = ["System", "build_system"]
@@ -213,10 +217,6 @@ def _snr_at(snr_map, points: np.ndarray) -> np.ndarray:
 
 
 def _compute_snr_map(ws):
-    try:
-        from canav_verify.channel import compute_snr_map
-    except ImportError:  # the channel package's re-exports
-        from canav_verify.channel.snrmap import compute_snr_map
     return compute_snr_map(ws)
 
 
@@ -237,9 +237,6 @@ def build_system(ws: Workspace, *, kappa: float | None = None, prepared=None) ->
     """
     if not isinstance(ws, Workspace):
         raise ArgumentError(f"ws: must be a Workspace, got {type(ws).__name__}")
-    from canav_verify.pipeline import prepare
-    from canav_verify.symbolic.codegen import numpy_evaluator
-    from canav_verify.symbolic.logphi import LogPhiEvaluator
 
     k = float(ws.navigation.kappa if kappa is None else kappa)
     if not (math.isfinite(k) and k > 0):

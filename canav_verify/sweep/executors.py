@@ -20,6 +20,7 @@ import contextlib
 import multiprocessing as mp
 import os
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from canav_verify.errors import ArgumentError
 from canav_verify.sweep.point import POINT_SCHEMA, PointTask, run_point
@@ -81,8 +82,6 @@ def _context():
 def run_local(tasks: Sequence[PointTask], *, workers: int | None = None
               ) -> Iterator[tuple[int, dict]]:
     """Run the tasks on a local process pool; yields ``(index, record)`` as points finish."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
     workers = _check_workers(workers)
     if not tasks:
         return
@@ -115,7 +114,7 @@ def run_dask(tasks: Sequence[PointTask], *, scheduler: str | None = None,
         (the default of Dask's nannies, ``distributed.nanny.pre-spawn-environ``).
     """
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster, as_completed  # optional: dask extra
     except ImportError:
         raise ArgumentError("executor: 'dask' needs the optional extra: "
                             "pip install 'canav-verify[dask]' (dask and distributed)") from None

@@ -20,6 +20,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
+from canav_verify.report.sweeps import plot_sweep_S, plot_sweep_T, sweep_table
 from canav_verify.sweep.params import SweepParam
 from canav_verify.sweep.point import LEMMAS
 
@@ -47,8 +48,6 @@ def _report_rows(records):
 def plot_T(records: Sequence[dict], params: Sequence[SweepParam], *,
            kappa: float | None = None) -> Figure | None:
     """log10 T against delta and epsilon; ``None`` unless delta or epsilon varies."""
-    from canav_verify.report.sweeps import plot_sweep_T, sweep_table
-
     names = {p.name for p in params if len(p.values) > 1}
     if not names & {"delta", "epsilon"}:
         return None
@@ -61,8 +60,6 @@ def plot_T(records: Sequence[dict], params: Sequence[SweepParam], *,
 def plot_S(records: Sequence[dict], params: Sequence[SweepParam], *,
            needed_log10_S: float | None = None) -> Figure | None:
     """log10 S against kappa (one line per delta, epsilon); ``None`` unless kappa varies."""
-    from canav_verify.report.sweeps import plot_sweep_S, sweep_table
-
     if not any(p.name == "kappa" and len(p.values) > 1 for p in params):
         return None
     rows = _report_rows(_slice(records, params, {"delta", "epsilon", "kappa"}))

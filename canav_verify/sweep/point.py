@@ -15,6 +15,10 @@ import time
 from dataclasses import dataclass, field
 
 from canav_verify.bounds.bracket import float_from_json
+from canav_verify.certificates.certify import certify
+from canav_verify.simulate import run_simulation
+from canav_verify.sweep.layouts import LayoutSpec, layout_spec_for, random_obstacles
+from canav_verify.workspace import Workspace
 
 __all__ = ["PointTask", "point_key", "apply_values", "run_point", "certificate_summary",
            "bracket_floats", "POINT_SCHEMA", "LEMMAS"]
@@ -64,9 +68,6 @@ def apply_values(ws_dict: dict, values: dict, layout: dict | None = None):
     WorkspaceError
         The values or the random layout give an invalid workspace.
     """
-    from canav_verify.sweep.layouts import LayoutSpec, layout_spec_for, random_obstacles
-    from canav_verify.workspace import Workspace
-
     d = copy.deepcopy(ws_dict)
     obstacles = None
     for name, v in values.items():
@@ -140,15 +141,11 @@ def run_point(task: PointTask) -> dict:
         rec["gains"], rec["layout"] = _gains(ws), obstacles
         if s["what"] in ("certify", "both"):
             stage = "certify"
-            from canav_verify.certificates.certify import certify
-
             cert = certify(ws, budget_s=s.get("budget_s"), max_boxes=s.get("max_boxes"),
                            gap=s.get("gap"), seed=s.get("seed"))
             rec["certificate"] = certificate_summary(cert.to_dict())
         if s["what"] in ("simulate", "both"):
             stage = "simulate"
-            from canav_verify.simulate import run_simulation
-
             sim = run_simulation(ws, runs=int(s.get("runs") or 1), seed=s.get("seed"))
             rec["simulation"] = sim.summary()
     except Exception as exc:  # a failing point is a result, it must not stop the sweep

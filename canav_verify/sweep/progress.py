@@ -6,6 +6,18 @@ import contextlib
 import sys
 from collections.abc import Iterator, Sequence
 
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from canav_verify.sweep.run import run_sweep
+
 __all__ = ["rich_progress", "sweep_cli", "summary_lines"]
 
 
@@ -21,15 +33,6 @@ def rich_progress(description: str = "sweep", *, enabled: bool | None = None
     if not enabled:
         yield lambda done, total: None
         return
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
 
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(),
@@ -48,8 +51,6 @@ def sweep_cli(ws, params: Sequence[str], *, what: str = "certify", executor: str
               runs: int = 1, seed: int | None = None, quiet: bool = False):
     """:func:`~canav_verify.sweep.run.run_sweep` with a progress bar when stderr is a terminal
     (never with ``quiet``). Raises :class:`~canav_verify.errors.ArgumentError` on bad input."""
-    from canav_verify.sweep.run import run_sweep
-
     with rich_progress(f"sweep {ws.name or 'workspace'}",
                        enabled=False if quiet else None) as cb:
         return run_sweep(ws, params, what=what, executor=executor, scheduler=scheduler,

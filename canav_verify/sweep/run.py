@@ -27,6 +27,7 @@ from canav_verify.sweep.layouts import LayoutSpec, layout_spec_for
 from canav_verify.sweep.outputs import result_row, results_csv
 from canav_verify.sweep.params import SweepParam, grid, parse_params
 from canav_verify.sweep.point import POINT_SCHEMA, PointTask, point_key
+from canav_verify.workspace import Workspace
 
 __all__ = ["SweepResult", "run_sweep", "WHAT"]
 
@@ -127,12 +128,16 @@ def _png(fig) -> bytes:
 
 
 def _write_outputs(out: Path, records, params, ws, *, plots: bool) -> dict:
-    from canav_verify.sweep.plots import plot_S, plot_T, plot_verdict_map
-
     names = [p.name for p in params]
     files = {"results.csv": atomic_write_text(out / "results.csv", results_csv(records, names))}
     if not plots:
         return files
+    from canav_verify.sweep.plots import (  # heavy: report package (fpdf, jinja2): plots only
+        plot_S,
+        plot_T,
+        plot_verdict_map,
+    )
+
     sig = ws.target.sigma_max_Phi
     needed = None
     if sig > 0 and not any(p.name == "log10_mu" and len(p.values) > 1 for p in params):
@@ -203,8 +208,6 @@ def run_sweep(ws, params: Sequence[str | SweepParam], *, what: str = "certify",
     (``retry_failed=True`` recomputes it); a point lost by the executor (a worker died) is
     reported as failed but not written, so a re-run computes it.
     """
-    from canav_verify.workspace import Workspace
-
     t0 = time.perf_counter()
     if not isinstance(ws, Workspace):
         raise ArgumentError(f"ws: must be a Workspace, got {type(ws).__name__}")

@@ -25,6 +25,7 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from canav_verify.errors import ArgumentError
+from canav_verify.symbolic.functions import UnitX, UnitY
 from canav_verify.symbolic.model import Model
 
 _TINY = np.finfo(float).tiny
@@ -254,8 +255,6 @@ class SafeDiv(sp.Function):
 def _inline_units(e: sp.Expr) -> sp.Expr:
     """``UnitX(a, b) -> SafeDiv(a, SafeNorm(a, b, ||(a, b)||))``: in [-1, 1], no warning at 0,
     and CSE shares the norm with the ``||a||`` that J already computes."""
-    from canav_verify.symbolic.functions import UnitX, UnitY
-
     def rep(u):
         a, b = u.args
         return SafeDiv(a if isinstance(u, UnitX) else b, SafeNorm(a, b, sp.sqrt(a**2 + b**2)))
