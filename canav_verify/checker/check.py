@@ -84,14 +84,9 @@ EXACT_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq32": math
 """The witness sides an exact critical point of J settles."""
 
 
-@dataclass(frozen=True)
-class CheckItem:
-    """One check: what was checked, whether it passed, and why."""
-
-    name: str
-    ok: bool
-    message: str = ""
-    seconds: float = 0.0
+CheckItem = Check
+"""One check: what was checked, whether it passed, and why (the conditions' ``Check``, under the
+checker's public name; one class, not two twins)."""
 
 
 @dataclass(frozen=True)
