@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 from canav_verify.certificates.certify import certify
-from canav_verify.checker import check_certificate, rounding
+from canav_verify.checker import check_certificate, fpu_mode
 from canav_verify.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parents[1] / "certificates"
@@ -96,7 +96,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     names = args.only if args.only is not None else sorted(p.name for p in ROOT.iterdir()
                                                            if (p / "certificate.json").exists())
-    print(f"fast arithmetic: {'on' if rounding.available() else 'off: ' + rounding.reason()}")
+    print(f"fast arithmetic: {'on' if fpu_mode.available() else 'off: ' + fpu_mode.reason()}")
     rows = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_check_"))
     for name in names:

@@ -28,7 +28,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from canav_verify.checker import rounding
+from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.contraction_replay import slabs
 from canav_verify.checker.directed import Batch, Unsupported
@@ -37,17 +37,17 @@ from canav_verify.checker.navigation_fast import prove_leaves
 from canav_verify.checker.navigation_replay import _Checker, _leaf_ok, recheck_navigation
 from canav_verify.checker.rebuilt_regions import CheckRegion, quantity_region
 from canav_verify.checker.tree_reader import read_tree
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import NavigationTree
-from canav_verify.navigation.region import navigation_region
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.functions import UnitX
 from canav_verify.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parents[1] / "certificates"
-NEAREST = rounding._MODES[2] if rounding._MODES else None
+NEAREST = fpu_mode._MODES[2] if fpu_mode._MODES else None
 
-pytestmark = pytest.mark.skipif(not rounding.available(),
-                                reason=f"fast arithmetic off: {rounding.reason()}")
+pytestmark = pytest.mark.skipif(not fpu_mode.available(),
+                                reason=f"fast arithmetic off: {fpu_mode.reason()}")
 
 _ENDS = st.one_of(st.floats(-1e6, 1e6, allow_nan=False), st.floats(-1e300, 1e300),
                   st.floats(-1e-300, 1e-300), st.sampled_from([0.0, -0.0, 5e-324, -5e-324,
@@ -82,15 +82,15 @@ def _one(res):
 
 
 def test_the_self_test_passes_and_the_mode_is_restored_after_an_exception():
-    assert rounding.self_test() == ""
-    assert rounding._LIB.fegetround() == NEAREST
-    with pytest.raises(ZeroDivisionError), rounding.rounding(rounding.UP):
-        assert rounding._LIB.fegetround() == rounding.UP
+    assert fpu_mode.self_test() == ""
+    assert fpu_mode._LIB.fegetround() == NEAREST
+    with pytest.raises(ZeroDivisionError), fpu_mode.rounding(fpu_mode.UP):
+        assert fpu_mode._LIB.fegetround() == fpu_mode.UP
         raise ZeroDivisionError
-    assert rounding._LIB.fegetround() == NEAREST
+    assert fpu_mode._LIB.fegetround() == NEAREST
     with pytest.raises(Unsupported):
         _b((1.0, 2.0)) * object()
-    assert rounding._LIB.fegetround() == NEAREST
+    assert fpu_mode._LIB.fegetround() == NEAREST
     assert float((np.array([1.0]) / np.array([3.0]))[0]) == 1.0 / 3.0
 
 
@@ -100,7 +100,7 @@ def test_the_self_test_passes_and_the_mode_is_restored_after_an_exception():
 def test_every_arithmetic_operation_encloses_the_exact_result(x, y, t, u, op):
     res = _one({"+": Batch.__add__, "-": Batch.__sub__, "*": Batch.__mul__,
                 "/": Batch.__truediv__}[op](_b(x), _b(y)))
-    assert rounding._LIB.fegetround() == NEAREST
+    assert fpu_mode._LIB.fegetround() == NEAREST
     assert not (math.isnan(res.lo) or math.isnan(res.hi))
     for a in _pts(x, t):
         for b in _pts(y, u):
@@ -120,7 +120,7 @@ def test_powers_squares_and_roots_enclose_the_exact_result(x, t, n):
         if a >= 0:  # sqrt(a) in [lo, hi] iff lo**2 <= a <= hi**2 (lo, hi >= 0)
             assert r.lo >= 0 and Fraction(r.lo) ** 2 <= a
             assert r.hi == math.inf or a <= Fraction(r.hi) ** 2
-    assert rounding._LIB.fegetround() == NEAREST
+    assert fpu_mode._LIB.fegetround() == NEAREST
 
 
 def test_directed_rounding_is_not_round_to_nearest():
@@ -309,9 +309,9 @@ def test_nested_modes_restore_every_level_and_huge_integers_are_enclosed():
 
     with _D:
         with _U:
-            assert rounding._LIB.fegetround() == rounding.UP
-        assert rounding._LIB.fegetround() == rounding.DOWN
-    assert rounding._LIB.fegetround() == NEAREST
+            assert fpu_mode._LIB.fegetround() == fpu_mode.UP
+        assert fpu_mode._LIB.fegetround() == fpu_mode.DOWN
+    assert fpu_mode._LIB.fegetround() == NEAREST
     huge = const(10**400)
     assert huge.lo == np.finfo(np.float64).max and huge.hi == math.inf
     odd = const(2**60 + 1)  # not a double: two neighbours around it

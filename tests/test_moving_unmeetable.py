@@ -132,12 +132,14 @@ def test_without_a_proof_the_finding_is_inconclusive_with_the_evidence(fig2):
 
 
 def test_saddle_boxes_of_the_navigation_record(fig2):
-    """paper-fig2's NF record closed 21,862 boxes with the saddle claim (note.md): the summary
-    counts them, and their bounding box holds the two saddles behind the obstacles."""
+    """paper-fig2's NF record closes boxes with the saddle claim in its forms (natural, per term,
+    centred): the summary counts them all, and their bounding box holds the saddles behind the
+    obstacles."""
     p, cm, own = fig2
     s = own.saddle
-    assert s["boxes"] == cm.conditions.navigation.leaf_counts["saddle"] > 0
-    assert 0 < s["fraction"] < 1e-3 and s["volume"] > 0
+    counts = cm.conditions.navigation.leaf_counts
+    assert s["boxes"] == sum(counts[k] for k in ("saddle", "saddle_radial", "saddle_centred")) > 0
+    assert 0 < s["fraction"] < 0.05 and s["volume"] > 0  # a small part of the root box
     bb = s["bounding_box"]
     for c in cm.conditions.navigation.critical_points:
         qx, qy = c["q"][0]

@@ -26,9 +26,9 @@ from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.navigation import compose
 from canav_verify.navigation.conditions import navigation_conditions
 from canav_verify.navigation.kappa import find_kappa
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
 from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, SADDLE, NavigationTree
-from canav_verify.navigation.region import navigation_region
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.symbolic.functions import expand_units

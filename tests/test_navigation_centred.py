@@ -19,6 +19,7 @@ from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.navigation import centred, closing, compose
 from canav_verify.navigation.closing import close_batch
 from canav_verify.navigation.evaluators import ClaimEvaluators
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_CENTRED,
@@ -27,7 +28,6 @@ from canav_verify.navigation.record import (
     NavigationTree,
     split_point,
 )
-from canav_verify.navigation.region import navigation_region
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.symbolic.functions import expand_units

@@ -8,7 +8,7 @@ import pytest
 from canav_verify.navigation import closing
 from canav_verify.navigation.closing import SLIVER, smear_dims
 from canav_verify.navigation.evaluators import ClaimEvaluators
-from canav_verify.navigation.region import navigation_region
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 

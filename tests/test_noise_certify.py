@@ -15,7 +15,7 @@ from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, NOT_A
 from canav_verify.checker.check import check_certificate
 from canav_verify.navigation import compose
 from canav_verify.navigation.evaluators import ClaimEvaluators, as_arrays, quad_upper
-from canav_verify.navigation.region import navigation_region
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import Workspace

@@ -14,7 +14,7 @@ from canav_verify.bounds.engine import bound_inf
 from canav_verify.certificates.noise_specs import inf_J_spec
 from canav_verify.certificates.paper_regions import cond_F_d
 from canav_verify.channel.comm_noise import _chord_sympy
-from canav_verify.channel.noise_goal import (
+from canav_verify.channel.goal_set import (
     APPLIES,
     APPLIES_MODIFIED,
     DOES_NOT_APPLY,
@@ -162,7 +162,7 @@ def test_sup_A_norm2_is_the_squared_gradient_of_sum_f(numpy_erfc):
 
 def test_L_bracket_noise_is_eq19_when_A_is_eq17():
     from canav_verify.certificates.formulas import L_bracket
-    from canav_verify.channel.noise_goal import L_bracket_noise
+    from canav_verify.channel.goal_set import L_bracket_noise
 
     N, R, r_s = 2, 50.0, 5.0
     a = 4 * N * (2 * R - r_s) ** 2  # eq 17's sup ||A||^2

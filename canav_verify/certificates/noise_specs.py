@@ -1,6 +1,6 @@
 """Quantity specs of the communication-noise receiver (eq 51): ``inf J`` over F' and Lemma 1's
 ``sup ||A||^2``. They live in the certificate layer (they build :class:`QuantitySpec` over the
-paper's regions); :mod:`canav_verify.channel.noise_goal` keeps the channel-side formulas."""
+paper's regions); :mod:`canav_verify.channel.goal_set` keeps the channel-side formulas."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 A :class:`Batch` is ``[lo, hi]`` over a batch of leaves (numpy float64 arrays, broadcast). Each
 lower end is computed with the FPU rounding toward -inf and each upper end toward +inf
-(:func:`canav_verify.checker.rounding.rounding`, set per operation batch and restored), so every
+(:func:`canav_verify.checker.fpu_mode.rounding`, set per operation batch and restored), so every
 result encloses the exact one. Only ``+``, ``-``, ``*``, ``/``, ``sqrt``, integer powers (by
 repeated products) and the exact operations ``neg``, ``abs``, ``min``, ``max``, union and
 intersection are used: nothing from libm, whose functions are not guaranteed to honour the
@@ -20,8 +20,8 @@ from fractions import Fraction
 
 import numpy as np
 
-from canav_verify.checker import rounding
-from canav_verify.checker.rounding import DOWN, UP
+from canav_verify.checker import fpu_mode
+from canav_verify.checker.fpu_mode import DOWN, UP
 
 __all__ = ["Batch", "Truth", "Unsupported", "const", "from_floats", "rat"]
 
@@ -41,12 +41,12 @@ class _Mode:
         self.mode, self.old = mode, []
 
     def __enter__(self):
-        self.old.append(rounding._LIB.fegetround())  # a stack: nesting restores each level
-        rounding._LIB.fesetround(self.mode)
+        self.old.append(fpu_mode._LIB.fegetround())  # a stack: nesting restores each level
+        fpu_mode._LIB.fesetround(self.mode)
         return self
 
     def __exit__(self, *exc):
-        rounding._LIB.fesetround(self.old.pop())
+        fpu_mode._LIB.fesetround(self.old.pop())
         return False
 
 

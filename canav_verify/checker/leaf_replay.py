@@ -35,7 +35,7 @@ import numpy as np
 import sympy as sp
 from flint import arb, ctx
 
-from canav_verify.checker import contraction_replay, rounding
+from canav_verify.checker import contraction_replay, fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
 from canav_verify.checker.directed import Unsupported, from_floats
@@ -186,7 +186,7 @@ class _Leaves:
     def fast(self, lo, hi, codes, chunk: int = 32768) -> np.ndarray:
         """Which boxes the directed-rounding natural enclosures decide (a boolean array)."""
         out = np.zeros(len(codes), dtype=bool)
-        if not rounding.available() or not len(codes):
+        if not fpu_mode.available() or not len(codes):
             return out
         try:
             for a in range(0, len(codes), chunk):

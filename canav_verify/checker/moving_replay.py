@@ -26,7 +26,7 @@ from canav_verify.checker.navigation_replay import _Ball, _Checker, _Ends
 from canav_verify.errors import ArgumentError
 from canav_verify.navigation import compose
 from canav_verify.navigation.krawczyk import krawczyk_contains
-from canav_verify.navigation.region import navigation_region
+from canav_verify.navigation.nf_region import navigation_region
 
 __all__ = ["recheck_moving_witness"]
 

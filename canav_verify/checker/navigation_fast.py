@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from canav_verify.checker import rounding
+from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import Batch, Unsupported
 from canav_verify.navigation import compose
@@ -183,7 +183,7 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     """
     claims = np.asarray(tree.claims).astype(np.int64)
     out = np.zeros(claims.size, dtype=bool)
-    if not rounding.available() or not claims.size:
+    if not fpu_mode.available() or not claims.size:
         return out
     fast = _Fast(ch)
     io, iv, im, ir = _data_index(claims, tree)

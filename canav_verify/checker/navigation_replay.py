@@ -24,6 +24,7 @@ from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
@@ -36,7 +37,6 @@ from canav_verify.navigation.record import (
     NavigationTree,
     split_point,
 )
-from canav_verify.navigation.region import navigation_region
 from canav_verify.pipeline import prepare
 from canav_verify.workspace import Workspace
 

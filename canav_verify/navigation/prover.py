@@ -20,9 +20,9 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 from canav_verify.navigation.evaluators import ClaimEvaluators
-from canav_verify.navigation.region import navigation_region
+from canav_verify.navigation.minimum_witness import critical_points, prove_minimum
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.search import run_search
-from canav_verify.navigation.witness import critical_points, prove_minimum
 
 __all__ = ["NavigationResult", "check_gain", "prove_navigation"]
 

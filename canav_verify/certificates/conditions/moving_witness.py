@@ -9,7 +9,7 @@ makes psi decrease on all of F3: ``log10 mu_min = +inf`` for every law, a proved
 whose record it reads) takes the navigation record's numerical critical points (floats, a
 witness only) and tries to prove one: Krawczyk's test on ``F = kappa J grad psi`` shows a
 unique zero ``q*`` in a small box ``Q`` at a float target point ``x`` (the navigation package's
-machinery, :mod:`canav_verify.navigation.witness`), and float-interval enclosures on ``Q`` show
+machinery, :mod:`canav_verify.navigation.minimum_witness`), and float-interval enclosures on ``Q`` show
 ``beta'_ij >= epsilon`` for every pair, ``J >= delta`` (so ``Q`` misses F_d, F0, F1, F2 and dF')
 and ``(grad_x J)^T Phi x > 0`` (``Phi`` and the frame offset enclosed one ulp outward around
 their doubles); ``x`` is checked in the target disc exactly. The checker re-proves the recorded
@@ -34,14 +34,14 @@ import numpy as np
 from canav_verify.navigation import compose
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.krawczyk import krawczyk_contains
-from canav_verify.navigation.record import SADDLE, UNDECIDED, NavigationTree
-from canav_verify.navigation.region import navigation_region
-from canav_verify.navigation.witness import (
+from canav_verify.navigation.minimum_witness import (
     _interval_pieces,
     _lo,
     _make,
     jacobian_and_curvature,
 )
+from canav_verify.navigation.nf_region import navigation_region
+from canav_verify.navigation.record import SADDLES, UNDECIDED, NavigationTree
 
 __all__ = ["MovingWitness", "in_target_disc", "prove", "saddle_summary"]
 
@@ -175,7 +175,7 @@ def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | Non
         return None
     tree = NavigationTree.from_dict(tree_d)
     lo, hi, _ = tree.boxes()
-    sad = tree.claims == SADDLE
+    sad = np.isin(tree.claims, SADDLES)  # every form of the saddle claim (c)
     root = float(np.prod(tree.root_hi - tree.root_lo))
     und = tree.claims == UNDECIDED
     out = {"boxes": int(sad.sum()), "volume": 0.0, "fraction": 0.0, "bounding_box": None,

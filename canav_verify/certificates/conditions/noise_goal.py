@@ -11,7 +11,7 @@ so ``max(ell, 0)`` is sound too). ``{J < g}`` is inside the tracking set, so F3 
 superset of the true F3 and NF's region ``J >= g`` a superset of ``J >= inf J + delta``: every
 sound side stays sound. For the packet-dropping receiver ``g = delta`` and nothing changes.
 
-Which of the paper's lemmas apply is :func:`canav_verify.channel.noise_goal.lemma_applicability`
+Which of the paper's lemmas apply is :func:`canav_verify.channel.goal_set.lemma_applicability`
 (the paper states none for this receiver). A lemma that does not apply gets the verdict
 ``not-applicable`` (its numbers are still recorded and re-checked, for information); one that
 applies only with eq 51's changes that this toolkit does not make is ``inconclusive``. The
@@ -38,7 +38,7 @@ from canav_verify.certificates.conditions._base import (
 )
 from canav_verify.certificates.schema import FindingModel, NoiseGoalModel
 from canav_verify.certificates.verdicts import HOLDS, INCONCLUSIVE, NOT_APPLICABLE
-from canav_verify.channel.noise_goal import (
+from canav_verify.channel.goal_set import (
     APPLIES_MODIFIED,
     DOES_NOT_APPLY,
     lemma_applicability,
@@ -54,7 +54,7 @@ INF_J = "inf_J"
 _PAPER_LEMMAS = ("lemma1", "lemma4", "lemma5", "lemma6")
 _NOT_COMPUTED = {"lemma1"}
 """Lemmas whose eq 51 form this toolkit does not compute (Lemma 1's ||A|| needs grad sigma^2:
-``canav_verify.channel.noise_goal.L_bracket_noise`` is not wired in)."""
+``canav_verify.channel.goal_set.L_bracket_noise`` is not wired in)."""
 
 __all__ = ["F_PRIME", "INF_J", "KEY", "MODEL", "TITLE", "advice", "condition_advice",
            "condition_findings",
