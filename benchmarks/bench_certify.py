@@ -22,7 +22,8 @@ from canav_verify.certificates.certify import certify
 from canav_verify.scenarios import load_scenario
 
 DEFAULT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty",
-           "ref-two-robots-one-obstacle", "ref-three-robots", "paper-fig3"]
+           "ref-two-robots-one-obstacle", "ref-three-robots", "paper-fig3",
+           "paper-fig4"]  # eq 51 (issue 17): ~7 min at the default budgets
 
 
 def _gap(b) -> float:

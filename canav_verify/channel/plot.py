@@ -152,5 +152,5 @@ def plot_snr_map(snr_map: SnrMap, effective=None, ws=None, *, title: str | None 
         if effective is not None and not effective.feasible:
             title += " (INFEASIBLE)"
     ax.set_title(plain(title, limit=120), fontsize=11)
-    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=9, frameon=False)
     return fig

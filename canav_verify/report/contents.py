@@ -56,6 +56,7 @@ NONNEGATIVE = {
     "inf_beta_grad_J": "β′ > 0 on F′ times a norm",
     "sup_beta": "β′ > 0 on F′",
     "sup_beta_grad_x_J_norm_x": "β′ > 0 times norms",
+    "inf_J": "J (eq 51) is a sum of squares and noise variances σ² ≥ 0",
 }
 """Quantities that are never negative by their definition, and why: a negative side of their
 bracket is outward rounding (e.g. ``-9.882e-324``), and the report clamps it at the proved bound

@@ -239,6 +239,8 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice |
     if model is None:
         return None
     lo, hi = unnum(model.inf_J_lower), unnum(model.inf_J_upper)
-    hint = (f"tracking set J < {fmt.down(model.goal_level)} (sound lower side of inf J + δ); "
-            "Lemmas 1, 4, 5, 6: see the applicability table")
-    return Advice(TITLE, "inf J > 0 bounded soundly", "inf J", (lo, hi), "δ", model.delta, hint)
+    clamp = "" if lo >= 0 else " (J >= 0: the lower side is clamped at 0)"
+    hint = (f"tracking set J < {fmt.down(model.goal_level)} (sound lower side of inf J + δ)"
+            f"{clamp}; Lemmas 1, 4, 5, 6: see the applicability table")
+    return Advice(TITLE, "inf J > 0 bounded soundly", "inf J", (max(lo, 0.0), hi), "δ",
+                  model.delta, hint)
