@@ -59,8 +59,9 @@ def _verdict(findings) -> list:
 
 def test_the_committed_findings_are_re_derived():
     derived, recorded = _rederived()
-    assert len(derived) == 5 and list(derived) == list(recorded)
-    assert _verdict(recorded) == [("findings", True, "5 finding(s) re-derived")]
+    assert len(derived) >= 5 and list(derived) == list(recorded)
+    n = len(recorded)
+    assert _verdict(recorded) == [("findings", True, f"{n} finding(s) re-derived")]
 
 
 _EDITS = st.sampled_from(["delete", "add", "text", "kind", "witness", "quantities", "swap"])

@@ -74,11 +74,14 @@ QUANTITY_CONDITION = {
 KIND_CONDITION = {
     "assumption-fails": "validity", "navigation-certified-beyond-lemmas": "navigation",
     "spurious-local-minimum": "navigation", "critical-point-candidate": "navigation",
-    "gain-unrealistic": "moving_target",
+    "gain-unrealistic": "moving_target", "moving-target-unmeetable": "moving_target",
+    "moving-target-unmeetable-unproved": "moving_target", "static-target": "moving_target",
+    "objective-not-C1": "noise_goal",
 }
 """The condition of a finding that names no quantity (or whose kind decides it)."""
 
-IMPOSSIBLE_KINDS = ("condition-unmeetable", "gain-unrealistic", "spurious-local-minimum")
+IMPOSSIBLE_KINDS = ("condition-unmeetable", "gain-unrealistic", "spurious-local-minimum",
+                    "moving-target-unmeetable")
 """Findings that prove a condition (or a law's gain) cannot be met, whatever the budget."""
 
 _STATUS = {"budget": "budget", "empty-region": "empty region", "converged": "converged"}
