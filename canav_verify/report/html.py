@@ -12,6 +12,7 @@ from functools import lru_cache
 from jinja2 import Environment, StrictUndefined
 from markupsafe import Markup
 
+from canav_verify.certificates.conditions import by_key
 from canav_verify.report._format import fmt_bracket, fmt_point, fmt_seconds
 from canav_verify.report._template import CSS, TEMPLATE
 from canav_verify.report.contents import Report, kappa_comparison
@@ -20,12 +21,20 @@ from canav_verify.report.paper import CONDITION_TEXT
 __all__ = ["report_html"]
 
 
+def _condition_title(key: str) -> str:
+    """The short title of a condition (the registry's for one without a report section, such as
+    eq 51's goal set)."""
+    if key in CONDITION_TEXT:
+        return CONDITION_TEXT[key].title.split(":")[0]
+    return by_key(key).TITLE
+
+
 @lru_cache(maxsize=1)
 def _template():
     env = Environment(autoescape=True, undefined=StrictUndefined, trim_blocks=True,
                       lstrip_blocks=True, keep_trailing_newline=True)
     env.globals.update(fmt_point=fmt_point, fmt_bracket=fmt_bracket, fmt_seconds=fmt_seconds,
-                       condition_title=lambda key: CONDITION_TEXT[key].title.split(":")[0])
+                       condition_title=_condition_title)
     return env.from_string(TEMPLATE)
 
 
