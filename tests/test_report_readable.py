@@ -19,6 +19,7 @@ from canav_verify._input import provenance_extras
 from canav_verify.checker import UNCHECKED
 from canav_verify.report import build_report, report_html, report_pdf
 from canav_verify.report.contents import NONNEGATIVE, QUANTITY_CONDITION, status_text
+from canav_verify.report.figureset import figure_specs
 from canav_verify.report.critical_points import critical_positions, plot_critical_points
 from canav_verify.report.figureset import _svg
 
@@ -222,3 +223,10 @@ def test_the_check_summary_says_what_was_verified():
     assert s.startswith("verified: 2 proof trees (1,230 leaves), 1 witnesses, 1 recorded "
                         "numbers, 1 verdicts, 2 finding(s) re-derived")
     assert all(u in s for u in UNCHECKED)
+
+
+def test_the_noise_receiver_report_draws_sigma2_with_the_trajectories():
+    """issue 17: eq 51's report has the noise-variance figure; a packet-dropping one has not."""
+    keys = {f.key for f in figure_specs(build_report(_cert("paper-fig4")))}
+    assert {"noise-variance", "trajectories"} <= keys
+    assert "noise-variance" not in {f.key for f in figure_specs(build_report(_cert("paper-fig3")))}

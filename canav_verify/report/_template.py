@@ -127,6 +127,10 @@ the certificate holds the exact doubles.</p>
 {% if figures.get("snr") %}
 <h3 id="snr">SNR map and threshold contour</h3>
 {{ fig("snr", narrow=True) }}
+{% if figures.get("noise-variance") %}
+<h3 id="noise-variance">Noise variance σ²(q) (eq 51) with the trajectories</h3>
+{{ fig("noise-variance") }}
+{% endif %}
 {% elif not r.channel_enabled %}
 <p class="note">The channel is disabled (perfect link): no SNR map, no virtual obstacles.</p>
 {% endif %}

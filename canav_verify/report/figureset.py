@@ -31,9 +31,11 @@ from canav_verify.report.landscape import plot_phi_slice
 from canav_verify.report.sweeps import plot_sweep_S, plot_sweep_T
 from canav_verify.report.trajectories import (
     landscape_caption,
+    plot_noise_variance,
     plot_report_trajectories,
     ring_phi_slice,
     ring_workspace,
+    simulated_trajectories,
 )
 from canav_verify.simulate.plots import plot_trajectories
 from canav_verify.simulate.system import build_system
@@ -93,6 +95,18 @@ def _trajectory_figure(report: Report):
                                         f"of {s.trajectories.q.shape[0]} run(s)")
 
 
+class _Once:
+    """A value computed at the first call and kept."""
+
+    def __init__(self, make):
+        self._make, self._value, self._done = make, None, False
+
+    def __call__(self):
+        if not self._done:
+            self._value, self._done = self._make(), True
+        return self._value
+
+
 def figure_specs(report: Report, *, landscape_resolution: int = 161) -> list[FigureSpec]:
     """The figures of ``report``, in the order of the report."""
     sc, ws = report.scene, report.workspace
@@ -126,12 +140,20 @@ def figure_specs(report: Report, *, landscape_resolution: int = 161) -> list[Fig
                 f"witness configuration of finding {f.index} ({f.kind})",
                 lambda f=f: plot_witness(sc, f.witness, title=f"finding {f.index}: {f.kind}")))
     s = report.simulation
+    runs = _Once(lambda: simulated_trajectories(ws))  # one simulation for both figures
     if (s is None or s.trajectories is None) and ws.simulation.law != "paper":
         specs.append(FigureSpec("trajectories", "trajectories",
                                 "6 simulated runs from mixed starts with the workspace's "
                                 f"[simulation] law ({ws.simulation.law}): empty squares at the "
                                 "starts, filled ones at the ends (as in the paper's Figs. 3-5)",
-                                lambda: plot_report_trajectories(ws)))
+                                lambda: plot_report_trajectories(ws, runs=runs())))
+        if ws.channel.enabled and ws.channel.receiver == "communication-noise":
+            specs.append(FigureSpec(
+                "noise-variance", "noise variance σ²(q)",
+                "eq 51's noise variance σ²(q) of the communication-noise receiver (log10, the "
+                "seeded channel model: path loss, shadowing, fading) with the same 6 runs; "
+                "white: σ² below 1e-308 (it underflows: negligible there)",
+                lambda: plot_noise_variance(ws, runs())))
     elif s is not None and s.trajectories is not None:
         specs.append(FigureSpec("trajectories", "trajectories",
                                 "robot and target paths: empty squares at the starts, filled ones "

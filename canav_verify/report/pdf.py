@@ -434,6 +434,10 @@ def report_pdf(report: Report, figures: dict, *, certificate_sha256: str | None 
         pdf.h3("SNR map and threshold contour",
                need=0.9 * pdf.fig_height(figures.get("snr"), sq) + 12)
         pdf.figure(figures.get("snr"), sq)
+        if "noise-variance" in figures:
+            pdf.h3("Noise variance σ²(q) (eq 51) with the trajectories",
+                   need=0.9 * pdf.fig_height(figures.get("noise-variance"), wide) + 12)
+            pdf.figure(figures.get("noise-variance"), wide)
     elif not r.channel_enabled:
         pdf.para("The channel is disabled (perfect link): no SNR map, no virtual obstacles.",
                  8, "I", 90)

@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from canav_verify.channel import compute_snr_map
+from canav_verify.channel.comm_noise import sigma2_at
 from canav_verify.errors import CanavError
 from canav_verify.report.landscape import phi_slice
 from canav_verify.simulate.montecarlo import monte_carlo
@@ -99,7 +101,32 @@ def simulated_trajectories(ws: Workspace, *, runs: int = 6, seed: int | None = N
     return res, system
 
 
-def plot_report_trajectories(ws: Workspace, *, runs: int = 6, seed: int | None = None):
-    """The trajectory figure of :func:`simulated_trajectories` (the paper's Figs. 3-5)."""
-    res, system = simulated_trajectories(ws, runs=runs, seed=seed)
+def plot_report_trajectories(ws: Workspace, *, runs=6, seed: int | None = None):
+    """The trajectory figure of :func:`simulated_trajectories` (the paper's Figs. 3-5);
+    ``runs``: how many, or an already simulated ``(MonteCarloResult, System)``."""
+    res, system = (runs if isinstance(runs, tuple)
+                   else simulated_trajectories(ws, runs=runs, seed=seed))
     return plot_trajectories(res, system, figsize=(7.3, 5.1))  # legible at the PDF's width
+
+
+def plot_noise_variance(ws: Workspace, trajectories, *, resolution: int = 121):
+    """eq 51's noise variance ``sigma^2(q)`` (log10, the full channel model: the seeded SNR map)
+    over the workspace with the robots' trajectories (``trajectories``: ``(MonteCarloResult,
+    System)`` of :func:`simulated_trajectories`)."""
+    res, system = trajectories
+    snr_map = compute_snr_map(ws)
+    c, R = ws.workspace.center, ws.workspace.radius
+    gx = np.linspace(c[0] - R, c[0] + R, resolution)
+    gy = np.linspace(c[1] - R, c[1] + R, resolution)
+    X, Y = np.meshgrid(gx, gy)
+    with np.errstate(all="ignore"):
+        s2 = sigma2_at(ws, X, Y, snr_map=snr_map)
+        v = np.log10(np.where(s2 > 0, s2, np.nan))
+    v[np.hypot(X - c[0], Y - c[1]) > R] = np.nan
+
+    def background(fig, ax):
+        im = ax.pcolormesh(gx, gy, v, cmap="magma", shading="nearest", zorder=0)
+        fig.colorbar(im, ax=ax, shrink=0.8, label="log10 σ² (eq 51)")
+
+    return plot_trajectories(res, system, figsize=(7.3, 5.6), background=background,
+                             title=f"{ws.name}: noise variance σ²(q) and {len(res.runs)} runs")

@@ -71,7 +71,7 @@ def _scene(ax, system, handles):
 
 
 def plot_trajectories(result, system, *, max_runs: int = 20, title: str | None = None,
-                      figsize=(10.6, 7.4)) -> Figure:
+                      figsize=(10.6, 7.4), background=None) -> Figure:
     """Robot and target trajectories of a Monte Carlo result (file frame).
 
     Empty squares mark the starts and filled ones the final positions (as in the paper's
@@ -84,6 +84,8 @@ def plot_trajectories(result, system, *, max_runs: int = 20, title: str | None =
     system : System
     max_runs : int
         Draw at most this many runs (the first ones).
+    background : callable, optional
+        ``background(fig, ax)`` draws under the scene (e.g. a noise-variance map).
     """
     traj = result.trajectories
     if traj is None:
@@ -91,6 +93,8 @@ def plot_trajectories(result, system, *, max_runs: int = 20, title: str | None =
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
+    if background is not None:
+        background(fig, ax)
     handles = []
     _scene(ax, system, handles)
     ws = system.workspace
