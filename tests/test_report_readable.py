@@ -19,9 +19,8 @@ from canav_verify._input import provenance_extras
 from canav_verify.checker import UNCHECKED
 from canav_verify.report import build_report, report_html, report_pdf
 from canav_verify.report.contents import NONNEGATIVE, QUANTITY_CONDITION, status_text
-from canav_verify.report.figureset import figure_specs
 from canav_verify.report.critical_points import critical_positions, plot_critical_points
-from canav_verify.report.figureset import _svg
+from canav_verify.report.figureset import _svg, figure_specs
 
 ROOT = Path(__file__).resolve().parents[1] / "certificates"
 FORBIDDEN = ("[inf, inf]", "[-inf, -inf]", "≥ -inf", "T ≥ inf", "≥ inf (", "μ > inf")
