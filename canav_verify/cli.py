@@ -532,13 +532,14 @@ def simulate_cmd(workspace, runs, seed, out, starts, integrator, law, certificat
             for path in written.values():
                 click.echo(f"wrote {path}")
     else:
+        from canav_verify.report.trajectories import phi_landscape_figure
         from canav_verify.simulate.run import simulate_and_write, summary_lines
 
         if kappa_scan is not None:
             raise click.UsageError("--kappa-scan: needs --certificate")
         res, written = simulate_and_write(
             ws, runs=runs, seed=seed, out_dir=out, starts=starts or "workspace",
-            integrator=integrator,
+            integrator=integrator, landscape=phi_landscape_figure,
             **({} if law is None else {"law": law}))
         ok = True
         if as_json:

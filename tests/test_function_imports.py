@@ -19,8 +19,6 @@ PACKAGE = Path(canav_verify.__file__).parent
 ALLOWED = {
     ("channel/discs.py", "cvxpy"): "heavy (~0.7 s); only when cells need an enclosing disc",
     ("channel/plot.py", "matplotlib"): "heavy; the checker and certify load channel, never plot",
-    ("simulate/run.py", "canav_verify.report"): "the report package (fpdf, jinja2, the engine) "
-                                                "imports the simulator: figures only",
     ("sweep/run.py", "canav_verify.sweep.plots"): "pulls in the report package: plots only",
     ("sweep/executors.py", "distributed"): "optional: the dask extra",
 }

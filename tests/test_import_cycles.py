@@ -1,8 +1,9 @@
 """No import cycles in the package, not even hidden in function-level imports (issue 13 item 4).
 
 A static check: every ``import`` of a package module, at module level or inside a function, is
-an edge of the import graph (imports under ``if TYPE_CHECKING:`` never run and are left out;
-so is a module's import of its own parent packages, which Python always imports first). The
+an edge of the import graph, and so is the implicit import of that module's parent packages
+(imports under ``if TYPE_CHECKING:`` never run and are left out; so is a module's import of its
+own parent packages, which Python always imports first). The
 graph's strongly connected components must all be single modules.
 """
 
@@ -64,6 +65,13 @@ def import_graph() -> dict[str, set[str]]:
                     t = t.rpartition(".")[0]
                 if t and t != m and not m.startswith(t + "."):
                     graph[m].add(t)
+                # importing a.b.c runs a.b's __init__ first: an edge to every parent package
+                # that is not one of m's own (report -> simulate.system -> simulate/__init__)
+                p = t.rpartition(".")[0] if t else ""
+                while p and p != "canav_verify":
+                    if p in mods and p != m and not m.startswith(p + "."):
+                        graph[m].add(p)
+                    p = p.rpartition(".")[0]
     return graph
 
 

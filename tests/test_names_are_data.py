@@ -15,6 +15,7 @@ from canav_verify._input import MAX_NAME, MAX_STRING
 from canav_verify.errors import WorkspaceError
 from canav_verify.report import build_report, render_figures, render_report
 from canav_verify.report.render import certificate_sha256, recorded_sha256
+from canav_verify.report.trajectories import phi_landscape_figure
 from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import Workspace
 
@@ -56,7 +57,7 @@ def test_snr_and_trajectory_figures_render_hostile_names(tmp_path):
     paths = write_channel_outputs(ws, tmp_path / "channel", dpi=30)
     assert paths["png"].read_bytes().startswith(b"\x89PNG")
     assert "<script>" not in paths["svg"].read_text()  # text drawn as paths or escaped
-    run_simulation(ws, runs=1, seed=0, out_dir=tmp_path / "sim", t_final=0.5)
+    run_simulation(ws, runs=1, seed=0, out_dir=tmp_path / "sim", t_final=0.5, landscape=phi_landscape_figure)
     assert (tmp_path / "sim" / "trajectories.png").read_bytes().startswith(b"\x89PNG")
 
 

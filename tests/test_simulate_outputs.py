@@ -9,6 +9,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from canav_verify.errors import ArgumentError
+from canav_verify.report.trajectories import phi_landscape_figure
 from canav_verify.scenarios import load_scenario
 from canav_verify.simulate import (
     build_system,
@@ -28,7 +29,7 @@ def three():
 
 def test_run_simulation_writes_its_files(tmp_path):
     ws = load_scenario("ref-two-robots-one-obstacle")
-    res = run_simulation(ws, runs=3, seed=4, out_dir=tmp_path, starts="uniform", t_final=4.0)
+    res = run_simulation(ws, runs=3, seed=4, out_dir=tmp_path, starts="uniform", t_final=4.0, landscape=phi_landscape_figure)
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["phi_landscape.png", "simulation.json", "trajectories.npz",
                      "trajectories.png"]
@@ -113,7 +114,7 @@ def test_names_with_dollar_signs_do_not_break_the_figures(tmp_path):
         for entry in table:
             entry["robots"] = ["$\\bad$" if n == "a" else "a$b" for n in entry["robots"]]
     ws = Workspace.from_dict(d)
-    run_simulation(ws, runs=1, seed=0, out_dir=tmp_path, t_final=1.0)
+    run_simulation(ws, runs=1, seed=0, out_dir=tmp_path, t_final=1.0, landscape=phi_landscape_figure)
     assert (tmp_path / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     from canav_verify.channel import write_channel_outputs
 

@@ -21,10 +21,12 @@ import math
 
 import numpy as np
 
+from canav_verify._mpltext import plain
 from canav_verify.channel import compute_snr_map
 from canav_verify.channel.comm_noise import sigma2_at
 from canav_verify.errors import CanavError
-from canav_verify.report.landscape import phi_slice
+from canav_verify.report.landscape import phi_slice, plot_phi_slice
+from canav_verify.report.scene import Scene
 from canav_verify.simulate.montecarlo import monte_carlo
 from canav_verify.simulate.plots import plot_trajectories
 from canav_verify.simulate.system import build_system
@@ -130,3 +132,13 @@ def plot_noise_variance(ws: Workspace, trajectories, *, resolution: int = 121):
 
     return plot_trajectories(res, system, figsize=(7.3, 5.6), background=background,
                              title=f"{ws.name}: noise variance σ²(q) and {len(res.runs)} runs")
+
+
+def phi_landscape_figure(ws: Workspace, effective: dict):
+    """The simulator's ``phi_landscape.png`` (the paper's Fig. 2): :func:`ring_phi_slice` drawn
+    over the certificate-style scene (passed to :func:`canav_verify.simulate.run.write_outputs`
+    by the command line)."""
+    sl, where = ring_phi_slice(ws, effective)
+    fig = plot_phi_slice(sl, Scene.from_certificate(ws, effective))
+    fig.suptitle(f"{plain(ws.name or 'workspace')}: φ for robot 0, {where}", fontsize=10)
+    return fig

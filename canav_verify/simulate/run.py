@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 from canav_verify._io import atomic_write_bytes, atomic_write_text
-from canav_verify._mpltext import plain
 from canav_verify.errors import ArgumentError
 from canav_verify.simulate.crosscheck import cross_check
 from canav_verify.simulate.metrics import MonteCarloResult
@@ -37,7 +36,8 @@ __all__ = ["certificate_check", "run_simulation", "simulate_and_write", "summary
 
 
 def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
-                   starts="workspace", integrator: str = "rk4", **overrides) -> MonteCarloResult:
+                   starts="workspace", integrator: str = "rk4", landscape=None,
+                   **overrides) -> MonteCarloResult:
     """Simulate ``ws`` and optionally write the outputs.
 
     Parameters
@@ -54,6 +54,9 @@ def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
         ``"workspace"`` (default), ``"uniform"``, ``"adversarial"``, ``"mixed"`` or an array
         (runs, N, 2) in the file's frame.
     integrator : {"rk4", "adaptive"}
+    landscape : callable, optional
+        ``landscape(ws, effective) -> Figure`` for ``phi_landscape.png`` (see
+        :func:`write_outputs`).
     **overrides
         Fields of :class:`~canav_verify.simulate.options.SimOptions` (``t_final``, ``dt``,
         ``estimate``, ``law``, ``delta``, ...).
@@ -63,17 +66,19 @@ def run_simulation(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
     MonteCarloResult
     """
     return simulate_and_write(ws, runs=runs, seed=seed, out_dir=out_dir, starts=starts,
-                              integrator=integrator, **overrides)[0]
+                              integrator=integrator, landscape=landscape, **overrides)[0]
 
 
 def simulate_and_write(ws, *, runs: int = 1, seed: int | None = None, out_dir=None,
-                       starts="workspace", integrator: str = "rk4", **overrides):
+                       starts="workspace", integrator: str = "rk4", landscape=None,
+                       **overrides):
     """:func:`run_simulation` that also returns the files written (name -> path; empty
     without ``out_dir``)."""
     system = build_system(ws)
     result = monte_carlo(system, runs=runs, seed=seed, starts=starts, integrator=integrator,
                          store=True, **overrides)
-    paths = write_outputs(result, system, out_dir) if out_dir is not None else {}
+    paths = (write_outputs(result, system, out_dir, landscape=landscape)
+             if out_dir is not None else {})
     return result, paths
 
 
@@ -83,14 +88,14 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
-def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
-    """Write the files of :func:`run_simulation` into ``out_dir``; returns name -> path."""
-    # the report package imports the simulator (report.trajectories) and loads fpdf, jinja2 and
-    # the bound engine: at module level it would make the two packages import each other
-    from canav_verify.report.landscape import plot_phi_slice  # heavy + cycle: report package
-    from canav_verify.report.scene import Scene  # heavy + cycle: report package
-    from canav_verify.report.trajectories import ring_phi_slice  # heavy + cycle: report package
+def write_outputs(result: MonteCarloResult, system, out_dir, *,
+                  landscape=None) -> dict[str, Path]:
+    """Write the files of :func:`run_simulation` into ``out_dir``; returns name -> path.
 
+    ``landscape(ws, effective) -> Figure`` draws ``phi_landscape.png`` (the command line passes
+    :func:`canav_verify.report.trajectories.phi_landscape_figure`: the simulator does not import
+    the report package, which imports the simulator); without it that file is not written.
+    """
     out = Path(out_dir)
     paths = {}
     data = result.to_dict()
@@ -104,11 +109,9 @@ def write_outputs(result: MonteCarloResult, system, out_dir) -> dict[str, Path]:
         paths["trajectories.npz"] = atomic_write_bytes(out / "trajectories.npz", buf.getvalue())
         paths["trajectories.png"] = atomic_write_bytes(
             out / "trajectories.png", _png(plot_trajectories(result, system)))
-    ws, eff = system.workspace, system.prepared.effective.to_dict()
-    sl, where = ring_phi_slice(ws, eff)
-    fig = plot_phi_slice(sl, Scene.from_certificate(ws, eff))
-    fig.suptitle(f"{plain(ws.name or 'workspace')}: φ for robot 0, {where}", fontsize=10)
-    paths["phi_landscape.png"] = atomic_write_bytes(out / "phi_landscape.png", _png(fig))
+    if landscape is not None:
+        fig = landscape(system.workspace, system.prepared.effective.to_dict())
+        paths["phi_landscape.png"] = atomic_write_bytes(out / "phi_landscape.png", _png(fig))
     return paths
 
 
