@@ -53,7 +53,10 @@ pre.cmd { background: #0d1117; color: #e6edf3; padding: 10px 14px; border-radius
 @media (max-width: 900px) {
   body { font-size: 14px; } main, header, nav { padding-left: 12px; padding-right: 12px; }
   table { font-size: 12px; } td.num { white-space: normal; overflow-wrap: anywhere; }
-  th, td { padding: 3px 4px; } .facts th { width: auto; } }
+  th, td { padding: 3px 4px; } .facts th { width: auto; }
+  td.small { overflow-wrap: anywhere; }
+  /* a table wider than the screen scrolls inside itself, never the page */
+  table { display: block; max-width: 100%; overflow-x: auto; } }
 @media print {
   @page { size: A4; margin: 14mm; }
   body { font-size: 10pt; } nav { display: none; } header { background: none; }
