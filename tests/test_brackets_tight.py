@@ -168,6 +168,7 @@ def _without_timings(d):
     for q in d["quantities"].values():
         q["seconds"] = 0.0
     d["provenance"]["timings_s"] = {}
+    d["provenance"].pop("created_utc", None)  # the UTC time of the run (metadata)
     nav = d["conditions"].get("navigation") or {}
     for k in [k for k in nav if "seconds" in k]:
         nav[k] = 0.0
