@@ -12,7 +12,13 @@ from canav_verify.certificates.bundled import bundled_names
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("name", bundled_names())
+# paper-fig4's report simulates eq 51's runs and its noise-variance grid (~25-35 s): slow; the
+# other reports are the fast representatives of this check
+SLOW_REPORTS = {"paper-fig4"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_REPORTS
+                                  else n for n in bundled_names()])
 def test_committed_html_report_is_current(name, tmp_path):
     from canav_verify.report.bundled import regenerate_reports
 
