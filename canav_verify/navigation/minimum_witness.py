@@ -233,6 +233,34 @@ def jacobian_and_curvature(L, V, kappa, sel, inv):
     return jac, C
 
 
+def sel0(k, b):
+    """The selector of mask 0 (no shell scaled): every ``beta'_k`` enters as 1."""
+    return 1.0
+
+
+def inv0(k, b):
+    """The reciprocal of mask 0: ``1 / beta'_k`` as it is."""
+    return 1.0 / b
+
+
+def krawczyk_centre(ev, kappa, q, x):
+    """Krawczyk's centre data for ``kappa J grad psi`` at the point ``(q, x)`` (mask 0):
+    ``(pieces, field, Y)``, the pieces' and the field's enclosures at the point and the
+    preconditioner ``Y``, the inverse of the midpoint of the field's Jacobian; None when that
+    Jacobian is not finite or singular."""
+    L = ev.layout
+    Vy, _ = _interval_pieces(ev, q, q, x)
+    Fy = compose.field(L, Vy, float(kappa), sel0, inv0)
+    jy, _ = jacobian_and_curvature(L, Vy, float(kappa), sel0, inv0)
+    Jm = np.array([[(_lo(v) + _hi(v)) / 2 for v in row] for row in jy])
+    if not np.all(np.isfinite(Jm)):
+        return None
+    try:
+        return Vy, Fy, np.linalg.inv(Jm)
+    except np.linalg.LinAlgError:
+        return None
+
+
 def prove_minimum(ev, kappa: float, q, x) -> MinimumWitness | None:
     """Try to prove a strict local minimum of psi(., x) near the float point ``q``.
 
@@ -247,22 +275,10 @@ def prove_minimum(ev, kappa: float, q, x) -> MinimumWitness | None:
     x = np.asarray(x, dtype=float)
     P_ = region.n_pairs
 
-    def sel0(k, b):
-        return 1.0
-
-    def inv0(k, b):
-        return 1.0 / b
-
-    Vy, _ = _interval_pieces(ev, q, q, x)
-    Fy = compose.field(L, Vy, float(kappa), sel0, inv0)
-    jy, _ = jacobian_and_curvature(L, Vy, float(kappa), sel0, inv0)
-    Jy = np.array([[(_lo(v) + _hi(v)) / 2 for v in row] for row in jy])
-    if not np.all(np.isfinite(Jy)):
+    centre = krawczyk_centre(ev, kappa, q, x)
+    if centre is None:
         return None
-    try:
-        Y = np.linalg.inv(Jy)
-    except np.linalg.LinAlgError:
-        return None
+    Vy, Fy, Y = centre
     for rel in (1e-9, 1e-7, 1e-5, 1e-3):
         r = rel * (1.0 + np.abs(q).max())
         qlo, qhi = q - r, q + r

@@ -31,14 +31,16 @@ from fractions import Fraction
 
 import numpy as np
 
-from canav_verify.navigation import compose
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.krawczyk import krawczyk_contains
 from canav_verify.navigation.minimum_witness import (
     _interval_pieces,
     _lo,
     _make,
+    inv0,
     jacobian_and_curvature,
+    krawczyk_centre,
+    sel0,
 )
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import SADDLES, UNDECIDED, NavigationTree
@@ -126,22 +128,10 @@ def _prove_one(prepared, ev, kappa, q, x, *, delta, epsilon):
     L = ev.layout
     P = len(L.beta)
 
-    def sel0(k, b):
-        return 1.0
-
-    def inv0(k, b):
-        return 1.0 / b
-
-    Vy, _ = _interval_pieces(ev, q, q, x)
-    Fy = compose.field(L, Vy, float(kappa), sel0, inv0)
-    jy, _ = jacobian_and_curvature(L, Vy, float(kappa), sel0, inv0)
-    Jm = np.array([[(_lo(v) + _hi(v)) / 2 for v in row] for row in jy])
-    if not np.all(np.isfinite(Jm)):
+    centre = krawczyk_centre(ev, kappa, q, x)
+    if centre is None:
         return None
-    try:
-        Y = np.linalg.inv(Jm)
-    except np.linalg.LinAlgError:
-        return None
+    _, Fy, Y = centre
     px = _phi_x(prepared, x)
     for rel in SIZES:
         r = rel * (1.0 + np.abs(q).max())
