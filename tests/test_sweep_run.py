@@ -19,7 +19,7 @@ from canav_verify.scenarios import load_scenario
 from canav_verify.sweep import run_sweep
 
 BUDGET = {"budget_s": 300, "max_boxes": 300}
-PARAMS = ["delta=0.5:1.5:3"]
+PARAMS = ["delta=0.5:1.5:2"]  # two points: each certifies (~10 s of CPU)
 HAS_DASK = importlib.util.find_spec("distributed") is not None
 
 
@@ -45,35 +45,36 @@ def local_run(ws, tmp_path_factory):
 
 def test_local_sweep_rows_files_and_progress(local_run):
     res, out, calls = local_run
-    assert res.n_points == 3 and res.computed == 3 and res.skipped == 0 and res.n_failed == 0
-    assert calls[0] == (0, 3) and calls[-1] == (3, 3) and len(calls) == 4
+    assert res.n_points == 2 and res.computed == 2 and res.skipped == 0 and res.n_failed == 0
+    assert calls[0] == (0, 2) and calls[-1] == (2, 2) and len(calls) == 3
     assert sorted(p.name for p in (out / "points").iterdir()) == sorted(
         f"{r['key']}.json" for r in res.records)
     rows = list(csv.DictReader(io.StringIO((out / "results.csv").read_text())))
-    assert [float(r["delta"]) for r in rows] == [0.5, 1.0, 1.5]
+    assert [float(r["delta"]) for r in rows] == [0.5, 1.5]
     for r in rows:
         assert r["status"] == "ok" and r["verdict"] in ("holds", "fails", "inconclusive")
         assert float(r["T_lower"]) <= float(r["T_upper"])
         assert float(r["log10_S_lower"]) <= float(r["log10_S_upper"])
     # the point's gains are the swept values; the rest is the workspace's
-    assert [r["gains"]["delta"] for r in res.records] == [0.5, 1.0, 1.5]
+    assert [r["gains"]["delta"] for r in res.records] == [0.5, 1.5]
     assert {r["gains"]["kappa"] for r in res.records} == {4.0}
     assert (out / "T_sweep.png").stat().st_size > 0 and not (out / "verdict_map.png").exists()
 
 
+@pytest.mark.slow  # ~60 s: a dask cluster's workers import and compile everything afresh
 @pytest.mark.skipif(not HAS_DASK, reason="dask/distributed not installed "
                     "(pip install 'canav-verify[dask]')")
 def test_dask_gives_identical_results(ws, local_run, tmp_path):
     res, _, _ = local_run
     dres = run_sweep(ws, PARAMS, executor="dask", workers=2, out_dir=tmp_path, **BUDGET)
-    assert dres.n_points == 3 and dres.computed == 3
+    assert dres.n_points == 2 and dres.computed == 2
     assert _comparable(dres) == _comparable(res)
 
 
 def test_resume_skips_finished_points(ws, local_run):
     res, out, _ = local_run
     again = run_sweep(ws, PARAMS, executor="local", workers=2, out_dir=out, **BUDGET)
-    assert again.computed == 0 and again.skipped == 3
+    assert again.computed == 0 and again.skipped == 2
     assert _comparable(again) == _comparable(res)
     # an interrupted sweep: one point missing on disk is the only one recomputed
     gone = out / "points" / f"{res.records[1]['key']}.json"
@@ -83,7 +84,7 @@ def test_resume_skips_finished_points(ws, local_run):
     calls = []
     third = run_sweep(ws, PARAMS, executor="local", workers=2, out_dir=out,
                       progress=lambda d, t: calls.append((d, t)), **BUDGET)
-    assert third.computed == 1 and third.skipped == 2 and calls[0] == (2, 3)
+    assert third.computed == 1 and third.skipped == 1 and calls[0] == (1, 2)
     assert gone.exists() and kept.stat().st_mtime_ns == mtime
     assert _comparable(third) == _comparable(res)
 
