@@ -21,8 +21,8 @@ from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import compose
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 
-__all__ = ["CriticalPoint", "MinimumWitness", "critical_points", "prove_minimum",
-           "target_samples"]
+__all__ = ["CriticalPoint", "MinimumWitness", "critical_points", "interval_pieces", "lower_end",
+           "prove_minimum", "scalar_interval", "target_samples", "upper_end"]
 
 
 @dataclass(frozen=True)
@@ -201,21 +201,25 @@ def critical_points(ev, kappa: float, *, starts: int = 64, seed: int = 0,
     return tuple(found)
 
 
-def _interval_pieces(ev, qlo, qhi, x):
+def interval_pieces(ev, qlo, qhi, x):
+    """The model's pieces and region constraints enclosed on the box ``[qlo, qhi]`` at target ``x``."""
     lo = np.concatenate([qlo, x])[None, :]
     hi = np.concatenate([qhi, x])[None, :]
     return ev.pieces(lo, hi), ev.constraints(lo, hi)
 
 
-def _make(a, b):
+def scalar_interval(a, b):
+    """The engine's one-element interval ``[a, b]``."""
     return Interval(np.array([float(a)]), np.array([float(b)]))
 
 
-def _lo(v):
+def lower_end(v):
+    """The lower end of a one-element interval, as a float."""
     return float(np.asarray(v.lo).reshape(-1)[0])
 
 
-def _hi(v):
+def upper_end(v):
+    """The upper end of a one-element interval, as a float."""
     return float(np.asarray(v.hi).reshape(-1)[0])
 
 
@@ -249,10 +253,10 @@ def krawczyk_centre(ev, kappa, q, x):
     preconditioner ``Y``, the inverse of the midpoint of the field's Jacobian; None when that
     Jacobian is not finite or singular."""
     L = ev.layout
-    Vy, _ = _interval_pieces(ev, q, q, x)
+    Vy, _ = interval_pieces(ev, q, q, x)
     Fy = compose.field(L, Vy, float(kappa), sel0, inv0)
     jy, _ = jacobian_and_curvature(L, Vy, float(kappa), sel0, inv0)
-    Jm = np.array([[(_lo(v) + _hi(v)) / 2 for v in row] for row in jy])
+    Jm = np.array([[(lower_end(v) + upper_end(v)) / 2 for v in row] for row in jy])
     if not np.all(np.isfinite(Jm)):
         return None
     try:
@@ -282,19 +286,19 @@ def prove_minimum(ev, kappa: float, q, x) -> MinimumWitness | None:
     for rel in (1e-9, 1e-7, 1e-5, 1e-3):
         r = rel * (1.0 + np.abs(q).max())
         qlo, qhi = q - r, q + r
-        V, (GLO, _) = _interval_pieces(ev, qlo, qhi, x)
+        V, (GLO, _) = interval_pieces(ev, qlo, qhi, x)
         if not (np.all(GLO[0, :P_] > 0) and np.all(GLO[0, P_:] >= 0)):
             continue
         jac, C = jacobian_and_curvature(L, V, float(kappa), sel0, inv0)
-        if not krawczyk_contains(Fy, jac, Y, q, qlo, qhi, _make, _lo, _hi):
+        if not krawczyk_contains(Fy, jac, Y, q, qlo, qhi, scalar_interval, lower_end, upper_end):
             continue
-        mid = np.array([[(_lo(v) + _hi(v)) / 2 for v in row] for row in C])
+        mid = np.array([[(lower_end(v) + upper_end(v)) / 2 for v in row] for row in C])
         try:
             P = np.linalg.inv(np.linalg.cholesky(mid))
         except np.linalg.LinAlgError:
             return None
-        if congruent_gershgorin(C, P, _make, _lo):
-            Jv = float((_lo(Vy[L.J]) + _hi(Vy[L.J])) / 2)
+        if congruent_gershgorin(C, P, scalar_interval, lower_end):
+            Jv = float((lower_end(Vy[L.J]) + upper_end(Vy[L.J])) / 2)
             return MinimumWitness(tuple(map(float, x)), tuple(map(float, qlo)),
                                   tuple(map(float, qhi)), tuple(map(float, q)), Y, P, Jv)
     return None

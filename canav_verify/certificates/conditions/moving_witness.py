@@ -34,13 +34,14 @@ import numpy as np
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.krawczyk import krawczyk_contains
 from canav_verify.navigation.minimum_witness import (
-    _interval_pieces,
-    _lo,
-    _make,
+    interval_pieces,
     inv0,
     jacobian_and_curvature,
     krawczyk_centre,
+    lower_end,
+    scalar_interval,
     sel0,
+    upper_end,
 )
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import SADDLES, UNDECIDED, NavigationTree
@@ -98,20 +99,16 @@ def in_target_disc(prepared, x_model) -> bool:
 def _enclose(v: float):
     """An interval around the double ``v`` that contains the decimal ``repr(v)`` the model
     uses (one ulp each side)."""
-    return _make(math.nextafter(v, -math.inf), math.nextafter(v, math.inf))
+    return scalar_interval(math.nextafter(v, -math.inf), math.nextafter(v, math.inf))
 
 
 def _phi_x(prepared, x):
     """``Phi (x + offset)`` enclosed (the frame of eq 3), ``x`` a float point."""
     Phi = prepared.workspace.target.Phi
     off = prepared.dynamics_offset
-    xt = [_make(float(x[k]), float(x[k])) + _enclose(float(off[k])) for k in range(2)]
+    xt = [scalar_interval(float(x[k]), float(x[k])) + _enclose(float(off[k])) for k in range(2)]
     return [_enclose(float(Phi[r][0])) * xt[0] + _enclose(float(Phi[r][1])) * xt[1]
             for r in range(2)]
-
-
-def _hi(v):
-    return float(np.asarray(v.hi).reshape(-1)[0])
 
 
 def _numerical(prepared, ev, q, x):
@@ -136,22 +133,22 @@ def _prove_one(prepared, ev, kappa, q, x, *, delta, epsilon):
     for rel in SIZES:
         r = rel * (1.0 + np.abs(q).max())
         qlo, qhi = q - r, q + r
-        V, _ = _interval_pieces(ev, qlo, qhi, x)
-        if not all(_lo(V[L.beta[k]]) >= epsilon for k in range(P)):
+        V, _ = interval_pieces(ev, qlo, qhi, x)
+        if not all(lower_end(V[L.beta[k]]) >= epsilon for k in range(P)):
             continue
-        if not _lo(V[L.J]) >= delta:
+        if not lower_end(V[L.J]) >= delta:
             continue
         N = V[L.gxJ[0]] * px[0] + V[L.gxJ[1]] * px[1]
-        if not _lo(N) > 0:
+        if not lower_end(N) > 0:
             continue
         jac, _ = jacobian_and_curvature(L, V, float(kappa), sel0, inv0)
-        if not krawczyk_contains(Fy, jac, Y, q, qlo, qhi, _make, _lo, _hi):
+        if not krawczyk_contains(Fy, jac, Y, q, qlo, qhi, scalar_interval, lower_end, upper_end):
             continue
-        Jhi = _hi(V[L.J])
+        Jhi = upper_end(V[L.J])
         return {"x": [float(v).hex() for v in x], "q_lo": [float(v).hex() for v in qlo],
                 "q_hi": [float(v).hex() for v in qhi], "y": [float(v).hex() for v in q],
-                "Y": _b64(Y), "N_lower": _lo(N), "J_upper": Jhi,
-                "psi_dot_lower": float(np.nextafter(_lo(N) / Jhi / (1 + 1e-15), 0.0))}
+                "Y": _b64(Y), "N_lower": lower_end(N), "J_upper": Jhi,
+                "psi_dot_lower": float(np.nextafter(lower_end(N) / Jhi / (1 + 1e-15), 0.0))}
     return None
 
 
