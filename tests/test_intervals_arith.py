@@ -360,7 +360,7 @@ def test_division_by_intervals_containing_zero():
     lo, hi = ends(Interval(1.0, 2.0) / Interval(-2.0, 0.0))
     assert lo == -np.inf and hi == np.nextafter(-0.5, 0.0)
     assert ends(Interval(-1.0, 2.0) / Interval(0.0, 1.0)) == (-np.inf, np.inf)
-    assert ends(Interval(0.0, 0.0) / Interval(0.0, 1.0)) == (-TINY, TINY)  # 0 / (0, 1] = 0
+    assert ends(Interval(0.0, 0.0) / Interval(0.0, 1.0)) == (0.0, 0.0)  # 0 / (0, 1] = 0 exactly
     assert ends(Interval(1.0, 1.0) / Interval(0.0, 0.0)) == (-np.inf, np.inf)
     assert ends(Interval(1.0, 1.0) / 0.0) == (-np.inf, np.inf)
 
@@ -369,8 +369,10 @@ def test_nan_producing_ends_give_the_whole_line():
     whole = (-np.inf, np.inf)
     inf = Interval(np.inf, np.inf)
     assert (float((inf - inf).lo), float((inf - inf).hi)) == whole
-    z = Interval(0.0, 0.0) * Interval(1.0, np.inf)
+    z = Interval(-TINY, 0.0) * Interval(1.0, np.inf)  # 0 * inf
     assert (float(z.lo), float(z.hi)) == whole
+    z = Interval(0.0, 0.0) * Interval(1.0, np.inf)  # except for an exactly zero factor
+    assert (float(z.lo), float(z.hi)) == (0.0, 0.0)
     q = Interval(1.0, np.inf) / Interval(1.0, np.inf)  # inf / inf
     assert (float(q.lo), float(q.hi)) == whole
 

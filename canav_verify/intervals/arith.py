@@ -10,6 +10,10 @@ Conventions:
 
 * The whole line is ``[-inf, inf]``. A NaN produced by an end computation (``inf - inf``,
   ``0 * inf``, ``inf / inf``) makes that element the whole line; results never contain NaN.
+  The one exception is a product with a factor exactly ``[0, 0]``: it is ``[0, 0]`` (the other
+  factor's values are reals, even when its enclosure has an infinite end), and so is a quotient
+  with a dividend exactly ``[0, 0]`` (``0 / y = 0`` for every ``y != 0``), as in the checker's
+  arb end-point arithmetic.
 * Division by an interval containing 0 gives the enclosure of the quotient over the non-zero
   divisors: a half-line when the divisor only touches 0 at one end and the dividend has one sign
   (``1 / [0, 2] = [0.5, inf]``), the whole line otherwise.
@@ -30,6 +34,7 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals.constants import double_enclosure, exact_values
+from canav_verify.intervals.raw import zero_factor
 from canav_verify.intervals.rounding import _down, _up
 from canav_verify.intervals.truth import Truth
 
@@ -363,7 +368,8 @@ def _mul(a: Interval, b: Interval) -> Interval:
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))  # np.minimum propagates NaN
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
     lo, hi = _whole_where_nan(lo, hi)  # 0 * inf
-    return _make(_down(lo), _up(hi))
+    lo, hi = _down(lo), _up(hi)
+    return _make(*zero_factor(a.lo, a.hi, b.lo, b.hi, lo, hi))
 
 
 @_quietly
@@ -406,7 +412,11 @@ def _div(a: Interval, b: Interval) -> Interval:
         hi = np.where(upper_end & nonpos, q4, hi)
         hi = np.where(lower_end & nonneg, q1, hi)
     lo, hi = _whole_where_nan(lo, hi)  # inf / inf, 0 / 0
-    return _make(_down(lo), _up(hi))
+    lo, hi = _down(lo), _up(hi)
+    nought = (a.lo == 0.0) & (a.hi == 0.0)  # 0 / y = 0 for every y != 0 of the divisor
+    if np.any(nought):
+        lo, hi = np.where(nought, 0.0, lo), np.where(nought, 0.0, hi)
+    return _make(lo, hi)
 
 
 # -- elementary functions ----------------------------------------------------------------------

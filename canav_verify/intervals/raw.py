@@ -25,7 +25,7 @@ from canav_verify.intervals.rounding import _down, _up
 
 __all__ = ["add", "add_inv", "iabs", "iabs_inv", "imax", "imax_inv", "imin", "imin_inv", "mul",
            "mul_inv", "narrow", "neg", "scale", "scale_inv", "shift", "shift_inv", "sqr",
-           "sqr_inv", "sqrt", "sqrt_inv"]
+           "sqr_inv", "sqrt", "sqrt_inv", "zero_factor"]
 
 _INF = np.inf
 
@@ -69,7 +69,20 @@ def mul(al, ah, bl, bh):
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))  # propagates NaN (0 * inf)
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
     lo, hi = _whole_where_nan(lo, hi)
-    return _down(lo), _up(hi)
+    return zero_factor(al, ah, bl, bh, _down(lo), _up(hi))  # [0, 0] * x = [0, 0]
+
+
+def zero_factor(al, ah, bl, bh, lo, hi):
+    """A product with a factor exactly ``[0, 0]`` is ``[0, 0]``, whatever the other factor.
+
+    Sound: the other factor's enclosure is a closed set of reals (an infinite end bounds the
+    reals, it is never a value), and ``0 x = 0`` for every real ``x``; without the rule
+    ``0 * inf`` gives the whole line (a removable ``Heaviside(r - 1) q / r`` at ``r = 0``).
+    """
+    zero = ((al == 0.0) & (ah == 0.0)) | ((bl == 0.0) & (bh == 0.0))
+    if np.any(zero):
+        lo, hi = np.where(zero, 0.0, lo), np.where(zero, 0.0, hi)
+    return lo, hi
 
 
 def _magnitudes(l, h):
