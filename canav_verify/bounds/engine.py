@@ -40,6 +40,7 @@ import sympy as sp
 from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
+from canav_verify.bounds.compass import compass_search
 from canav_verify.bounds.contractor import box_contractor
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
@@ -57,6 +58,8 @@ _POLISH_EVERY = 64  # batches between local polishes of a new incumbent
 _N_SAMPLES_IN_BOX = 8  # ... and, with contraction, seeded samples in each of those children
 _MAX_BACKOFF = 16
 _DEFER_BATCHES = 2  # with contraction: batches before the witness search's local polish  # at most this many batches between two witness-candidate attempts
+_N_COMPASS = 4  # with contraction: the best feasible candidates improved by compass search
+_COMPASS_STEPS = 24  # ... in at most this many steps (bounds.compass)
 _MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
 
@@ -245,7 +248,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       n_samples: int, n_starts: int, split: str = "scaled",
                       stop_at_witness: bool = False,
                       prepare: Callable | None = None,
-                      contract: Callable | None = None, empty_code: int = BOUNDED) -> _Run:
+                      contract: Callable | None = None, empty_code: int = BOUNDED,
+                      cut_gap: float = 0.0) -> _Run:
     """Maximise ``g`` over ``region``.
 
     ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
@@ -254,7 +258,10 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     ``contract(lo, hi, inc, inside) -> (lo, hi, empty)``, if given, narrows new boxes by
     constraint propagation (:mod:`.contractor`; region constraints where ``inside`` is False,
     the objective cut ``g >= inc``); significant contractions are recorded in the tree and an
-    emptied box becomes a leaf with claim ``empty_code``.
+    emptied box becomes a leaf with claim ``empty_code``. ``cut_gap > 0`` raises the cut (and the
+    pruning level) above the incumbent by that share of the gap (see ``cut_level``). With
+    ``contract``, the witness candidates of each attempt are also improved by a compass search
+    (:mod:`.compass`).
     """
     t0 = time.perf_counter()
     d = region.dim
@@ -298,9 +305,25 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     rec_lo: list[np.ndarray] = []
     rec_hi: list[np.ndarray] = []
 
+    floor = -math.inf  # the sound side is at least every cut level used (see cut_level)
+
+    def cut_level():
+        """The objective cut and pruning level: the incumbent, raised by a share of the gap.
+
+        Points with ``g`` below ``inc + eps`` may be removed when the sound side is kept at
+        least ``inc + eps`` (``floor``): with ``eps = cut_gap * max(gap |inc|, atol)``,
+        ``cut_gap <= 1/2``, the final gap stays within the target.
+        """
+        nonlocal floor
+        if not math.isfinite(inc) or cut_gap == 0.0:
+            return inc
+        lev = inc + cut_gap * max(gap * abs(inc), atol)
+        floor = max(floor, lev)
+        return lev
+
     def contracted(lo, hi, ids, inside):
         """Contract new boxes; record the significant contractions; drop the emptied boxes."""
-        nlo, nhi, empty = contract(lo, hi, inc, inside)
+        nlo, nhi, empty = contract(lo, hi, cut_level(), inside)
         w = hi - lo
         with np.errstate(invalid="ignore", divide="ignore"):
             gain = np.where(w > 0, ((nlo - lo) + (hi - nhi)) / np.where(w > 0, w, 1.0), 0.0)
@@ -348,7 +371,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     it, next_try, interval = 0, 0, 1  # witness candidates: exponential back-off when useless
     while True:
         it += 1
-        U = max(open_.max_ub(), pruned_max, stuck_max)
+        U = max(open_.max_ub(), pruned_max, stuck_max, floor)
         if inc_point is not None and _converged(U, inc, gap, atol):
             status, message = "converged", f"relative gap <= {gap:g}"
             break
@@ -426,8 +449,9 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         if cid.size == 0:
             continue
         glo, ghi, sm = g_box(clo, chi)
-        # prune against the incumbent (strict: the box holding the incumbent always survives)
-        low = ghi < inc
+        # prune against the incumbent (strict: the box holding the incumbent always survives),
+        # or against the raised cut level (then the sound side is at least that level)
+        low = ghi < (cut_level() if contract is not None else inc)
         if low.any():
             pruned_max = max(pruned_max, float(ghi[low].max()))
             live = ~low
@@ -445,6 +469,16 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 u = cand_rng.random((_N_SAMPLES_IN_BOX, *clo[top].shape))
                 P = np.concatenate([P, (clo[top] + u * (chi[top] - clo[top])).reshape(-1, d)])
             feas = region.feasible(P)
+            if contract is not None:  # compass search from the best of them, the incumbent
+                S = P[feas]
+                S = S[np.argsort(-np.nan_to_num(search.float_g(S), nan=-np.inf),
+                                 kind="stable")[:_N_COMPASS]]
+                if inc_point is not None:
+                    S = np.concatenate([S, inc_point[None, :]])
+                Q = compass_search(search.float_g, region.margin, root_lo, root_hi, S,
+                                   np.broadcast_to(0.25 * (chi[top[0]] - clo[top[0]]), S.shape),
+                                   iters=_COMPASS_STEPS)
+                P, feas = np.concatenate([P, Q]), np.concatenate([feas, region.feasible(Q)])
             improved = False
             if feas.any():
                 p, val = search.best(P[feas])
@@ -462,7 +496,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             inc_polished, since_polish = True, 0
         if progress is not None and time.perf_counter() - last_report >= 0.5:
             last_report = time.perf_counter()
-            progress(boxes, inc, max(open_.max_ub(), pruned_max, stuck_max), elapsed())
+            progress(boxes, inc, max(open_.max_ub(), pruned_max, stuck_max, floor), elapsed())
 
     # final polish of the incumbent (improves the witness side only; skipped when converged)
     if search is not None and (status != "converged" or contract is None) \
@@ -471,7 +505,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         p, val = search.best(search.polish(inc_point[None, :]))
         if val > inc:
             inc, inc_point = val, p
-    U = max(open_.max_ub(), pruned_max, stuck_max)
+    U = max(open_.max_ub(), pruned_max, stuck_max, floor)
     if status == "budget" and inc_point is not None and _converged(U, inc, gap, atol):
         status, message = "converged", f"relative gap <= {gap:g} (after polishing the witness)"
     parent = np.concatenate(parents) if parents else np.zeros(0, np.int32)
@@ -510,7 +544,8 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 
 
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
-           max_open, n_samples, n_starts, split, centered=False, contract=False) -> Bracket:
+           max_open, n_samples, n_starts, split, centered=False, contract=False,
+           cut_gap=0.0) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -521,6 +556,9 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
         raise ArgumentError(f"centered: must be True or False, got {centered!r}")
     if not isinstance(contract, bool):
         raise ArgumentError(f"contract: must be True or False, got {contract!r}")
+    if isinstance(cut_gap, bool) or not isinstance(cut_gap, int | float) \
+            or not 0 <= cut_gap <= 0.5:
+        raise ArgumentError(f"cut_gap: must be a number in [0, 0.5], got {cut_gap!r}")
     if split == "smear" and not centered:
         raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
@@ -554,7 +592,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             seed=int(seed), progress=rep, batch=int(batch),
                             max_open=int(max_open), n_samples=int(n_samples),
                             n_starts=int(n_starts), split=split, prepare=prepare,
-                            contract=box_contractor(region, forms, kind) if contract else None)
+                            contract=box_contractor(region, forms, kind) if contract else None,
+                            cut_gap=float(cut_gap) if contract else 0.0)
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -623,6 +662,12 @@ _DOC_PARAMS = """
         (:mod:`.contractor`: HC4-revise on the region's relational conjuncts and on the
         objective cut ``f >= witness`` for a sup, ``f <= witness`` for an inf). Contractions
         are recorded in the proof tree and re-proved by the checker.
+    cut_gap : float, keyword-only
+        With ``contract=True``: raise the objective cut and the pruning level from the witness
+        ``w`` to ``w + cut_gap * max(gap |w|, atol)`` (sup; mirrored for an inf), and keep the
+        sound side at least that level, so the final gap still meets ``gap``. ``0`` (default):
+        the cut is the witness itself; ``0.5`` spends half the gap on the cut and removes more
+        of each box (about a third fewer boxes on bench_contractors' two-robot ``sup J``).
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 
@@ -637,28 +682,28 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
-              centered: bool = False, contract: bool = False,
+              centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
               options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("sup", f, region, **options.keywords())
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
-                  contract=contract)
+                  contract=contract, cut_gap=cut_gap)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
               gap: float = 1e-2, atol: float = 0.0, seed: int = 0,
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
-              centered: bool = False, contract: bool = False,
+              centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
               options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("inf", f, region, **options.keywords())
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
-                  contract=contract)
+                  contract=contract, cut_gap=cut_gap)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"

@@ -41,6 +41,8 @@ class SearchOptions:
         Add mean-value forms and the Lagrangian relaxation.
     contract : bool
         Narrow boxes by HC4-revise constraint propagation (:mod:`.contractor`).
+    cut_gap : float
+        With ``contract``: the share of the gap the objective cut may spend (``0`` to ``0.5``).
     """
 
     budget_s: float = 60.0
@@ -56,6 +58,7 @@ class SearchOptions:
     split: str = "scaled"
     centered: bool = False
     contract: bool = False
+    cut_gap: float = 0.0
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""
