@@ -14,7 +14,10 @@ overhead of a query settled at the root box. The symbolic model is the one of be
    ``{J >= 1, ||grad_q J||^2 <= 3.9}`` is empty (``||grad_q J||^2 = 4 J`` for N = 1; a
    decision query, as dReal's check of the negation);
 2. two robots: ``sup J`` over the workspace discs ``||q_i|| <= R`` and the target disc
-   ``||x - (1, 0)|| <= 0.5``, relative gap 1e-3;
+   ``||x - (1, 0)|| <= 0.5``, relative gap 1e-3 (exact: 784.5, at ``q_0 = q_1 = (-10, 0)``,
+   ``x = (1.5, 0)``); then with the tools of round 5 added one by one (``TOOLS``: the raised
+   objective cut, the absolute split, the compass witness instead of the SLSQP polish, smaller
+   batches), with the CPU cost per box;
 3. the same at gap 1.5e-5;
 4. bench A of bench_bounds (6-D ``inf ||grad_q J||``, pair active, ``J >= delta``, gap 1e-3),
    target-relative frame with the rotation fixed and centred enclosures, as bench_bounds' best
@@ -47,6 +50,12 @@ from canav_verify.symbolic.spec import ModelSpec  # noqa: E402
 
 DREAL_S = {1: 0.0067, 2: 0.0025, 3: 0.006, 4: None}  # issue 21's figures (4: no answer in 300 s)
 ENGINE_BEFORE_S = {1: 0.29, 2: 1.11, 3: 11.7, 4: 5.9}  # issue 21's engine figures
+# the tools of round 5 for Q2/Q3, each added to the previous ones (contraction on)
+TOOLS = (("objective cut raised (cut_gap=0.5)", {"cut_gap": 0.5}),
+         ("absolute split (all sides metres)", {"cut_gap": 0.5, "split": "absolute"}),
+         ("no SLSQP polish (compass witness)", {"cut_gap": 0.5, "split": "absolute",
+                                                "n_starts": 0}),
+         ("batch 256", {"cut_gap": 0.5, "split": "absolute", "n_starts": 0, "batch": 256}))
 
 
 def model(n):
@@ -160,6 +169,15 @@ def main(argv=None):
             out[c] = (s, b)
         row(k, f"two robots: sup J, gap {gap:g}", describe(out[True][1]),
             describe(out[False][1]), out[True][0], out[False][0])
+        for name, kw in TOOLS:  # each tool added to the previous ones, contraction on
+            s, b = timed(lambda kw=kw, gap=gap: bound_sup(J, reg2, gap=gap, budget_s=args.budget,
+                                                          max_boxes=50_000_000, contract=True,
+                                                          **kw), args.repeat)
+            print(f"     + {name:34s}: {describe(b)}  {s}  ({1e6 * s.cpu / max(b.boxes, 1):.1f}"
+                  f" us/box cpu; {s.cpu / DREAL_S[k]:.0f}x dReal cpu)")
+            if args.replay and k == 2 and kw is TOOLS[-1][1]:
+                rr = replay(b.proof, J, reg2, b.upper)
+                print(f"       replay of this tree: ok={rr.ok} in {rr.seconds:.2f} s")
         if args.replay and k == 2:
             b = out[True][1]
             rr = replay(b.proof, J, reg2, b.upper)
