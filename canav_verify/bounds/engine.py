@@ -469,7 +469,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 u = cand_rng.random((_N_SAMPLES_IN_BOX, *clo[top].shape))
                 P = np.concatenate([P, (clo[top] + u * (chi[top] - clo[top])).reshape(-1, d)])
             feas = region.feasible(P)
-            if contract is not None:  # compass search from the best of them, the incumbent
+            if contract is not None and not stop_at_witness:  # compass search from the best
+                # of them and the incumbent
                 S = P[feas]
                 S = S[np.argsort(-np.nan_to_num(search.float_g(S), nan=-np.inf),
                                  kind="stable")[:_N_COMPASS]]
