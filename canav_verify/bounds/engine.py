@@ -12,7 +12,10 @@ The engine maximises ``g = f`` (sup) or ``g = -f`` (inf; negation is exact in in
    bound cannot beat the incumbent are dropped (leaf claim ``BOUNDED``: their bound is below the
    incumbent, hence below the final sound side); midpoints of the best children that are
    certainly feasible are witness candidates, and a new incumbent is polished locally now and
-   then;
+   then; with contraction (``contract=True``) the best candidates and the incumbent are also
+   improved by a vectorized compass search (:mod:`.compass`), and ``cut_gap`` may raise the
+   objective cut and the pruning level above the incumbent by a share of the gap (the sound
+   side is then kept at least that level);
 4. stop at the relative gap ``U - L <= gap * max(|L|, |U|, tiny)`` (or ``U - L <= atol``), the
    time budget, the box budget, or a full open list (bounded memory: status ``"budget"``).
 
@@ -21,7 +24,8 @@ products, and the same norm from its components): every form is enclosed and the
 intersected, which fights the dependency effect where one form is poor.
 
 The sound side is the maximum of the interval bounds over every leaf not proved outside (open,
-pruned or too small to split); it is ``+inf`` when an enclosure is unbounded. The witness side is
+pruned or too small to split) and of the raised cut levels used; it is ``+inf`` when an
+enclosure is unbounded. The witness side is
 the incumbent's rounded value. Every decision is deterministic for a seed, except where the time
 budget stops a run (or cuts the initial local polishing, which may use a quarter of it). The
 split record is returned as a :class:`~.proof.ProofTree`.
