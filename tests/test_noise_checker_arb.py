@@ -14,6 +14,7 @@ from flint import arb
 
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval, as_ai, namespace
+from canav_verify.checker.directed import Batch
 
 mp.mp.dps = 50
 NS = namespace()
@@ -79,3 +80,18 @@ def test_exp_of_the_whole_line_and_far_below_double_range():
     assert NS["_exp"](WHOLE).whole
     e = NS["_exp"](as_ai(-1000))  # erfc's tail at eq 51's SNRs: arb does not underflow
     assert e.lo > 0 and e.hi < arb("1e-400") and _contains(e, mp.nstr(mp.exp(-1000), 40))
+
+
+def test_an_exact_zero_factor_or_dividend_gives_zero_even_against_the_whole_line():
+    # the engine's rule (0 x = 0 for every real x; 0 / y = 0 for every y != 0): the checker's
+    # end-point arithmetic and its directed-rounding pass give 0 too, so such a leaf re-proves
+    for q in (_ai(0, 0) * WHOLE, WHOLE * _ai(0, 0), _ai(0, 0) / WHOLE, _ai(0, 0) / _ai(-1, 1)):
+        assert not q.whole and q.lo == 0 and q.hi == 0
+    assert (_ai(1, 2) * WHOLE).whole and (_ai(1, 2) / _ai(-1, 1)).whole
+    inf = np.inf
+    for p in (Batch(0.0, 0.0) * Batch(-inf, inf), Batch(-inf, inf) * Batch(0.0, 0.0),
+              Batch(0.0, 0.0) / Batch(-inf, inf), Batch(0.0, 0.0) / Batch(-1.0, 1.0)):
+        assert float(np.asarray(p.lo).reshape(-1)[0]) == 0.0
+        assert float(np.asarray(p.hi).reshape(-1)[0]) == 0.0
+    wide = Batch(0.0, 1e-300) * Batch(-inf, inf)  # not exactly zero: whole line
+    assert np.asarray(wide.lo).reshape(-1)[0] == -inf

@@ -110,8 +110,13 @@ class ArbInterval:
     def __rsub__(self, other):
         return as_ai(other) - self
 
+    def _exact_zero(self) -> bool:
+        return not self.whole and self.lo == 0 and self.hi == 0
+
     def __mul__(self, other):
         o = as_ai(other)
+        if self._exact_zero() or o._exact_zero():  # 0 x = 0 for every real x (as the engine)
+            return ArbInterval(arb(0), arb(0))
         if self.whole or o.whole:
             return WHOLE
         ps = [_times(self.lo, o.lo), _times(self.lo, o.hi), _times(self.hi, o.lo),
@@ -135,6 +140,8 @@ class ArbInterval:
 
     def __truediv__(self, other):
         o = as_ai(other)
+        if self._exact_zero():  # 0 / y = 0 for every y != 0 of the range (as the engine)
+            return ArbInterval(arb(0), arb(0))
         if self.whole or o.whole:
             return WHOLE
         if o.lo <= 0 <= o.hi:

@@ -180,6 +180,8 @@ class Batch:
                 lo = np.minimum(np.minimum(a * c, a * d), np.minimum(b * c, b * d))
             with _U:
                 hi = np.maximum(np.maximum(a * c, a * d), np.maximum(b * c, b * d))
+        zero = ((a == 0) & (b == 0)) | ((c == 0) & (d == 0))  # 0 x = 0 for every real x
+        lo, hi = np.where(zero, 0.0, lo), np.where(zero, 0.0, hi)
         return Batch(*_clean(lo, hi))
 
     __rmul__ = __mul__
@@ -205,6 +207,8 @@ class Batch:
         lo, hi = np.where(zero, -_INF, lo), np.where(zero, _INF, hi)
         for mask, l_, h_ in cases:
             lo, hi = np.where(mask, l_, lo), np.where(mask, h_, hi)
+        num0 = (a == 0) & (b == 0)  # 0 / y = 0 for every y != 0 of the range
+        lo, hi = np.where(num0, 0.0, lo), np.where(num0, 0.0, hi)
         return Batch(*_clean(lo, hi))
 
     def __rtruediv__(self, other):
