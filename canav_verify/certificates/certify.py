@@ -221,7 +221,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         extra = {"find_kappa": find_kappa, "max_boxes": navigation_max_boxes} \
             if cond.KEY == "navigation" else {}
         if cond.KEY == "moving_target":  # issue 18: its prover reads the navigation record
-            extra = {"records": dict(records)}
+            extra = {"records": dict(records), "brackets": brackets_pairs(brackets)}
         rec = getattr(importlib.import_module(module), func)(  # eq 51: F_d at the goal level
             prepared, delta=noise_goal.goal_level(prepared, brackets_pairs(brackets)),
             epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,

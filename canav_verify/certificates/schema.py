@@ -166,6 +166,8 @@ class MovingTargetModel(_Strict):
     critical_evidence: dict[str, Any] | None = None
     nf_saddle: dict[str, Any] | None = None
     speed_cap: dict[str, Any] | None = None
+    # issue 18 item 2 (moving): the condition on F3 minus NF's saddle (and undecided) boxes
+    off_saddle: dict[str, Any] | None = None
 
 
 class NoiseGoalModel(_Strict):

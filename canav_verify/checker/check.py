@@ -52,6 +52,7 @@ from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.exact_witness import verify_exact_witness
 from canav_verify.checker.leaf_replay import replay_tree
+from canav_verify.checker.moving_off_saddle_replay import recheck_off_saddle
 from canav_verify.checker.moving_replay import recheck_moving_witness
 from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.checker.rebuilt_regions import (
@@ -325,6 +326,15 @@ class _Tools:
     def recheck_moving_witness(self, witness) -> str:
         """Re-prove the moving-target condition's critical point (:mod:`.moving_replay`)."""
         return recheck_moving_witness(witness, self.prepared)
+
+    def recheck_moving_off_saddle(self, record, nav_record, *, grad_floor) -> str:
+        """Re-prove the moving-target bound off NF's saddle boxes
+        (:mod:`.moving_off_saddle_replay`)."""
+        ws = self.prepared.workspace
+        return recheck_off_saddle(record, nav_record, self.prepared, kappa=ws.navigation.kappa,
+                                  j_floor=self.delta if self.prepared.model.N == 1 else 0.0,
+                                  grad_floor=grad_floor, epsilon=self.epsilon,
+                                  delta=self.delta)
 
     def replay_empty(self, name, tree_d) -> Check:
         """Re-prove an emptiness tree over the region the checker builds from ``name``."""

@@ -56,8 +56,10 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
+from types import SimpleNamespace
 
 import mpmath
+import numpy as np
 import sympy as sp
 from flint import arb
 
@@ -70,6 +72,7 @@ from canav_verify.certificates.conditions._base import (
     Quantity,
     num,
     pair,
+    unnum,
 )
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
 from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
@@ -331,6 +334,7 @@ def derive(ctx: Context) -> Derived:
                        "bind); a statement about where the Lyapunov function decreases, not a "
                        "convergence theorem",
                   unmeetable=unmeetable, nf_saddle=_nf_saddle(own), speed_cap=cap,
+                  off_saddle=_off_saddle(ctx, own, sup_J=sup_J, sup_beta=sup_beta),
                   critical_evidence=None if own is None or unmeetable is not None
                   else own.evidence)
     return Derived(model, findings(ctx, model))
@@ -381,6 +385,70 @@ def _nf_saddle(own) -> dict | None:
                 "(its sup over F3 minus the boxes is not computed). This is a statement about "
                 "where the Lyapunov function decreases, not a convergence theorem")
     return {**sad, "statement": text}
+
+
+OFF_SADDLE_KEY = "moving_target_off_saddle"
+"""The off-saddle record's name in the certificate's ``proof`` section."""
+OFF_SADDLE_TEXT = (
+    "psi decreases (d psi/dt < 0, x_dot = Phi x) at every point of {region} while the target "
+    "is in its region, for mu above the law's log10 mu_min here. This is a statement about "
+    "where the Lyapunov function decreases, not a convergence theorem; it is reported beside "
+    "the condition on all of F3 and does not make the deployment certified where that one "
+    "fails")
+
+
+def _file_point(prepared, p):
+    """A model-frame point ``(q, x)`` as the witness shape of :func:`_subs` (file frame)."""
+    c = np.asarray(prepared.center, dtype=float)
+    n = p.size - 2
+    q = [(float(p[2 * i] + c[0]), float(p[2 * i + 1] + c[1])) for i in range(n // 2)]
+    return SimpleNamespace(q=q, x=(float(p[n] + c[0]), float(p[n + 1] + c[1])))
+
+
+def _off_saddle(ctx, own, *, sup_J, sup_beta) -> dict | None:
+    """The condition on F3 minus the navigation record's saddle and undecided leaves
+    (issue 18, item 2; :mod:`.moving_off_saddle`): ``sup R`` and each law's ``log10 mu_min``
+    there, with the excluded boxes. Reported only: the condition's verdict stays the one on
+    all of F3."""
+    off = None if own is None else getattr(own, "off_saddle", None)
+    if off is None:
+        return None
+    prepared, c = ctx.prepared, ctx.prepared.workspace.certification
+    summ, point = off["summary"], off["witness"]
+    w = None if point is None else _file_point(prepared, point)
+    lo = -math.inf if w is None else _R_at(prepared, w, epsilon=c.epsilon)
+    R = (min(lo, summ["sup_R_upper"]), summ["sup_R_upper"])
+    laws = {}
+    for name in LAWS:
+        mm = _log10_mu_min(prepared, name, R, w, delta=J_floor(prepared, c.delta),
+                           epsilon=c.epsilon, sup_J=sup_J, sup_beta=sup_beta)
+        laws[name] = {"log10_mu_min": {"lower": num(mm[0]), "upper": num(mm[1])},
+                      "holds_at_gain": law_verdict(gain_of(prepared.workspace, name), mm)}
+    sad = getattr(own, "saddle", None) or {}
+    region = (f"F3 minus the navigation record's {sad.get('boxes', 0)} saddle boxes (volume "
+              f"{sad.get('volume', 0.0):.4g} over (q, x))")
+    if sad.get("undecided_boxes"):
+        region += (f" and its {sad['undecided_boxes']} undecided boxes (volume "
+                   f"{sad.get('undecided_volume', math.nan):.4g}: critical points of psi may lie "
+                   "there too)")
+    if prepared.model.N > 1:
+        region += (" and minus the points of F3 with J < delta (outside the navigation "
+                   "record's region)")
+    return {"region": region,
+            "sup_R": {"lower": num(R[0]), "upper": num(R[1]),
+                      "formula": "max over the no-critical-point leaves (and their bisections) "
+                                 "meeting F3 of kappa^2 sup (J N)_+ / (lower side of ||F||)^2 "
+                                 "(sound); R at the best sampled point (witness)"},
+            "laws": laws,
+            "excluded": {k: sad.get(k) for k in ("boxes", "volume", "fraction", "bounding_box",
+                                                  "undecided_boxes", "undecided_volume")},
+            "boxes": summ["boxes"], "boxes_meeting_F3": summ["boxes_meeting_F3"],
+            "leaves": summ["leaves"], "refined_leaves": summ["refined_leaves"],
+            "converged": summ["converged"], "gap_target": summ["gap_target"],
+            "seconds": summ["seconds"],
+            "witness": None if w is None else {"q": [list(v) for v in w.q], "x": list(w.x)},
+            "record": OFF_SADDLE_KEY,
+            "statement": OFF_SADDLE_TEXT.format(region=region)}
 
 
 def findings(ctx, model) -> tuple:
@@ -482,7 +550,7 @@ def recheck(ctx, model) -> list[Check]:
         return out + [Check("moving_target:verdict", model.verdict == HOLDS, model.verdict)]
     c = ws.certification
     if model.unmeetable is not None:
-        return out + _recheck_unmeetable(ctx, model)
+        return out + _recheck_unmeetable(ctx, model) + _recheck_off_saddle(ctx, model)
     R0, T, kappa = ctx.bracket(RATIO), _T(ctx), ws.navigation.kappa
     R = pair(model.sup_R)
     if R0[1] <= 0:
@@ -522,6 +590,58 @@ def recheck(ctx, model) -> list[Check]:
                          f"recorded log10 mu_min {(lo, hi)}, verdict {rec.verdict} (re-derived "
                          f"{v})"))
     out += _recheck_cap(ctx, model, T, kappa)
+    return out + _recheck_off_saddle(ctx, model)
+
+
+def _law_hi_ok(ctx, name, R_hi, hi) -> bool:
+    """A law's recorded sound side of ``log10 mu_min`` re-derived in arb from ``sup R <=
+    R_hi``."""
+    ws, c = ctx.prepared.workspace, ctx.prepared.workspace.certification
+    if R_hi <= 0:
+        return hi == -math.inf
+    if hi == math.inf:
+        return True
+    sJ, sb = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
+    if R_hi == math.inf or not (sJ < math.inf and sb < math.inf) or (
+            name != "psi" and J_floor(ctx.prepared, c.delta) <= 0):
+        return False
+    with A._Prec():
+        rig = _arb_log10(R_hi) - _arb_log10_c_lower(
+            name, delta=J_floor(ctx.prepared, c.delta), epsilon=c.epsilon,
+            kappa=ws.navigation.kappa, sup_J=sJ, sup_beta=sb,
+            n_pairs=len(ctx.prepared.model.pair_keys))
+        return A.hi_ok(hi, rig)
+
+
+def _recheck_off_saddle(ctx, model) -> list[Check]:
+    """The condition on F3 minus NF's saddle boxes (:mod:`canav_verify.checker.
+    moving_off_saddle_replay` re-proves its record; it relies on the navigation record's
+    re-check); each law's sound side re-derived in arb from the record's ``sup R``."""
+    off = model.off_saddle
+    if off is None:
+        return []
+    proof = (ctx.proof or {}).get(OFF_SADDLE_KEY)
+    nav = (ctx.proof or {}).get("navigation")
+    if proof is None or nav is None or ctx.tools is None or not hasattr(
+            ctx.tools, "recheck_moving_off_saddle"):
+        return [Check("moving_target:off_saddle", False, "no record or no checker tools")]
+    g = float(proof.get("grad_floor", math.inf))
+    ok_g = g <= 0 or g <= ctx.bracket("inf_grad_J")[0]
+    why = ctx.tools.recheck_moving_off_saddle(proof, nav, grad_floor=g) if ok_g else \
+        f"its floor of ||grad J|| {g!r} is above the proved inf_grad_J"
+    R_hi = unnum(off["sup_R"]["upper"])
+    out = [Check("moving_target:off_saddle", not why and R_hi >= float(proof["sup_R_upper"]),
+                 why or f"sup R over F3 minus the saddle boxes <= {R_hi!r} re-proved")]
+    for name in LAWS:
+        rec = (off.get("laws") or {}).get(name)
+        if rec is None:
+            out.append(Check(f"moving_target:off_saddle:{name}", False, "missing"))
+            continue
+        lo, hi = unnum(rec["log10_mu_min"]["lower"]), unnum(rec["log10_mu_min"]["upper"])
+        v = law_verdict(gain_of(ctx.prepared.workspace, name), (lo, hi))
+        out.append(Check(f"moving_target:off_saddle:{name}", lo < math.inf and _law_hi_ok(
+            ctx, name, R_hi, hi) and rec.get("holds_at_gain") == v,
+            f"recorded log10 mu_min {(lo, hi)} off the saddle boxes"))
     return out
 
 

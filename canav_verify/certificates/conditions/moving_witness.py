@@ -16,7 +16,8 @@ their doubles); ``x`` is checked in the target disc exactly. The checker re-prov
 box in arb (:mod:`canav_verify.checker.moving_replay`).
 
 It also summarises the navigation record's saddle leaves (count, total volume, bounding box):
-the boxes where NF needed its saddle claim, i.e. where critical points of psi may lie.
+the boxes where NF needed its saddle claim, i.e. where critical points of psi may lie, and
+bounds the condition on F3 minus those boxes (:mod:`.moving_off_saddle`).
 
 This module imports the bound engine's interval arithmetic; the checker never imports it (the
 condition names it by a string, :data:`~.moving_target.PROVER`).
@@ -31,6 +32,9 @@ from fractions import Fraction
 
 import numpy as np
 
+from canav_verify.certificates.conditions.moving_off_saddle import KEY as OFF_SADDLE_KEY
+from canav_verify.certificates.conditions.moving_off_saddle import off_saddle
+from canav_verify.certificates.conditions.moving_target import J_floor
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.krawczyk import krawczyk_contains
 from canav_verify.navigation.minimum_witness import (
@@ -73,6 +77,11 @@ class MovingWitness:
         ``largest_psi_dot`` (floats, never a proof).
     proofs : dict
         Empty (the witness is re-proved from its own record).
+    off_saddle : dict or None
+        The condition on F3 minus the navigation record's saddle and undecided leaves
+        (:func:`.moving_off_saddle.off_saddle`): ``summary``, ``witness`` (model frame point).
+    records : dict
+        ``{moving_off_saddle.KEY: record}`` for the certificate's ``proof`` section.
     """
 
     witness: dict | None
@@ -81,6 +90,8 @@ class MovingWitness:
     saddle: dict | None
     evidence: dict | None = None
     proofs: dict = field(default_factory=dict)
+    off_saddle: dict | None = None
+    records: dict = field(default_factory=dict)
 
 
 def _b64(a) -> str:
@@ -198,7 +209,24 @@ def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | Non
     return out
 
 
-def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWitness:
+def _off_saddle(prepared, nav_record, brackets, *, delta, epsilon, seed):
+    """:func:`.moving_off_saddle.off_saddle` with the proved ``inf_grad_J`` as the floor of
+    ``||grad J||`` on F3 (0 without it); ``(off_saddle, records)``."""
+    if not (nav_record or {}).get("tree"):
+        return None, {}
+    g = float((brackets or {}).get("inf_grad_J", (0.0, 0.0))[0])
+    g = g if math.isfinite(g) and g > 0 else 0.0
+    out = off_saddle(prepared, nav_record, j_floor=J_floor(prepared, delta), grad_floor=g,
+                     delta=delta, epsilon=epsilon, seed=seed)
+    if out is None:
+        return None, {}
+    record, summary, point = out
+    record["grad_floor"] = g
+    return {"summary": summary, "witness": point}, {OFF_SADDLE_KEY: record}
+
+
+def prove(prepared, *, delta, epsilon, budget_s, seed, records=None,
+          brackets=None) -> MovingWitness:
     """The moving-target condition's PROVER (see the module).
 
     Parameters
@@ -211,6 +239,9 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWi
         Unused (the candidates are the navigation record's).
     records : dict, optional
         The records of the provers before this one (``records["navigation"]``).
+    brackets : dict, optional
+        ``name -> (lower, upper)`` of the engine's brackets (``inf_grad_J`` for the condition
+        off the saddle boxes).
 
     Returns
     -------
@@ -223,8 +254,10 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWi
     nav = getattr(nav, "result", nav)  # the navigation prover's CertificateRecord
     crit = tuple(getattr(nav, "critical_points", ()) or ())
     saddle = saddle_summary(prepared, getattr(nav, "record", None), crit)
+    off, recs = _off_saddle(prepared, getattr(nav, "record", None), brackets,
+                            delta=float(delta), epsilon=float(epsilon), seed=seed)
     if not crit:
-        return MovingWitness(None, 0, 0, saddle)
+        return MovingWitness(None, 0, 0, saddle, off_saddle=off, records=recs)
     kappa = float(ws.navigation.kappa)
     ev = ClaimEvaluators(navigation_region(prepared, delta=float(delta)))
     ranked, in_f3, best = [], 0, -math.inf
@@ -247,5 +280,7 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None) -> MovingWi
         evidence["tried"] = k + 1
         if w is not None:
             w.update(file={"q": c["q"], "x": c["x"]}, index=int(c.get("index", -1)))
-            return MovingWitness(w, k + 1, len(crit), saddle, evidence)
-    return MovingWitness(None, evidence["tried"], len(crit), saddle, evidence)
+            return MovingWitness(w, k + 1, len(crit), saddle, evidence, off_saddle=off,
+                                 records=recs)
+    return MovingWitness(None, evidence["tried"], len(crit), saddle, evidence, off_saddle=off,
+                         records=recs)

@@ -1,0 +1,418 @@
+"""The moving-target condition on F3 minus the navigation record's saddle boxes (issue 18, item 2).
+
+On a leaf of the navigation record closed by a no-critical-point claim (``NO_CRITICAL``,
+``RADIAL``) the field ``F = kappa grad_q J - J grad_q log beta'`` does not vanish, so there::
+
+    R = J (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad log beta'||^2 = kappa^2 J N / ||F||^2
+
+with ``N = (grad_x J)^T Phi x``, and for any vector ``u != 0``, ``||F|| >= (u . F) / ||u||``.
+Hence, on a box ``B`` with ``(u . F)_lo > 0``::
+
+    sup_{B and F3} R <= kappa^2 sup_B (J N)_+ ||u||^2 / (u . F)_lo^2
+
+(``<= 0`` where ``J N <= 0`` on the box). The enclosures are taken on ``B`` and F3: every
+``beta'_k`` is intersected with ``[epsilon, inf)`` and, for one robot, ``J`` with ``[delta,
+inf)`` (their values at the points of F3 lie there), so a leaf that misses F3 is dropped
+(``MISS``). ``u`` is the field's direction at the box's centre, the signs of its certain
+components or the record's own ``u``, whichever gives the largest lower bound; on a ``RADIAL``
+leaf also ``e_j = (q_j - x)/||q_j - x||`` (the record's sign). A box whose bound is above the
+target is bisected (the navigation record's split rule, one local tree per leaf) until every
+bound meets it or the budget runs out. The sound side of ``sup R`` over F3 minus the saddle and
+undecided leaves is the largest box bound; the witness side is ``R`` at the best sampled point
+of those leaves in F3 (floats, then 60 digits). Each law's ``log10 mu_min`` follows as on all of
+F3 (``inf c`` over F3 bounds ``inf c`` over the subset).
+
+This is where the Lyapunov function psi decreases, F3 minus the listed boxes (and, for a team,
+minus the points of F3 with ``J < delta``, which lie outside the navigation record's region), not
+a convergence theorem: it does not make the deployment certified where the condition on all of
+F3 fails. The checker re-derives every box's bound in directed rounding, then arb
+(:mod:`canav_verify.checker.moving_off_saddle_replay`); it relies on the navigation record having
+been re-proved (the leaves' claims and boxes come from it).
+"""
+
+from __future__ import annotations
+
+import base64
+import time
+
+import numpy as np
+
+from canav_verify.intervals.arith import Interval, sqrt
+from canav_verify.navigation import compose
+from canav_verify.navigation.evaluators import ClaimEvaluators
+from canav_verify.navigation.nf_region import navigation_region
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    RADIAL,
+    SADDLES,
+    NavigationTree,
+    split_point,
+)
+
+__all__ = ["FORMAT", "KEY", "MISS", "RADIAL_BOX", "TRIANGLE", "VECTOR", "off_saddle"]
+
+FORMAT = "canav-moving-off-saddle/1"
+KEY = "moving_target_off_saddle"
+"""The record's name in the certificate's ``proof`` section."""
+MISS, VECTOR, RADIAL_BOX, TRIANGLE = 0, 1, 2, 3
+"""Per box: misses F3; ``u . F`` with a recorded ``u``; ``sign e_j . F`` (the leaf's radial);
+``||F|| >= kappa max(g, ||grad J||_mig) - sup J sup ||grad log beta'||`` (``g`` the proved
+``inf_grad_J`` over F3)."""
+BUDGET_S = 20.0
+MAX_BOXES = 100_000
+GAP = 0.25
+"""Refine until the sound side is within 25% of the witness side (0.1 in log10 mu)."""
+SAMPLES = 4
+"""Random points per box for the witness, besides its centre."""
+BATCH = 8192
+CORNERS = 512
+"""The boxes of largest bound whose corners are sampled too."""
+
+
+def _b64(a, dtype) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+
+
+def _enclose(v: float) -> Interval:
+    """An interval one ulp around the double ``v`` (it contains the decimal the model uses)."""
+    return Interval(np.nextafter(v, -np.inf), np.nextafter(v, np.inf))
+
+
+def _clamp(iv, floor: float) -> Interval:
+    lo = np.maximum(np.asarray(iv.lo, dtype=float), floor)
+    return Interval(lo, np.maximum(lo, np.asarray(iv.hi, dtype=float)))
+
+
+class _Bounds:
+    """Per-box bounds of ``sup R`` over box and F3 (engine float intervals)."""
+
+    def __init__(self, prepared, ev, kappa, *, j_floor, epsilon, grad_floor):
+        self.ev, self.L, self.kappa = ev, ev.layout, float(kappa)
+        self.j_floor, self.eps = float(j_floor), float(epsilon)
+        self.g_floor = max(float(grad_floor), 0.0)
+        ws = prepared.workspace
+        self.Phi = [[float(v) for v in row] for row in ws.target.Phi]
+        self.off = [float(v) for v in prepared.dynamics_offset]
+        self.P, self.q = ev.region.n_pairs, ev.psi.dim
+
+    def miss(self, lo, hi, V) -> np.ndarray:
+        """The boxes that certainly miss F3 (a ``beta'_k < epsilon``, ``J < delta`` for one
+        robot, or x outside the target disc)."""
+        _, GHI = self.ev.constraints(lo, hi)
+        out = GHI[:, self.P + 1] < 0
+        for kk in range(self.P):
+            out |= np.asarray(V[self.L.beta[kk]].hi) < self.eps
+        if self.j_floor > 0:
+            out |= np.asarray(V[self.L.J].hi) < self.j_floor
+        return out
+
+    def on_F3(self, V) -> list:
+        V = list(V)
+        V[self.L.J] = _clamp(V[self.L.J], self.j_floor)
+        for kk in range(self.P):
+            V[self.L.beta[kk]] = _clamp(V[self.L.beta[kk]], self.eps)
+        return V
+
+    def jn_upper(self, lo, hi, V) -> np.ndarray:
+        """``sup (J N)`` over the box (``N = (grad_x J)^T Phi x``, x in the frame of eq 3)."""
+        xt = [Interval(lo[:, self.q + k], hi[:, self.q + k]) + _enclose(self.off[k])
+              for k in range(2)]
+        px = [_enclose(self.Phi[r][0]) * xt[0] + _enclose(self.Phi[r][1]) * xt[1]
+              for r in range(2)]
+        N = V[self.L.gxJ[0]] * px[0] + V[self.L.gxJ[1]] * px[1]
+        hi_ = np.asarray((V[self.L.J] * N).hi, dtype=float)
+        return np.where(np.isnan(hi_), np.inf, hi_)
+
+    def field(self, V) -> list:
+        def sel(k, b):
+            return 1.0
+
+        def inv(k, b):
+            return 1.0 / b
+
+        return compose.field(self.L, V, self.kappa, sel, inv), (sel, inv)
+
+    def triangle(self, V) -> np.ndarray:
+        """``kappa max(g, ||grad J||_mig) - sup J sup ||grad log beta'||`` (lower side)."""
+        L, q = self.L, self.q
+        n = np.asarray(V[L.J].hi).size
+        mig = Interval(np.zeros(n), np.zeros(n))
+        gl2 = Interval(np.zeros(n), np.zeros(n))
+        for c in range(q):
+            g = V[L.gJ[c]]
+            m = np.where(np.asarray(g.lo) > 0, g.lo, np.where(np.asarray(g.hi) < 0, -np.asarray(
+                g.hi), 0.0))
+            mig = mig + Interval(m, m) * m
+            s = Interval(np.zeros(n), np.zeros(n))
+            for kk in range(self.P):
+                if (kk, c) in L.gb:
+                    s = s + V[L.gb[(kk, c)]] / V[L.beta[kk]]
+            a = np.maximum(np.abs(np.asarray(s.lo, dtype=float)), np.abs(np.asarray(s.hi,
+                                                                                  dtype=float)))
+            gl2 = gl2 + Interval(a, a) * a
+        gn = np.maximum(np.asarray(sqrt(mig).lo, dtype=float), self.g_floor)
+        Jhi = np.asarray(V[L.J].hi, dtype=float)
+        d = Interval(gn, gn) * self.kappa - Interval(Jhi, Jhi) * sqrt(gl2)
+        lo = np.asarray(d.lo, dtype=float)
+        return np.where(np.isnan(lo), -np.inf, lo)
+
+    def bound(self, jn, dot_lo, norm2) -> np.ndarray:
+        """``kappa^2 (J N)_+ ||u||^2 / (u . F)_lo^2`` rounded up (``inf`` where ``(u . F)_lo
+        <= 0``, ``0`` where ``J N <= 0``)."""
+        k2 = Interval(self.kappa, self.kappa) * self.kappa
+        d = Interval(np.where(dot_lo > 0, dot_lo, 1.0), np.where(dot_lo > 0, dot_lo, 1.0))
+        b = np.asarray((k2 * Interval(np.maximum(jn, 0.0), np.maximum(jn, 0.0))
+                        * Interval(norm2, norm2) / (d * d)).hi, dtype=float)
+        b = np.where(dot_lo > 0, b, np.inf)
+        return np.where(jn <= 0, 0.0, b)
+
+
+def _dot_lower(F, U) -> np.ndarray:
+    s = Interval(np.zeros(U.shape[0]), np.zeros(U.shape[0]))
+    for c in range(U.shape[1]):
+        s = s + F[c] * U[:, c]
+    lo = np.asarray(s.lo, dtype=float)
+    return np.where(np.isnan(lo), -np.inf, lo)
+
+
+def _norm2_upper(U) -> np.ndarray:
+    s = Interval(np.zeros(U.shape[0]), np.zeros(U.shape[0]))
+    for c in range(U.shape[1]):
+        s = s + Interval(U[:, c], U[:, c]) * U[:, c]
+    return np.asarray(s.hi, dtype=float)
+
+
+def _evaluate(B, lo, hi, claim, urec, signed):
+    """``(kind, u, radial, bound, F at the centre)`` per box (arrays)."""
+    n, q = lo.shape[0], B.q
+    kind = np.full(n, VECTOR, dtype=np.int8)
+    bound = np.full(n, np.inf)
+    U = np.zeros((n, q), dtype=np.float32)
+    V = B.ev.pieces(lo, hi)
+    miss = B.miss(lo, hi, V)
+    kind[miss] = MISS
+    bound[miss] = -np.inf
+    live = np.flatnonzero(~miss)
+    if not live.size:
+        return kind, U, bound
+    sub = [Interval(np.asarray(v.lo)[live], np.asarray(v.hi)[live]) for v in V]
+    Vf = B.on_F3(sub)
+    jn = B.jn_upper(lo[live], hi[live], Vf)
+    (F, si) = B.field(Vf)
+    FLO = np.stack([np.asarray(f.lo, dtype=float) for f in F], axis=1)
+    FHI = np.stack([np.asarray(f.hi, dtype=float) for f in F], axis=1)
+    C = split_point(lo[live], hi[live])
+    Vc = B.ev.pieces_at(C)
+    psel, pinv = B.ev.point_selectors(np.zeros(live.size, dtype=np.int64))
+    with np.errstate(all="ignore"):
+        Fc = np.stack(compose.field(B.L, Vc, B.kappa, psel, pinv), axis=1)
+        nc = np.linalg.norm(Fc, axis=1, keepdims=True)
+        cands = [np.where((nc > 0) & np.isfinite(nc), Fc / np.where(nc > 0, nc, 1.0), 0.0),
+                 np.where(FLO > 0, 1.0, np.where(FHI < 0, -1.0, 0.0)),
+                 urec[live]]
+    best, bu = np.full(live.size, np.inf), np.zeros((live.size, q), dtype=np.float32)
+    Vc_iv = B.ev.pieces(C, C)
+    dz = [Interval(lo[live, k], hi[live, k]) - C[:, k] for k in range(q + 2)]
+    for cand in cands:
+        u = np.nan_to_num(cand).astype(np.float32)  # recorded as float32 (exact in float64)
+        u64 = u.astype(np.float64)
+        with np.errstate(all="ignore"):  # the mean-value form on the whole box (not clamped)
+            mv = np.asarray(compose.mean_value_dot(B.L, sub, Vc_iv, B.kappa, u64.T, dz).lo,
+                            dtype=float)
+        mv = np.where(np.isnan(mv), -np.inf, mv)
+        b = B.bound(jn, np.maximum(_dot_lower(F, u64), mv), _norm2_upper(u64))
+        better = b < best
+        best[better], bu[better] = b[better], u[better]
+    tri = B.bound(jn, B.triangle(Vf), np.ones(live.size))
+    better = tri < best
+    best[better] = tri[better]
+    kind[live[better]] = TRIANGLE
+    rad = np.flatnonzero(claim[live] == RADIAL)
+    if rad.size:
+        for s in np.unique(signed[live][rad]):
+            r = rad[signed[live][rad] == s]
+            j, sgn = abs(int(s)) - 1, (1.0 if s > 0 else -1.0)
+            sub_r = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in Vf]
+            Rv = compose.radial(B.L, sub_r, B.kappa, *si, j) * sgn
+            dl = np.asarray(Rv.lo, dtype=float)
+            b = B.bound(jn[r], np.where(np.isnan(dl), -np.inf, dl), np.ones(r.size))
+            better = b < best[r]
+            kind[live[r[better]]] = RADIAL_BOX
+            best[r[better]] = b[better]
+    kind_live = kind[live]
+    U[live[kind_live == VECTOR]] = bu[kind_live == VECTOR]
+    bound[live] = best
+    return kind, U, bound
+
+
+def _R_points(B, P) -> np.ndarray:
+    """``R`` at float points (n, 2N+2); ``-inf`` outside F3 (floats, a margin of 1e-9)."""
+    L = B.L
+    V = B.ev.pieces_at(P)
+    psel, pinv = B.ev.point_selectors(np.zeros(P.shape[0], dtype=np.int64))
+    with np.errstate(all="ignore"):
+        F = np.stack(compose.field(L, V, B.kappa, psel, pinv), axis=1)
+        x = P[:, B.q:] + np.asarray(B.off)[None, :]
+        px = x @ np.asarray(B.Phi).T
+        N = V[L.gxJ[0]] * px[:, 0] + V[L.gxJ[1]] * px[:, 1]
+        R = B.kappa**2 * V[L.J] * N / np.sum(F * F, axis=1)
+    ok = np.isfinite(R)
+    for kk in range(B.P):
+        ok &= V[L.beta[kk]] >= B.eps * (1 + 1e-9)
+    ok &= V[L.J] >= B.j_floor * (1 + 1e-9)
+    c, r = B.ev.region.disc_center, B.ev.region.disc_radius / (1 + 1e-9)
+    ok &= (P[:, B.q] - c[0]) ** 2 + (P[:, B.q + 1] - c[1]) ** 2 <= r * r
+    return np.where(ok, R, -np.inf)
+
+
+def _widest(lo, hi) -> np.ndarray:
+    return np.argmax(hi - lo, axis=1).astype(np.uint8)
+
+
+def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, seed=0,
+               budget_s: float | None = None, max_boxes: int | None = None,
+               gap: float | None = None):
+    """Bound ``sup R`` over F3 minus the navigation record's saddle and undecided leaves.
+
+    Parameters
+    ----------
+    prepared : Prepared
+    nav_record : dict
+        The navigation prover's record (``{"tree": ...}``).
+    j_floor : float
+        A lower bound of J on F3 (``delta`` for one robot, 0 for a team).
+    grad_floor : float
+        A proved lower bound of ``||grad_q J||`` on F3 (``inf_grad_J``'s sound side).
+    delta : float
+        The navigation region's ``J >= delta``.
+    epsilon : float
+        F3's ``beta'_ij >= epsilon``.
+    seed : int
+        The witness sampler's seed.
+    budget_s, max_boxes, gap : float, int, float, optional
+        The refinement stops when every box bound is within ``1 + gap`` of the witness side,
+        after ``budget_s`` seconds, or at ``max_boxes`` boxes (default: :data:`BUDGET_S`,
+        :data:`MAX_BOXES`, :data:`GAP`).
+
+    Returns
+    -------
+    tuple of (dict, dict, tuple) or None
+        ``(record, summary, witness point)``: the record the checker replays (:data:`FORMAT`),
+        the summary (sound and witness sides of ``sup R``, boxes, refinement, seconds) and the
+        witness ``(q, x)`` in the model frame (None when no point of the region was sampled);
+        None without a tree.
+    """
+    t0 = time.perf_counter()
+    budget_s = BUDGET_S if budget_s is None else float(budget_s)
+    max_boxes = MAX_BOXES if max_boxes is None else int(max_boxes)
+    gap = GAP if gap is None else float(gap)
+    tree_d = (nav_record or {}).get("tree")
+    if not tree_d:
+        return None
+    tree = NavigationTree.from_dict(tree_d)
+    lo, hi, _ = tree.boxes()
+    claims = tree.claims
+    q = tree.dim - 2
+    is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
+    vrow = np.cumsum(is_v) - 1
+    rrow = np.cumsum(claims == RADIAL) - 1
+    leaves = np.flatnonzero((claims == NO_CRITICAL) | (claims == RADIAL))
+    urec = np.zeros((leaves.size, q))
+    nc = claims[leaves] == NO_CRITICAL
+    urec[nc] = tree.vectors[vrow[leaves[nc]]]
+    signed = np.zeros(leaves.size, dtype=np.int8)
+    signed[~nc] = tree.radial[rrow[leaves[~nc]]]
+    ev = ClaimEvaluators(navigation_region(prepared, delta=float(delta)))
+    B = _Bounds(prepared, ev, prepared.workspace.navigation.kappa, j_floor=j_floor,
+                epsilon=epsilon, grad_floor=grad_floor)
+    # the boxes: (leaf row, local id); per leaf the local splits (parent, dim)
+    blo, bhi = lo[leaves].copy(), hi[leaves].copy()
+    owner = np.arange(leaves.size)
+    local = np.zeros(leaves.size, dtype=np.int64)
+    splits: dict[int, list] = {}
+    kind = np.zeros(leaves.size, dtype=np.int8)
+    U = np.zeros((leaves.size, q), dtype=np.float32)
+    bound = np.zeros(leaves.size)
+    for a in range(0, leaves.size, BATCH):
+        s = slice(a, a + BATCH)
+        kind[s], U[s], bound[s] = _evaluate(B, blo[s], bhi[s], claims[leaves[s]], urec[s],
+                                            signed[s])
+    rng = np.random.default_rng(seed)
+    best_R, best_p = -np.inf, None
+
+    def sample(idx):
+        nonlocal best_R, best_p
+        if not idx.size:
+            return
+        pts = [split_point(blo[idx], bhi[idx])]
+        for _ in range(SAMPLES):
+            pts.append(blo[idx] + rng.random((idx.size, tree.dim)) * (bhi[idx] - blo[idx]))
+        top = idx[np.argsort(-bound[idx])][:CORNERS]  # the sup may sit on a box's boundary
+        for c in range(2 ** tree.dim):
+            bits = (c >> np.arange(tree.dim)) & 1
+            pts.append(np.where(bits[None, :] == 1, bhi[top], blo[top]))
+        P = np.concatenate(pts)
+        R = _R_points(B, P)
+        k = int(np.argmax(R))
+        if R[k] > best_R:
+            best_R, best_p = float(R[k]), P[k].copy()
+
+    sample(np.flatnonzero(kind != MISS))
+    rounds = 0
+    while True:
+        target = max(best_R, 0.0) * (1 + gap)
+        open_ = np.flatnonzero((kind != MISS) & (bound > target))
+        if not open_.size or time.perf_counter() - t0 > budget_s or \
+                blo.shape[0] + open_.size > max_boxes:
+            break
+        rounds += 1
+        open_ = open_[np.argsort(-bound[open_])][:BATCH]
+        dims = _widest(blo[open_], bhi[open_])
+        r = np.arange(open_.size)
+        mid = split_point(blo[open_, dims], bhi[open_, dims])
+        # the lower half replaces the box, the upper half is appended
+        nlo, nhi = blo[open_].copy(), bhi[open_].copy()
+        nlo[r, dims] = mid
+        bhi[open_, dims] = mid
+        new_local = np.empty(open_.size, dtype=np.int64)
+        for i, b in enumerate(open_):
+            sp_ = splits.setdefault(int(owner[b]), [])
+            k = len(sp_)
+            sp_.append((int(local[b]), int(dims[i])))
+            local[b] = 2 * k + 1
+            new_local[i] = 2 * k + 2
+        blo, bhi = np.concatenate([blo, nlo]), np.concatenate([bhi, nhi])
+        owner = np.concatenate([owner, owner[open_]])
+        local = np.concatenate([local, new_local])
+        kind = np.concatenate([kind, np.zeros(open_.size, dtype=np.int8)])
+        U = np.concatenate([U, np.zeros((open_.size, q), dtype=np.float32)])
+        bound = np.concatenate([bound, np.zeros(open_.size)])
+        redo = np.concatenate([open_, np.arange(blo.shape[0] - open_.size, blo.shape[0])])
+        kind[redo], U[redo], bound[redo] = _evaluate(B, blo[redo], bhi[redo],
+                                                     claims[leaves[owner[redo]]],
+                                                     urec[owner[redo]], signed[owner[redo]])
+        sample(redo[kind[redo] != MISS])
+    order = np.lexsort((local, owner))  # leaf order, then local id (the tree's leaf order)
+    kind, U, bound, owner = kind[order], U[order], bound[order], owner[order]
+    per_leaf = np.full(leaves.size, -np.inf)
+    np.maximum.at(per_leaf, owner, bound)
+    live = kind != MISS
+    sup = max(float(per_leaf.max()) if leaves.size else 0.0, 0.0)
+    record = {
+        "format": FORMAT,
+        "leaves": _b64(leaves, "<i4"),
+        "n_leaves": int(leaves.size),
+        "refined": [{"leaf": int(k), "split_parent": _b64([p for p, _ in splits[k]], "<i4"),
+                     "split_dim": _b64([d for _, d in splits[k]], "u1")}
+                    for k in sorted(splits)],
+        "kinds": _b64(kind, "i1"),
+        "vectors": _b64(U[kind == VECTOR], "<f4"),  # any u != 0 is valid: float32 suffices
+        "leaf_bounds": _b64(per_leaf, "<f8"),
+        "sup_R_upper": sup,
+    }
+    summary = {"sup_R_upper": sup, "sup_R_lower": best_R, "boxes": int(kind.size),
+               "boxes_meeting_F3": int(live.sum()), "leaves": int(leaves.size),
+               "refined_leaves": len(splits), "rounds": rounds, "gap_target": gap,
+               "converged": bool(sup <= max(best_R, 0.0) * (1 + gap)),
+               "seconds": time.perf_counter() - t0}
+    return record, summary, best_p
