@@ -18,6 +18,7 @@ from canav_verify.certificates.conditions import moving_target as MT
 from canav_verify.certificates.conditions._base import CheckContext, Context
 from canav_verify.certificates.conditions.moving_witness import prove, saddle_summary
 from canav_verify.certificates.schema import CertificateModel
+from canav_verify.checker.moving_off_saddle_replay import recheck_off_saddle
 from canav_verify.checker.moving_replay import recheck_moving_witness
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
@@ -36,8 +37,9 @@ def fig2():
     nav = SimpleNamespace(critical_points=cert["conditions"]["navigation"]["critical_points"],
                           record=cert["proof"].get("navigation"))
     c = p.workspace.certification
+    br = {k: (float(v["lower"]), float(v["upper"])) for k, v in cert["quantities"].items()}
     own = prove(p, delta=c.delta, epsilon=c.epsilon, budget_s=0.0, seed=0,
-                records={"navigation": nav})
+                records={"navigation": nav}, brackets=br)
     cm = CertificateModel.model_validate(cert)
     if MT.SPEED not in cm.quantities:  # a certificate from before the speed-cap bracket
         q = dict(cm.quantities)
@@ -95,7 +97,15 @@ def test_the_checker_reproves_it_and_rejects_tampering(fig2):
 
 
 def _tools(p):
-    return SimpleNamespace(recheck_moving_witness=lambda w: recheck_moving_witness(w, p))
+    c = p.workspace.certification
+
+    def off(rec, nav, grad_floor):
+        return recheck_off_saddle(rec, nav, p, kappa=p.workspace.navigation.kappa,
+                                  j_floor=MT.J_floor(p, c.delta), grad_floor=grad_floor,
+                                  epsilon=c.epsilon, delta=c.delta)
+
+    return SimpleNamespace(recheck_moving_witness=lambda w: recheck_moving_witness(w, p),
+                           recheck_moving_off_saddle=off)
 
 
 def test_every_law_fails_with_a_finding_and_the_recheck_agrees(fig2):
@@ -111,8 +121,13 @@ def test_every_law_fails_with_a_finding_and_the_recheck_agrees(fig2):
     kinds = [f.kind for f in out.findings]
     assert kinds == ["moving-target-unmeetable"]  # no "needs log10 mu >= inf" text
     assert MT.findings(Context(p, cm.quantities, rec), m) == out.findings  # from the model
-    ctx = CheckContext(p, cm.quantities, rec, cm.proof, _tools(p))
+    ctx = CheckContext(p, cm.quantities, rec, {**cm.proof, **own.records}, _tools(p))
     assert all(c.ok for c in MT.recheck(ctx, m))
+    # issue 18 item 2: off NF's saddle boxes a finite gain works for the psi law
+    off = m.off_saddle
+    assert off is not None and "106 saddle boxes" in off["region"]
+    assert float(off["laws"]["psi"]["log10_mu_min"]["upper"]) < 3.0
+    m = m.model_copy(update={"off_saddle": None})  # below: the unmeetable part only
     bad = m.model_copy(update={"unmeetable": dict(m.unmeetable, psi_dot_lower=1.0)})
     assert not all(c.ok for c in MT.recheck(ctx, bad))
     # +inf on the witness side without the proved point is rejected

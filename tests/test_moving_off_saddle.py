@@ -1,0 +1,218 @@
+"""Issue 18, item 2: the moving-target bound on F3 minus the navigation record's saddle boxes,
+its re-proof by the checker, and tampering."""
+
+from __future__ import annotations
+
+import base64
+import copy
+import json
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from canav_verify.certificates.conditions import moving_off_saddle as OS
+from canav_verify.certificates.conditions import moving_target as MT
+from canav_verify.certificates.conditions import moving_witness as MW
+from canav_verify.certificates.conditions._base import CheckContext, Context
+from canav_verify.certificates.conditions.moving_witness import prove
+from canav_verify.certificates.schema import CertificateModel
+from canav_verify.checker import moving_off_saddle_replay as RP
+from canav_verify.checker.navigation_replay import _Ball, _Checker, _Ends
+from canav_verify.navigation.nf_region import navigation_region
+from canav_verify.navigation.record import NO_CRITICAL, RADIAL, SADDLES, NavigationTree
+from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+ONE = "ref-one-robot-certified-moving"
+
+
+def _load(name):
+    p = prepare(load_scenario(name))
+    cert = json.loads((ROOT / "certificates" / name / "certificate.json").read_text())
+    return p, cert
+
+
+def _kw(p, cert):
+    c = p.workspace.certification
+    return dict(j_floor=MT.J_floor(p, c.delta), delta=c.delta, epsilon=c.epsilon,
+                grad_floor=float(cert["quantities"]["inf_grad_J"]["lower"]))
+
+
+@pytest.fixture(scope="module")
+def one():
+    """ref-one-robot-certified-moving's committed NF record (no saddle box), a short
+    refinement."""
+    p, cert = _load(ONE)
+    nav = cert["proof"]["navigation"]
+    kw = _kw(p, cert)
+    rec, summ, w = OS.off_saddle(p, nav, budget_s=60.0, max_boxes=13_000, **kw)
+    return p, cert, nav, kw, rec, summ, w
+
+
+def _recheck(p, nav, kw, rec):
+    return RP.recheck_off_saddle(rec, nav, p, kappa=p.workspace.navigation.kappa, **kw)
+
+
+def _b64(a, dtype):
+    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode()
+
+
+def test_record_reproves_and_lists_every_no_critical_leaf(one):
+    p, cert, nav, kw, rec, summ, _ = one
+    assert _recheck(p, nav, kw, rec) == ""
+    tree = NavigationTree.from_dict(nav["tree"])
+    want = np.flatnonzero((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
+    assert summ["leaves"] == want.size and summ["boxes"] >= want.size
+    assert summ["refined_leaves"] > 0  # the refinement ran
+    assert 0 <= summ["sup_R_lower"] <= summ["sup_R_upper"] < math.inf
+
+
+def test_sound_side_above_R_at_points_of_the_region(one):
+    """Independently of the interval code: R = J N / ||grad J - (J/kappa) grad log beta'||^2
+    by SymPy at 30 digits at random points of the listed leaves that lie in F3 (with the target
+    in its disc) never exceeds the sound side."""
+    p, cert, nav, kw, rec, summ, _ = one
+    m, ws = p.model, p.workspace
+    c = ws.certification
+    tree = NavigationTree.from_dict(nav["tree"])
+    lo, hi, _ = tree.boxes()
+    leaves = np.flatnonzero((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
+    k = sp.Rational(repr(ws.navigation.kappa))
+    off = [sp.Rational(repr(float(v))) for v in p.dynamics_offset]
+    Phi = [[sp.Rational(repr(float(v))) for v in row] for row in ws.target.Phi]
+    xt = [m.x[0] + off[0], m.x[1] + off[1]]
+    N = sum(sp.diff(m.J, m.x[r]) * (Phi[r][0] * xt[0] + Phi[r][1] * xt[1]) for r in range(2))
+    D = [sp.diff(m.J, s) - m.J / k * sp.diff(m.beta, s) / m.beta for s in m.q]
+    f = sp.lambdify([*m.q, *m.x], m.J * N / sum(d**2 for d in D), modules="mpmath")
+    reg = navigation_region(p, delta=c.delta)
+    J = sp.lambdify([*m.q, *m.x], m.J, modules="mpmath")
+    betas = [sp.lambdify([*m.q, *m.x], b, modules="mpmath") for b in m.beta_terms.values()]
+    rng = np.random.default_rng(1)
+    seen = 0
+    with mpmath.workdps(30):
+        for k in rng.choice(leaves, 60, replace=False):
+            z = lo[k] + rng.random(lo.shape[1]) * (hi[k] - lo[k])
+            dx = z[-2:] - np.asarray(reg.disc_center)
+            if (float(J(*z)) < c.delta or min(float(b(*z)) for b in betas) < c.epsilon
+                    or dx @ dx > (ws.target.region.radius * 0.999) ** 2):
+                continue
+            seen += 1
+            assert float(f(*z)) <= summ["sup_R_upper"]
+    assert seen >= 10
+
+
+def test_tampering_is_rejected(one):
+    p, cert, nav, kw, rec, summ, _ = one
+    lb = np.frombuffer(base64.b64decode(rec["leaf_bounds"]), "<f8").copy()
+    top = int(np.argmax(lb))
+    # a leaf's bound lowered (the record's own sup lowered with it)
+    low = lb.copy()
+    low[top] = lb[top] / 2
+    bad = dict(rec, leaf_bounds=_b64(low, "<f8"), sup_R_upper=float(low.max()))
+    assert "not re-proved" in _recheck(p, nav, kw, bad)
+    # the sup below a leaf's bound
+    assert "below a leaf" in _recheck(p, nav, kw, dict(rec, sup_R_upper=lb.max() / 2))
+    # a sub-box dropped: the last split of a refined leaf removed
+    r0 = rec["refined"][0]
+    sp_ = np.frombuffer(base64.b64decode(r0["split_parent"]), "<i4")
+    sd = np.frombuffer(base64.b64decode(r0["split_dim"]), "u1")
+    cut = dict(r0, split_parent=_b64(sp_[:-1], "<i4"), split_dim=_b64(sd[:-1], "u1"))
+    bad = dict(rec, refined=[cut, *rec["refined"][1:]])
+    assert "a sub-box dropped" in _recheck(p, nav, kw, bad)
+    # a box that meets F3 declared as missing it, and a forged zero vector
+    kinds = np.frombuffer(base64.b64decode(rec["kinds"]), "i1").copy()
+    v = int(np.flatnonzero(kinds == OS.VECTOR)[0])
+    k2 = kinds.copy()
+    k2[v] = OS.TRIANGLE
+    assert _recheck(p, nav, kw, dict(rec, kinds=_b64(k2, "i1"))) != ""  # vector count
+    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f4").copy()
+    vec[:] = 0.0
+    assert "not re-proved" in _recheck(p, nav, kw, dict(rec, vectors=_b64(vec, "<f4")))
+    assert "malformed" in _recheck(p, nav, kw, {k: v for k, v in rec.items() if k != "kinds"})
+
+
+def test_a_saddle_leaf_listed_as_off_saddle_is_rejected():
+    """paper-fig2's NF record closes 106 boxes with its saddle claim: one of them in place of a
+    no-critical-point leaf is rejected before any bound is evaluated."""
+    p, cert = _load("paper-fig2")
+    nav = cert["proof"]["navigation"]
+    tree = NavigationTree.from_dict(nav["tree"])
+    leaves = np.flatnonzero((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
+    sad = int(np.flatnonzero(np.isin(tree.claims, SADDLES))[0])
+    forged = leaves.copy()
+    forged[0] = sad
+    forged.sort()
+    rec = {"format": OS.FORMAT, "leaves": _b64(forged, "<i4")}
+    why = _recheck(p, nav, _kw(p, cert), rec)
+    assert "not no-critical-point leaves" in why and str(sad) in why
+
+
+def test_arb_agrees_on_a_few_boxes(one):
+    """The arb path (used where directed rounding does not prove a box) re-proves recorded
+    bounds and rejects one below the box's own bound."""
+    p, cert, nav, kw, rec, summ, _ = one
+    tree = NavigationTree.from_dict(nav["tree"])
+    leaves = np.frombuffer(base64.b64decode(rec["leaves"]), "<i4").astype(np.int64)
+    blo, bhi, own = RP._boxes(tree, leaves, rec["refined"])
+    kinds = np.frombuffer(base64.b64decode(rec["kinds"]), "i1").astype(np.int64)
+    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f4").astype(float).reshape(-1, 2)
+    U = np.zeros((kinds.size, 2))
+    U[kinds == OS.VECTOR] = vec
+    lb = np.frombuffer(base64.b64decode(rec["leaf_bounds"]), "<f8")
+    ch = _Checker(navigation_region(p, delta=kw["delta"]))
+    R = RP._Replay(p, ch, kappa=p.workspace.navigation.kappa, j_floor=kw["j_floor"],
+                   grad_floor=kw["grad_floor"], epsilon=kw["epsilon"])
+    top = int(np.argmax(lb))  # the leaf of the largest bound: one of its boxes attains it
+    boxes = np.flatnonzero(own == top)[:40]
+    assert lb[top] > 0 and np.all(kinds[boxes] != OS.RADIAL_BOX)
+
+    def arb_ok(i, lim):
+        return any(RP._arb_one(R, ch, A, blo[i], bhi[i], int(kinds[i]), U[i], 0, lim)
+                   for A in (_Ball, _Ends))
+
+    assert all(arb_ok(i, lb[top]) for i in boxes)
+    assert not all(arb_ok(i, lb[top] * 0.5) for i in boxes)
+
+
+def test_condition_entry_is_reported_and_rechecked(one, monkeypatch):
+    """derive reports it beside the condition on all of F3 (the verdict unchanged); the checker
+    re-proves it; a law's recorded gain lowered is rejected."""
+    p, cert, nav, kw, rec, summ, _ = one
+    monkeypatch.setattr(MW, "off_saddle", lambda *a, **k: (copy.deepcopy(rec), summ, one[6]))
+    c = p.workspace.certification
+    navrec = SimpleNamespace(critical_points=cert["conditions"]["navigation"]["critical_points"],
+                             record=nav)
+    br = {k: (float(v["lower"]), float(v["upper"])) for k, v in cert["quantities"].items()}
+    own = prove(p, delta=c.delta, epsilon=c.epsilon, budget_s=0.0, seed=0,
+                records={"navigation": navrec}, brackets=br)
+    assert set(own.records) == {MT.OFF_SADDLE_KEY} and OS.KEY == MT.OFF_SADDLE_KEY
+    cm = CertificateModel.model_validate(cert)
+    conds = {k: getattr(cm.conditions, k) for k in ("lemma4", "navigation")}
+    m = MT.derive(Context(p, cm.quantities, conds, own)).model
+    assert m.verdict == cert["conditions"]["moving_target"]["verdict"]
+    off = m.off_saddle
+    assert "not a convergence theorem" in off["statement"] and "does not make" in off["statement"]
+    lo, hi = (float(off["sup_R"][k]) for k in ("lower", "upper"))
+    assert 0 < lo <= hi
+    proof = {**cm.proof, **own.records}
+    tools = SimpleNamespace(recheck_moving_off_saddle=lambda r, n, grad_floor: RP.
+                            recheck_off_saddle(r, n, p, kappa=p.workspace.navigation.kappa,
+                                               **dict(kw, grad_floor=grad_floor)))
+    ctx = CheckContext(p, cm.quantities, conds, proof, tools)
+    assert all(ch.ok for ch in MT._recheck_off_saddle(ctx, m))
+    laws = copy.deepcopy(off["laws"])
+    laws["psi"]["log10_mu_min"]["upper"] = float(laws["psi"]["log10_mu_min"]["upper"]) - 0.5
+    bad = m.model_copy(update={"off_saddle": dict(off, laws=laws)})
+    assert not all(ch.ok for ch in MT._recheck_off_saddle(ctx, bad))
+    bad = m.model_copy(update={"off_saddle": dict(off, sup_R=dict(off["sup_R"], upper=hi / 2))})
+    assert not all(ch.ok for ch in MT._recheck_off_saddle(ctx, bad))
+    # a floor of ||grad J|| above the proved inf_grad_J is refused before any replay
+    forged = {**proof, MT.OFF_SADDLE_KEY: dict(own.records[MT.OFF_SADDLE_KEY], grad_floor=1e9)}
+    checks = MT._recheck_off_saddle(CheckContext(p, cm.quantities, conds, forged, tools), m)
+    assert "above the proved inf_grad_J" in checks[0].message and not checks[0].ok
