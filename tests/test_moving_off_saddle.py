@@ -131,9 +131,9 @@ def test_tampering_is_rejected(one):
     k2 = kinds.copy()
     k2[v] = OS.TRIANGLE
     assert _recheck(p, nav, kw, dict(rec, kinds=_b64(k2, "i1"))) != ""  # vector count
-    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f4").copy()
+    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f2").copy()
     vec[:] = 0.0
-    assert "not re-proved" in _recheck(p, nav, kw, dict(rec, vectors=_b64(vec, "<f4")))
+    assert "not re-proved" in _recheck(p, nav, kw, dict(rec, vectors=_b64(vec, "<f2")))
     assert "malformed" in _recheck(p, nav, kw, {k: v for k, v in rec.items() if k != "kinds"})
 
 
@@ -161,7 +161,7 @@ def test_arb_agrees_on_a_few_boxes(one):
     leaves = np.frombuffer(base64.b64decode(rec["leaves"]), "<i4").astype(np.int64)
     blo, bhi, own = RP._boxes(tree, leaves, rec["refined"])
     kinds = np.frombuffer(base64.b64decode(rec["kinds"]), "i1").astype(np.int64)
-    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f4").astype(float).reshape(-1, 2)
+    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f2").astype(float).reshape(-1, 2)
     U = np.zeros((kinds.size, 2))
     U[kinds == OS.VECTOR] = vec
     lb = np.frombuffer(base64.b64decode(rec["leaf_bounds"]), "<f8")
@@ -170,10 +170,12 @@ def test_arb_agrees_on_a_few_boxes(one):
                    grad_floor=kw["grad_floor"], epsilon=kw["epsilon"])
     top = int(np.argmax(lb))  # the leaf of the largest bound: one of its boxes attains it
     boxes = np.flatnonzero(own == top)[:40]
-    assert lb[top] > 0 and np.all(kinds[boxes] != OS.RADIAL_BOX)
+    assert lb[top] > 0
+    S = np.zeros(kinds.size, dtype=np.int64)
+    S[kinds == OS.RADIAL_BOX] = np.frombuffer(base64.b64decode(rec["radial"]), "i1")
 
     def arb_ok(i, lim):
-        return any(RP._arb_one(R, ch, A, blo[i], bhi[i], int(kinds[i]), U[i], 0, lim)
+        return any(RP._arb_one(R, ch, A, blo[i], bhi[i], int(kinds[i]), U[i], int(S[i]), lim)
                    for A in (_Ball, _Ends))
 
     assert all(arb_ok(i, lb[top]) for i in boxes)

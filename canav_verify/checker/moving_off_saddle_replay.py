@@ -4,8 +4,8 @@ The record (:mod:`canav_verify.certificates.conditions.moving_off_saddle`, forma
 ``canav-moving-off-saddle/1``) lists the navigation record's no-critical-point leaves
 (``NO_CRITICAL`` and ``RADIAL``; it must list exactly those: a saddle or undecided leaf listed
 is rejected), a local bisection tree per refined leaf (the navigation record's split rule), a
-kind per box (``MISS``, ``VECTOR`` with a recorded ``u``, ``RADIAL`` with the leaf's own
-signed robot, ``TRIANGLE``), a bound per leaf and the sound side ``sup_R_upper``. Re-proved
+kind per box (``MISS``, ``VECTOR`` with a recorded ``u``, ``RADIAL`` with a recorded signed
+robot, ``TRIANGLE``), a bound per leaf and the sound side ``sup_R_upper``. Re-proved
 here, independently of the prover's float intervals, for every box ``B`` of every leaf::
 
     MISS:     sup_B beta'_k < epsilon for some k, sup_B J < delta (one robot) or x outside the
@@ -370,17 +370,20 @@ def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_flo
             return (f"{kinds.size} box kinds for {blo.shape[0]} boxes (a sub-box dropped or "
                     "added)")
         q = tree.dim - 2
-        vec = _unb64(record["vectors"], "<f4", "vectors").astype(np.float64).reshape(-1, q)
+        vec = _unb64(record["vectors"], "<f2", "vectors").astype(np.float64).reshape(-1, q)
         if vec.shape[0] != int(np.count_nonzero(kinds == VECTOR)):
             return "one vector per VECTOR box expected"
         U = np.zeros((kinds.size, q))
         U[kinds == VECTOR] = vec
         if not np.all(np.isfinite(vec)):
             return "a recorded vector is not finite"
-        rrow = np.cumsum(claims == RADIAL) - 1
-        signed = np.where(claims[leaves[own]] == RADIAL, tree.radial[rrow[leaves[own]]], 0)
-        if np.any((kinds == RADIAL_BOX) & (signed == 0)):
-            return "a radial bound on a box whose leaf has no radial claim"
+        rad = _unb64(record["radial"], "i1", "radial").astype(np.int64)
+        if rad.size != int(np.count_nonzero(kinds == RADIAL_BOX)):
+            return "one signed robot per RADIAL box expected"
+        if np.any((rad == 0) | (np.abs(rad) > tree.dim // 2 - 1)):
+            return "a radial box's signed robot is not a robot"
+        signed = np.zeros(kinds.size, dtype=np.int64)
+        signed[kinds == RADIAL_BOX] = rad
         if np.any((kinds < MISS) | (kinds > TRIANGLE)):
             return "unknown box kind"
         lb = _unb64(record["leaf_bounds"], "<f8", "leaf_bounds")

@@ -14,8 +14,10 @@ Hence, on a box ``B`` with ``(u . F)_lo > 0``::
 ``beta'_k`` is intersected with ``[epsilon, inf)`` and, for one robot, ``J`` with ``[delta,
 inf)`` (their values at the points of F3 lie there), so a leaf that misses F3 is dropped
 (``MISS``). ``u`` is the field's direction at the box's centre, the signs of its certain
-components or the record's own ``u``, whichever gives the largest lower bound; on a ``RADIAL``
-leaf also ``e_j = (q_j - x)/||q_j - x||`` (the record's sign). A box whose bound is above the
+components or the record's own ``u``; or ``||F|| >= |e_j . F|`` with ``e_j = (q_j - x)/||q_j -
+x||`` (near J's cone point, where F turns too fast for one ``u``); or ``||F|| >= kappa
+||grad J|| - J ||grad log beta'||`` with the proved ``inf_grad_J``: whichever gives the largest
+lower bound. A box whose bound is above the
 target is bisected (the navigation record's split rule, one local tree per leaf) until every
 bound meets it or the budget runs out. The sound side of ``sup R`` over F3 minus the saddle and
 undecided leaves is the largest box bound; the witness side is ``R`` at the best sampled point
@@ -55,11 +57,12 @@ FORMAT = "canav-moving-off-saddle/1"
 KEY = "moving_target_off_saddle"
 """The record's name in the certificate's ``proof`` section."""
 MISS, VECTOR, RADIAL_BOX, TRIANGLE = 0, 1, 2, 3
-"""Per box: misses F3; ``u . F`` with a recorded ``u``; ``sign e_j . F`` (the leaf's radial);
+"""Per box: misses F3; ``u . F`` with a recorded ``u``; ``sign e_j . F`` (a recorded signed
+robot);
 ``||F|| >= kappa max(g, ||grad J||_mig) - sup J sup ||grad log beta'||`` (``g`` the proved
 ``inf_grad_J`` over F3)."""
 BUDGET_S = 20.0
-MAX_BOXES = 100_000
+MAX_BOXES = 50_000
 GAP = 0.25
 """Refine until the sound side is within 25% of the witness side (0.1 in log10 mu)."""
 SAMPLES = 4
@@ -182,8 +185,8 @@ def _norm2_upper(U) -> np.ndarray:
     return np.asarray(s.hi, dtype=float)
 
 
-def _evaluate(B, lo, hi, claim, urec, signed):
-    """``(kind, u, radial, bound, F at the centre)`` per box (arrays)."""
+def _evaluate(B, lo, hi, urec):
+    """``(kind, u, signed robot, bound)`` per box (arrays)."""
     n, q = lo.shape[0], B.q
     kind = np.full(n, VECTOR, dtype=np.int8)
     bound = np.full(n, np.inf)
@@ -194,7 +197,7 @@ def _evaluate(B, lo, hi, claim, urec, signed):
     bound[miss] = -np.inf
     live = np.flatnonzero(~miss)
     if not live.size:
-        return kind, U, bound
+        return kind, U, np.zeros(n, dtype=np.int8), bound
     sub = [Interval(np.asarray(v.lo)[live], np.asarray(v.hi)[live]) for v in V]
     Vf = B.on_F3(sub)
     jn = B.jn_upper(lo[live], hi[live], Vf)
@@ -214,7 +217,7 @@ def _evaluate(B, lo, hi, claim, urec, signed):
     Vc_iv = B.ev.pieces(C, C)
     dz = [Interval(lo[live, k], hi[live, k]) - C[:, k] for k in range(q + 2)]
     for cand in cands:
-        u = np.nan_to_num(cand).astype(np.float32)  # recorded as float32 (exact in float64)
+        u = np.nan_to_num(cand).astype(np.float16).astype(np.float32)  # recorded as float16
         u64 = u.astype(np.float64)
         with np.errstate(all="ignore"):  # the mean-value form on the whole box (not clamped)
             mv = np.asarray(compose.mean_value_dot(B.L, sub, Vc_iv, B.kappa, u64.T, dz).lo,
@@ -227,22 +230,22 @@ def _evaluate(B, lo, hi, claim, urec, signed):
     better = tri < best
     best[better] = tri[better]
     kind[live[better]] = TRIANGLE
-    rad = np.flatnonzero(claim[live] == RADIAL)
-    if rad.size:
-        for s in np.unique(signed[live][rad]):
-            r = rad[signed[live][rad] == s]
-            j, sgn = abs(int(s)) - 1, (1.0 if s > 0 else -1.0)
-            sub_r = [Interval(np.asarray(v.lo)[r], np.asarray(v.hi)[r]) for v in Vf]
-            Rv = compose.radial(B.L, sub_r, B.kappa, *si, j) * sgn
-            dl = np.asarray(Rv.lo, dtype=float)
-            b = B.bound(jn[r], np.where(np.isnan(dl), -np.inf, dl), np.ones(r.size))
-            better = b < best[r]
-            kind[live[r[better]]] = RADIAL_BOX
-            best[r[better]] = b[better]
+    S = np.zeros(n, dtype=np.int8)
+    for j in range(B.ev.region.n_robots):  # ||F|| >= |e_j . F| (e_j a unit vector)
+        Rv = compose.radial(B.L, Vf, B.kappa, *si, j)
+        rl, rh = np.asarray(Rv.lo, dtype=float), np.asarray(Rv.hi, dtype=float)
+        sgn = np.where(rl > 0, 1, np.where(rh < 0, -1, 0))
+        dl = np.where(sgn > 0, rl, np.where(sgn < 0, -rh, -np.inf))
+        b = B.bound(jn, np.where(np.isnan(dl), -np.inf, dl), np.ones(live.size))
+        better = b < best
+        kind[live[better]] = RADIAL_BOX
+        S[live[better]] = (sgn[better] * (j + 1)).astype(np.int8)
+        best[better] = b[better]
     kind_live = kind[live]
     U[live[kind_live == VECTOR]] = bu[kind_live == VECTOR]
+    S[live[kind_live != RADIAL_BOX]] = 0
     bound[live] = best
-    return kind, U, bound
+    return kind, U, S, bound
 
 
 def _R_points(B, P) -> np.ndarray:
@@ -315,13 +318,10 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     q = tree.dim - 2
     is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
     vrow = np.cumsum(is_v) - 1
-    rrow = np.cumsum(claims == RADIAL) - 1
     leaves = np.flatnonzero((claims == NO_CRITICAL) | (claims == RADIAL))
     urec = np.zeros((leaves.size, q))
     nc = claims[leaves] == NO_CRITICAL
     urec[nc] = tree.vectors[vrow[leaves[nc]]]
-    signed = np.zeros(leaves.size, dtype=np.int8)
-    signed[~nc] = tree.radial[rrow[leaves[~nc]]]
     ev = ClaimEvaluators(navigation_region(prepared, delta=float(delta)))
     B = _Bounds(prepared, ev, prepared.workspace.navigation.kappa, j_floor=j_floor,
                 epsilon=epsilon, grad_floor=grad_floor)
@@ -332,11 +332,11 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     splits: dict[int, list] = {}
     kind = np.zeros(leaves.size, dtype=np.int8)
     U = np.zeros((leaves.size, q), dtype=np.float32)
+    S = np.zeros(leaves.size, dtype=np.int8)
     bound = np.zeros(leaves.size)
     for a in range(0, leaves.size, BATCH):
         s = slice(a, a + BATCH)
-        kind[s], U[s], bound[s] = _evaluate(B, blo[s], bhi[s], claims[leaves[s]], urec[s],
-                                            signed[s])
+        kind[s], U[s], S[s], bound[s] = _evaluate(B, blo[s], bhi[s], urec[s])
     rng = np.random.default_rng(seed)
     best_R, best_p = -np.inf, None
 
@@ -386,14 +386,14 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         local = np.concatenate([local, new_local])
         kind = np.concatenate([kind, np.zeros(open_.size, dtype=np.int8)])
         U = np.concatenate([U, np.zeros((open_.size, q), dtype=np.float32)])
+        S = np.concatenate([S, np.zeros(open_.size, dtype=np.int8)])
         bound = np.concatenate([bound, np.zeros(open_.size)])
         redo = np.concatenate([open_, np.arange(blo.shape[0] - open_.size, blo.shape[0])])
-        kind[redo], U[redo], bound[redo] = _evaluate(B, blo[redo], bhi[redo],
-                                                     claims[leaves[owner[redo]]],
-                                                     urec[owner[redo]], signed[owner[redo]])
+        kind[redo], U[redo], S[redo], bound[redo] = _evaluate(B, blo[redo], bhi[redo],
+                                                              urec[owner[redo]])
         sample(redo[kind[redo] != MISS])
     order = np.lexsort((local, owner))  # leaf order, then local id (the tree's leaf order)
-    kind, U, bound, owner = kind[order], U[order], bound[order], owner[order]
+    kind, U, S, bound, owner = kind[order], U[order], S[order], bound[order], owner[order]
     per_leaf = np.full(leaves.size, -np.inf)
     np.maximum.at(per_leaf, owner, bound)
     live = kind != MISS
@@ -406,7 +406,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
                      "split_dim": _b64([d for _, d in splits[k]], "u1")}
                     for k in sorted(splits)],
         "kinds": _b64(kind, "i1"),
-        "vectors": _b64(U[kind == VECTOR], "<f4"),  # any u != 0 is valid: float32 suffices
+        "vectors": _b64(U[kind == VECTOR], "<f2"),  # any u != 0 is valid: float16 suffices
+        "radial": _b64(S[kind == RADIAL_BOX], "i1"),
         "leaf_bounds": _b64(per_leaf, "<f8"),
         "sup_R_upper": sup,
     }
