@@ -23,10 +23,14 @@ from canav_verify.certificates.conditions.moving_witness import prove
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.checker import moving_off_saddle_replay as RP
 from canav_verify.checker.navigation_replay import _Ball, _Checker, _Ends
+from canav_verify.errors import ArgumentError
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import NO_CRITICAL, RADIAL, SADDLES, NavigationTree
 from canav_verify.pipeline import prepare
+from canav_verify.report.contents import _laws_table, _moving_target_lines
 from canav_verify.scenarios import load_scenario
+from canav_verify.simulate.movingcheck import _in_boxes, excluded_boxes, moving_check
+from canav_verify.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parents[1]
 ONE = "ref-one-robot-certified-moving"
@@ -218,3 +222,34 @@ def test_condition_entry_is_reported_and_rechecked(one, monkeypatch):
     forged = {**proof, MT.OFF_SADDLE_KEY: dict(own.records[MT.OFF_SADDLE_KEY], grad_floor=1e9)}
     checks = MT._recheck_off_saddle(CheckContext(p, cm.quantities, conds, forged, tools), m)
     assert "above the proved inf_grad_J" in checks[0].message and not checks[0].ok
+    # the report shows the off-saddle gains beside the whole-F3 ones
+    table = _laws_table(m)
+    assert table[0][-2] == "log10 μ_min off NF's saddle boxes" and len({len(r) for r in table}) == 1
+    lines = [v.label for v in _moving_target_lines(m)]
+    assert "excluded boxes (saddle, undecided)" in lines
+    # the simulator at the off-saddle gain: psi decreases off the excluded boxes (short runs)
+    d = copy.deepcopy(cert)
+    d["conditions"]["moving_target"] = m.model_dump(mode="json")
+    d["proof"].update(own.records)
+    mc = moving_check(p.workspace, d, runs=2, seed=0, law="psi", t_final=4.0,
+                      region="off_saddle")
+    psi_hi = float(off["laws"]["psi"]["log10_mu_min"]["upper"])
+    assert mc.region == "off_saddle" and mc.log10_mu == psi_hi
+    assert mc.decrease.samples > 0 and mc.decrease.contradictions == 0
+    assert mc.decrease.max_psi_dot < 0
+
+
+def test_excluded_boxes_of_the_simulator_check():
+    """paper-fig2: a point at a saddle box's centre is excluded, one at a no-critical-point
+    leaf's centre is not; an unknown region is refused."""
+    _, cert = _load("paper-fig2")
+    tree = NavigationTree.from_dict(cert["proof"]["navigation"]["tree"])
+    lo, hi, _ = tree.boxes()
+    ex = excluded_boxes(cert)
+    assert ex[0].shape[0] == int(np.isin(tree.claims, SADDLES).sum())
+    s = int(np.flatnonzero(np.isin(tree.claims, SADDLES))[0])
+    n = int(np.flatnonzero(tree.claims == NO_CRITICAL)[0])
+    Z = np.stack([(lo[s] + hi[s]) / 2, (lo[n] + hi[n]) / 2])
+    assert _in_boxes(Z, ex).tolist() == [True, False]
+    with pytest.raises(ArgumentError, match="region"):
+        moving_check(Workspace.from_dict(cert["workspace"]), cert, region="F4")

@@ -440,14 +440,20 @@ def _laws_table(m) -> tuple[tuple[str, ...], ...]:
     """The three laws' gains side by side (issue 18 item 3): none for a static target."""
     if m.static or not m.laws:
         return ()
+    off = m.off_saddle  # issue 18 item 2 (moving): the gains off NF's saddle boxes beside
     rows = [("law", "c in u = −μ c ∇_q ψ", "log10 μ_min (witness, sound side)", "log10 μ used",
-             "verdict")]
+             "verdict") + (("log10 μ_min off NF's saddle boxes", "there") if off else ())]
     for name in ("paper", "scheduled", "psi"):
         law = m.laws.get(name)
         if law is not None:
             lo, hi = law.log10_mu_min.lower, law.log10_mu_min.upper
+            extra = ()
+            if off and name in off.get("laws", {}):
+                o = off["laws"][name]
+                extra = (fmt_bracket(to_float(o["log10_mu_min"]["lower"]),
+                                     to_float(o["log10_mu_min"]["upper"])), o["holds_at_gain"])
             rows.append((name + (" (simulated)" if name == m.law else ""), law.c,
-                         fmt_bracket(lo, hi), fmt_point(law.log10_mu), law.verdict))
+                         fmt_bracket(lo, hi), fmt_point(law.log10_mu), law.verdict) + extra)
     return tuple(rows)
 
 
@@ -502,6 +508,17 @@ def _moving_target_lines(m) -> tuple[ValueLine, ...]:
     for name, law in m.laws.items():
         lines.append(_derived(f"log10 μ_min, {name} law ({law.c})", law.log10_mu_min))
         lines.append(ValueLine(f"{name} law at log10 μ = {fmt_point(law.log10_mu)}", law.verdict))
+    off = m.off_saddle  # issue 18 item 2 (moving): F3 minus NF's saddle (and undecided) boxes
+    if off:
+        r = off["sup_R"]
+        ex = off.get("excluded") or {}
+        lines += [ValueLine("sup R over F3 minus NF's saddle boxes (witness, sound side)",
+                            fmt_bracket(to_float(r["lower"]), to_float(r["upper"]))),
+                  ValueLine("excluded boxes (saddle, undecided)",
+                            f"{ex.get('boxes', 0):,} saddle (volume {ex.get('volume') or 0:.4g}"
+                            f"), {ex.get('undecided_boxes', 0):,} undecided (volume "
+                            f"{ex.get('undecided_volume') or 0:.4g}) over (q, x)"),
+                  ValueLine("off NF's saddle boxes", off["statement"])]
     return tuple(lines)
 
 

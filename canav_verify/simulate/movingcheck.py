@@ -26,6 +26,10 @@ the cap binds are left out (and counted). The check looks, at every other sample
 Tracking: the same starts and target paths at ``mu_cert / 100`` (``log10 mu - 2``), and the
 time each run spends outside ``J < delta``, against the certified gain's. This is sampling:
 it can refute the certificate, never prove it.
+
+``region="off_saddle"`` checks ``conditions.moving_target.off_saddle`` instead (issue 18, item
+2): its gain, and only the samples outside the navigation record's saddle and undecided leaf
+boxes (closed boxes; for a team also ``J >= delta``, the navigation record's region).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from canav_verify.errors import ArgumentError
+from canav_verify.navigation.record import SADDLES, UNDECIDED, NavigationTree
 from canav_verify.simulate.control import ControlLaw, law_velocity
 from canav_verify.simulate.fixed_step import _step
 from canav_verify.simulate.metrics import MetricAccumulator, _num
@@ -45,9 +50,11 @@ from canav_verify.simulate.starts import sample_starts
 from canav_verify.simulate.system import build_system
 from canav_verify.workspace import Workspace
 
-__all__ = ["Decrease", "MovingCheck", "Tracking", "moving_check", "moving_target_of"]
+__all__ = ["Decrease", "MovingCheck", "Tracking", "excluded_boxes", "moving_check",
+           "moving_target_of"]
 
 LAWS = ("psi", "scheduled", "paper")
+REGIONS = ("F3", "off_saddle")
 ROUNDOFF = 1e-9
 """Relative float tolerance of the pointwise ``d psi/dt`` (of the sum of its two terms'
 magnitudes): a larger positive value is a contradiction."""
@@ -171,6 +178,7 @@ class MovingCheck:
     decrease: Decrease | None
     tracking: Tracking | None
     tracking_slower: Tracking | None
+    region: str = "F3"
 
     @property
     def contradicts(self) -> bool:
@@ -188,7 +196,7 @@ class MovingCheck:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON types."""
-        return {"check": "moving-target", "law": self.law,
+        return {"check": "moving-target", "region": self.region, "law": self.law,
                 "certificate_verdict": self.certificate_verdict,
                 "log10_mu_min": [_num(v) for v in self.log10_mu_min],
                 "log10_mu": self.log10_mu, "certified_gain": self.certified_gain,
@@ -205,14 +213,17 @@ class MovingCheck:
         """A compact table for the command line."""
         d, a, b = self.decrease, self.tracking, self.tracking_slower
         lo, hi = self.log10_mu_min
+        head = "moving target" if self.region == "F3" else (
+            "moving target off NF's saddle boxes")
         if d is None:
-            return [f"moving target, law {self.law}: certificate {self.certificate_verdict}, "
+            return [f"{head}, law {self.law}: certificate {self.certificate_verdict}, "
                     f"log10 mu_min in [{_g(lo)}, {_g(hi)}]: no finite certified gain, nothing "
                     "to cross-check (not simulated)"]
         gain = ("the certified gain (sound side of log10 mu_min)" if math.isfinite(hi) else
                 "the law's gain (every mu > 0 is certified)")
         rows = [
-            ("samples in F3, target in region", f"{d.samples} ({d.intervals} intervals; "
+            ("samples in F3, target in region" if self.region == "F3" else
+             "samples off the saddle boxes", f"{d.samples} ({d.intervals} intervals; "
                                                 f"{d.capped} more where the cap binds)"),
             ("largest d psi/dt (pointwise)", f"{_g(d.max_psi_dot)} 1/s"),
             ("largest violation (along runs)", f"{_g(d.violation)} 1/s (largest rate "
@@ -229,7 +240,7 @@ class MovingCheck:
                                    f"{b.integration_failed} / {self.runs} at mu / 100"),
         ]
         w = max(len(k) for k, _ in rows)
-        out = [f"moving target, law {self.law}: certificate {self.certificate_verdict}, log10 "
+        out = [f"{head}, law {self.law}: certificate {self.certificate_verdict}, log10 "
                f"mu_min in [{_g(lo)}, {_g(hi)}]; simulated at log10 mu = {self.log10_mu:.6g}, "
                f"{gain}",
                f"  {self.runs} run(s), {self.integrator}, dt = {self.dt:g} s, t_final = "
@@ -291,8 +302,36 @@ def _mask(system, q, x, *, delta, epsilon, center, radius):
     return ok & np.all(np.isfinite(q), axis=1), J
 
 
-def _decrease(system, law, tq, tx, dt, *, delta, epsilon, center, radius) -> Decrease:
-    """:class:`Decrease` from model-frame trajectories ``tq`` (runs, T, 2N), ``tx`` (runs, T, 2)."""
+def excluded_boxes(certificate: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` (model frame, (n, 2N+2)) of the navigation record's saddle and undecided
+    leaves: the boxes ``conditions.moving_target.off_saddle`` leaves out."""
+    tree_d = ((certificate.get("proof") or {}).get("navigation") or {}).get("tree")
+    if not tree_d:
+        raise ArgumentError("certificate.proof.navigation: no navigation record to read the "
+                            "saddle boxes from")
+    tree = NavigationTree.from_dict(tree_d)
+    lo, hi, _ = tree.boxes()
+    out = np.isin(tree.claims, (*SADDLES, UNDECIDED))
+    return lo[out], hi[out]
+
+
+def _in_boxes(Z, boxes, chunk: int = 4096) -> np.ndarray:
+    """Points ``Z`` (n, d) in any of the closed ``boxes``."""
+    lo, hi = boxes
+    hit = np.zeros(Z.shape[0], dtype=bool)
+    for a in range(0, lo.shape[0], chunk):
+        bl, bh = lo[a:a + chunk], hi[a:a + chunk]
+        for b in range(0, Z.shape[0], 2048):
+            z = Z[b:b + 2048, None, :]
+            hit[b:b + 2048] |= np.any(np.all((z >= bl[None]) & (z <= bh[None]), axis=2), axis=1)
+    return hit
+
+
+def _decrease(system, law, tq, tx, dt, *, delta, epsilon, center, radius,
+              excluded=None) -> Decrease:
+    """:class:`Decrease` from model-frame trajectories ``tq`` (runs, T, 2N), ``tx`` (runs, T, 2);
+    ``excluded``: boxes (model frame) whose samples are left out, with ``J < delta`` (see the
+    module)."""
     R, T, n = tq.shape
     Q, X = tq.reshape(-1, n), tx.reshape(-1, 2)
     fin = np.all(np.isfinite(Q), axis=1)
@@ -302,8 +341,11 @@ def _decrease(system, law, tq, tx, dt, *, delta, epsilon, center, radius) -> Dec
     mag = np.zeros(Q.shape[0])
     binds = np.zeros(Q.shape[0], dtype=bool)
     if fin.any():
-        ok[fin], _ = _mask(system, Q[fin], X[fin], delta=delta, epsilon=epsilon, center=center,
+        ok[fin], J = _mask(system, Q[fin], X[fin], delta=delta, epsilon=epsilon, center=center,
                            radius=radius)
+        if excluded is not None:
+            ok[fin] &= (J >= delta) & ~_in_boxes(np.concatenate([Q[fin], X[fin]], axis=1),
+                                                 excluded)
         psi[fin], dot[fin], mag[fin], binds[fin] = _psi_parts(system, law, Q[fin], X[fin])
     ok &= np.isfinite(dot)
     capped = int(np.sum(ok & binds))
@@ -379,7 +421,7 @@ def _error_text(integrator: str, opts_dt: float, rtol: float, atol: float) -> st
 
 def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int = 0,
                  starts: str = "mixed", integrator: str = "rk4", law: str | None = None,
-                 t_final: float | None = None) -> MovingCheck:
+                 t_final: float | None = None, region: str = "F3") -> MovingCheck:
     """Simulate a moving-target certificate's law at its certified gain (see the module).
 
     Parameters
@@ -396,6 +438,9 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
         Default the certificate's law (``conditions.moving_target.law``).
     t_final : float, optional
         Default ``simulation.t_final``.
+    region : {"F3", "off_saddle"}
+        Check the condition on all of F3, or ``off_saddle``'s on F3 minus the navigation
+        record's saddle and undecided boxes (see the module).
 
     Returns
     -------
@@ -407,10 +452,21 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
     law = mt.get("law") if law is None else law
     if law not in LAWS:
         raise ArgumentError(f"law: must be one of {LAWS}, got {law!r}")
+    if region not in REGIONS:
+        raise ArgumentError(f"region: must be one of {REGIONS}, got {region!r}")
+    checked = region  # (``region`` is the target region below)
     rec = (mt.get("laws") or {}).get(law)
+    excluded, where = None, "moving_target"
+    if region == "off_saddle":
+        off = mt.get("off_saddle")
+        if not isinstance(off, dict):
+            raise ArgumentError("certificate.conditions.moving_target.off_saddle: missing")
+        excluded, where = excluded_boxes(certificate), "moving_target.off_saddle"
+        rec = {**(rec or {}), **((off.get("laws") or {}).get(law) or {})}
+        rec["verdict"] = rec.get("holds_at_gain")
     if not isinstance(rec, dict) or not isinstance(rec.get("log10_mu_min"), dict):
-        raise ArgumentError(f"certificate.conditions.moving_target.laws.{law}: missing")
-    name = f"certificate.conditions.moving_target.laws.{law}.log10_mu_min"
+        raise ArgumentError(f"certificate.conditions.{where}.laws.{law}: missing")
+    name = f"certificate.conditions.{where}.laws.{law}.log10_mu_min"
     lo = _float(rec["log10_mu_min"].get("lower"), f"{name}.lower")
     hi = _float(rec["log10_mu_min"].get("upper"), f"{name}.upper")
     own = _float(rec.get("log10_mu"), f"certificate.conditions.moving_target.laws.{law}."
@@ -425,7 +481,7 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
             law=law, certificate_verdict=str(rec.get("verdict")), log10_mu_min=(lo, hi),
             log10_mu=float(own), certified_gain=False, v_max=None, runs=0, t_final=math.nan,
             dt=math.nan, integrator=integrator, integrator_error="", decrease=None,
-            tracking=None, tracking_slower=None)
+            tracking=None, tracking_slower=None, region=checked)
     wsn = _noise_free(ws)
     system = build_system(wsn)
     c = ws.certification
@@ -458,7 +514,7 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
     cl, res, tq, tx = simulate(log10_mu)
     opts = res.settings["options"]
     dt = float(opts["dt"])
-    dec = _decrease(system, cl, tq, tx, dt, **geo)
+    dec = _decrease(system, cl, tq, tx, dt, **geo, excluded=excluded)
     slow = simulate(log10_mu - SLOWER)
     return MovingCheck(
         law=law, certificate_verdict=str(rec.get("verdict")), log10_mu_min=(lo, hi),
@@ -469,4 +525,5 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
         decrease=dec, tracking=_tracking(system, tq, tx, dt, float(c.delta), log10_mu,
                                          res.summary()["integration_failed"]),
         tracking_slower=_tracking(system, slow[2], slow[3], dt, float(c.delta),
-                                  log10_mu - SLOWER, slow[1].summary()["integration_failed"]))
+                                  log10_mu - SLOWER, slow[1].summary()["integration_failed"]),
+        region=checked)

@@ -218,6 +218,12 @@ def certificate_check(ws, certificate: dict, *, runs: int, seed: int, starts: st
         summary = {**summary, "moving_target": mc.to_dict(),
                    "contradicts": bool(summary.get("contradicts")) or mc.contradicts}
         lines, ok = lines + mc.lines(), ok and not mc.contradicts
+        if moving_target_of(certificate).get("off_saddle"):  # issue 18 item 2: off the saddles
+            mo = moving_check(ws, certificate, runs=runs, seed=seed, starts=starts,
+                              integrator=integrator, law=law, region="off_saddle")
+            summary = {**summary, "moving_target_off_saddle": mo.to_dict(),
+                       "contradicts": summary["contradicts"] or mo.contradicts}
+            lines, ok = lines + mo.lines(), ok and not mo.contradicts
     if not (moving or has_nav):
         if kappas:
             raise ArgumentError("--kappa-scan: the certificate has no conditions.navigation")
