@@ -410,7 +410,7 @@ def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_flo
             if not any(_arb_one(R, ch, A, blo[i], bhi[i], int(kinds[i]), U[i], int(signed[i]),
                                 limit[i]) for A in (_Ball, _Ends)):
                 what = "misses F3" if kinds[i] == MISS else \
-                    f"has sup R <= {limit[i]!r}"
+                    f"has sup R <= {float(limit[i])!r}"
                 return f"box {int(i)} (leaf {int(leaves[own[i]])}): not re-proved that it {what}"
         return ""
     except (KeyError, TypeError, ValueError, ArgumentError) as err:
