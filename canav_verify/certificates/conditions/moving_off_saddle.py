@@ -249,7 +249,8 @@ def _evaluate(B, lo, hi, urec):
 
 
 def _R_points(B, P) -> np.ndarray:
-    """``R`` at float points (n, 2N+2); ``-inf`` outside F3 (floats, a margin of 1e-9)."""
+    """``R`` at float points (n, 2N+2); ``-inf`` outside F3 and the navigation region (``J >=
+    delta``) (floats, a margin of 1e-9)."""
     L = B.L
     V = B.ev.pieces_at(P)
     psel, pinv = B.ev.point_selectors(np.zeros(P.shape[0], dtype=np.int64))
@@ -262,7 +263,7 @@ def _R_points(B, P) -> np.ndarray:
     ok = np.isfinite(R)
     for kk in range(B.P):
         ok &= V[L.beta[kk]] >= B.eps * (1 + 1e-9)
-    ok &= V[L.J] >= B.j_floor * (1 + 1e-9)
+    ok &= V[L.J] >= max(B.j_floor, B.ev.region.delta) * (1 + 1e-9)  # and the NF region's J
     c, r = B.ev.region.disc_center, B.ev.region.disc_radius / (1 + 1e-9)
     ok &= (P[:, B.q] - c[0]) ** 2 + (P[:, B.q + 1] - c[1]) ** 2 <= r * r
     return np.where(ok, R, -np.inf)

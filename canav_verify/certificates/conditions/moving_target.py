@@ -381,8 +381,10 @@ def _nf_saddle(own) -> dict | None:
                 f"(total volume {sad['volume']:.4g} over (q, x), {sad['fraction']:.3g} of its "
                 "root box; by nearest numerical critical point in groups): the critical points "
                 "of psi with J >= delta lie there. On F3 minus "
-                "these boxes grad psi != 0; the moving-target bound is certified over all of F3 "
-                "(its sup over F3 minus the boxes is not computed). This is a statement about "
+                "these boxes grad psi != 0; the moving-target bound is certified over all of F3"
+                + (", and separately over F3 minus these boxes (off_saddle)" if getattr(
+                    own, "off_saddle", None) else " (its sup over F3 minus the boxes is not "
+                    "computed)") + ". This is a statement about "
                 "where the Lyapunov function decreases, not a convergence theorem")
     return {**sad, "statement": text}
 
