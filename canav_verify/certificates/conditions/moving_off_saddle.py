@@ -363,11 +363,11 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     while True:
         target = max(best_R, 0.0) * (1 + gap)
         open_ = np.flatnonzero((kind != MISS) & (bound > target))
-        if not open_.size or time.perf_counter() - t0 > budget_s or \
-                blo.shape[0] + open_.size > max_boxes:
+        room = min(BATCH, max_boxes - blo.shape[0])  # each split adds one box
+        if not open_.size or time.perf_counter() - t0 > budget_s or room <= 0:
             break
         rounds += 1
-        open_ = open_[np.argsort(-bound[open_])][:BATCH]
+        open_ = open_[np.argsort(-bound[open_])][:room]
         dims = _widest(blo[open_], bhi[open_])
         r = np.arange(open_.size)
         mid = split_point(blo[open_, dims], bhi[open_, dims])
