@@ -253,3 +253,14 @@ def test_excluded_boxes_of_the_simulator_check():
     assert _in_boxes(Z, ex).tolist() == [True, False]
     with pytest.raises(ArgumentError, match="region"):
         moving_check(Workspace.from_dict(cert["workspace"]), cert, region="F4")
+
+
+def test_not_for_eq_51():
+    """The communication-noise receiver's J is not C1: no off-saddle bound is computed, and a
+    recorded one is refused by the re-check."""
+    p = prepare(load_scenario("paper-fig4"))
+    assert MW._off_saddle(p, {"tree": {"format": "any"}}, {}, delta=1.0, epsilon=1.0,
+                          seed=0) == (None, {})
+    model = SimpleNamespace(off_saddle={"sup_R": {"lower": 0.0, "upper": 1.0}})
+    checks = MT._recheck_off_saddle(CheckContext(p, {}, {}, {}, None), model)
+    assert [c.ok for c in checks] == [False] and "eq 51" in checks[0].message

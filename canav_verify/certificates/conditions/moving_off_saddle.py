@@ -24,6 +24,9 @@ undecided leaves is the largest box bound; the witness side is ``R`` at the best
 of those leaves in F3 (floats, then 60 digits). Each law's ``log10 mu_min`` follows as on all of
 F3 (``inf c`` over F3 bounds ``inf c`` over the subset).
 
+Not computed for eq 51 (the communication-noise receiver): its J is not C1 (near-field kink,
+shadow chords), so neither R nor the mean-value form is defined across a kink.
+
 This is where the Lyapunov function psi decreases, F3 minus the listed boxes (and, for a team,
 minus the points of F3 with ``J < delta``, which lie outside the navigation record's region), not
 a convergence theorem: it does not make the deployment certified where the condition on all of

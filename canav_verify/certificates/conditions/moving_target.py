@@ -75,6 +75,7 @@ from canav_verify.certificates.conditions._base import (
     unnum,
 )
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
+from canav_verify.certificates.conditions.noise_goal import is_noise
 from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
 from canav_verify.certificates.schema import MovingTargetModel as MODEL
 from canav_verify.certificates.verdicts import FAILS, HOLDS, combine, decide
@@ -622,6 +623,9 @@ def _recheck_off_saddle(ctx, model) -> list[Check]:
     off = model.off_saddle
     if off is None:
         return []
+    if is_noise(ctx.prepared):  # eq 51's J is not C1: the mean-value form does not apply
+        return [Check("moving_target:off_saddle", False, "not applicable to eq 51 (J is not "
+                      "C1), yet recorded")]
     proof = (ctx.proof or {}).get(OFF_SADDLE_KEY)
     nav = (ctx.proof or {}).get("navigation")
     if proof is None or nav is None or ctx.tools is None or not hasattr(

@@ -35,6 +35,7 @@ import numpy as np
 from canav_verify.certificates.conditions.moving_off_saddle import KEY as OFF_SADDLE_KEY
 from canav_verify.certificates.conditions.moving_off_saddle import off_saddle
 from canav_verify.certificates.conditions.moving_target import J_floor
+from canav_verify.certificates.conditions.noise_goal import is_noise
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.krawczyk import krawczyk_contains
 from canav_verify.navigation.minimum_witness import (
@@ -211,9 +212,10 @@ def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | Non
 
 def _off_saddle(prepared, nav_record, brackets, *, delta, epsilon, seed):
     """:func:`.moving_off_saddle.off_saddle` with the proved ``inf_grad_J`` as the floor of
-    ``||grad J||`` on F3 (0 without it); ``(off_saddle, records)``."""
-    if not (nav_record or {}).get("tree"):
-        return None, {}
+    ``||grad J||`` on F3 (0 without it); ``(off_saddle, records)``; ``(None, {})`` for eq 51
+    (the communication-noise receiver), whose J is not C1."""
+    if not (nav_record or {}).get("tree") or is_noise(prepared):
+        return None, {}  # eq 51's J is not C1 (kinks): R and the mean-value form need grad J
     g = float((brackets or {}).get("inf_grad_J", (0.0, 0.0))[0])
     g = g if math.isfinite(g) and g > 0 else 0.0
     out = off_saddle(prepared, nav_record, j_floor=J_floor(prepared, delta), grad_floor=g,
