@@ -80,3 +80,20 @@ def test_channel_figure_and_effective_boundary_with_virtual_obstacles():
     figs = render_figures(report, svg=False, dpi=30, landscape_resolution=21)
     assert "snr" in figs and not figs["snr"].error and figs["snr"].png.startswith(PNG)
     assert figs["workspace"].png.startswith(PNG)
+
+
+def test_the_surface_zooms_on_a_narrow_well_and_keeps_a_broad_landscape_whole():
+    from canav_verify.report.landscape import surface_window
+
+    g = np.linspace(-20.0, 20.0, 161)
+    X, Y = np.meshgrid(g, g)
+    r = np.hypot(X - 4.0, Y)
+    well = 1.0 - np.exp(-((r - 3.0) / 0.5) ** 2)  # flat except a ring of radius 3 m at (4, 0)
+    rows, cols, zoom = surface_window(well, float(well.min()), float(well.max()))
+    assert zoom
+    low = well < well.min() + 0.98 * (well.max() - well.min())
+    assert low[rows, cols].sum() == low.sum()  # every low cell is inside the window
+    assert g[cols.start] < 4.0 - 3.0 < 4.0 + 3.0 < g[cols.stop - 1]
+    assert cols.stop - cols.start < 0.6 * g.size
+    broad = r / r.max()  # varies everywhere: the whole grid
+    assert surface_window(broad, 0.0, 1.0) == (slice(0, 161), slice(0, 161), False)

@@ -26,7 +26,7 @@ from canav_verify.report.scene import Scene, draw_scene, finish_axes, robot_colo
 from canav_verify.symbolic.logphi import LogPhiEvaluator
 from canav_verify.symbolic.model import build_model
 
-__all__ = ["PhiSlice", "phi_slice", "plot_phi_slice"]
+__all__ = ["PhiSlice", "phi_slice", "plot_phi_slice", "surface_window"]
 
 
 @dataclass(frozen=True)
@@ -97,11 +97,34 @@ def phi_slice(ws, effective: dict, *, resolution: int = 161) -> PhiSlice:
                     tuple(map(float, ws.target.start)), fixed)
 
 
+def surface_window(phi: np.ndarray, vmin: float, vmax: float) -> tuple[slice, slice, bool]:
+    """Rows and columns of the grid that the 3-D surface shows, and whether that is a zoom.
+
+    At a large kappa phi is flat (close to its maximum) except in a narrow well around the ring;
+    a surface of the whole disc then draws the well's walls as vertical "curtains" in front of
+    the plateau. The window is the bounding box of the cells below 98% of the range, padded by a
+    quarter of its size; the whole grid when that covers more than 60% of either axis.
+    """
+    n_y, n_x = phi.shape
+    with np.errstate(invalid="ignore"):
+        low = np.isfinite(phi) & (phi < vmin + 0.98 * (vmax - vmin))
+    if not low.any():
+        return slice(0, n_y), slice(0, n_x), False
+    rows, cols = np.flatnonzero(low.any(axis=1)), np.flatnonzero(low.any(axis=0))
+    (r0, r1), (c0, c1) = (rows[0], rows[-1] + 1), (cols[0], cols[-1] + 1)
+    pad = max(3, (max(r1 - r0, c1 - c0) + 3) // 4)
+    r0, r1, c0, c1 = max(0, r0 - pad), min(n_y, r1 + pad), max(0, c0 - pad), min(n_x, c1 + pad)
+    if r1 - r0 > 0.6 * n_y or c1 - c0 > 0.6 * n_x:
+        return slice(0, n_y), slice(0, n_x), False
+    return slice(r0, r1), slice(c0, c1), True
+
+
 def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.9)) -> Figure:
     """Surface (left) and top view (right) of a :class:`PhiSlice`.
 
     The colour scale spans the values present (phi lies in [0, 1]; with other robots away from
-    the target it stays close to 1 and a [0, 1] scale would hide the landscape).
+    the target it stays close to 1 and a [0, 1] scale would hide the landscape). The surface
+    zooms on the well when phi is flat elsewhere (:func:`surface_window`).
     """
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
@@ -112,8 +135,10 @@ def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.9)) -> Figure:
         vmin, vmax = vmin - 0.5e-12, vmax + 0.5e-12
     X, Y = np.meshgrid(sl.xs, sl.ys)
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
-    step = max(1, len(sl.xs) // 60)
-    ax3.plot_surface(X[::step, ::step], Y[::step, ::step], Z[::step, ::step], cmap="viridis",
+    rows, cols, zoom = surface_window(sl.phi, vmin, vmax)
+    step = max(1, max(rows.stop - rows.start, cols.stop - cols.start) // 60)
+    win = (slice(rows.start, rows.stop, step), slice(cols.start, cols.stop, step))
+    ax3.plot_surface(X[win], Y[win], Z[win], cmap="viridis",
                      vmin=vmin, vmax=vmax, linewidth=0, antialiased=False, rasterized=True)
     ax3.set_zlim(vmin, vmax)
     ax3.set_xlabel("x (m)", fontsize=9)
@@ -123,7 +148,8 @@ def plot_phi_slice(sl: PhiSlice, scene: Scene, *, figsize=(7.3, 4.9)) -> Figure:
     ax3.tick_params(labelsize=7, pad=0)
     ax3.zaxis.set_major_formatter(ScalarFormatter(useOffset=False))
     ax3.view_init(elev=38, azim=-120)
-    ax3.set_title("φ(q, x) for robot 0 (eq 27)", fontsize=9)
+    ax3.set_title("φ(q, x) for robot 0 (eq 27)" + (", near the target" if zoom else ""),
+                  fontsize=9)
     ax = fig.add_subplot(1, 2, 2)
     levels = MaxNLocator(nbins=20).tick_values(vmin, vmax)
     cf = ax.contourf(X, Y, Z, levels=levels, cmap="viridis")
