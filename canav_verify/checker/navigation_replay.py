@@ -22,7 +22,7 @@ from canav_verify.checker import navigation_fast
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.navigation import centred, compose
+from canav_verify.navigation import angular, centred, compose
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
@@ -30,6 +30,7 @@ from canav_verify.navigation.record import (
     OUTSIDE,
     RADIAL,
     SADDLE,
+    SADDLE_ANGULAR,
     SADDLE_CENTRED,
     SADDLE_RADIAL,
     SADDLES,
@@ -135,6 +136,7 @@ class _Checker:
                    for a in (_Ball, _Ends)}
         self.syms = syms
         self._third = None
+        self._angular = None
 
     def third(self, A):
         """The third-derivative layout and its arb function (compiled on first use), or None."""
@@ -144,6 +146,16 @@ class _Checker:
                    if T is not None else None)
             self._third = (T, fns)
         T, fns = self._third
+        return (T, fns[A.name]) if T is not None else None
+
+    def angular(self, A):
+        """The angular layout and its arb function (compiled on first use), or None."""
+        if self._angular is None:
+            T = angular.angular_layout(self.region.model)
+            fns = ({a.name: _compiled(self.syms, list(T.exprs), a.name) for a in (_Ball, _Ends)}
+                   if T is not None else None)
+            self._angular = (T, fns)
+        T, fns = self._angular
         return (T, fns[A.name]) if T is not None else None
 
     def _values(self, A, lo, hi, which, full=False):
@@ -286,6 +298,25 @@ class _Checker:
         lb = s_lo * s_lo if s_lo > zero else (s_hi * s_hi if s_hi < zero else zero)
         return bool(_Ball.hi(A.hi(P) - lb * kappa) < zero)
 
+    def saddle_angular(self, A, lo, hi, kappa, w, mask) -> bool:
+        """``sup W W psi < 0`` with ``W = sum_j w_j V_j`` (mask 0, :mod:`..navigation.angular`;
+        the vector is ``w`` then zeros)."""
+        t = self.angular(A)
+        N = self.region.n_robots
+        if t is None or mask != 0 or any(float(e) != 0.0 for e in w[N:]):
+            return False
+        T, fn = t
+        v = list(fn(*A.box(lo, hi)))
+
+        def const(a):
+            return A.make(float(a), float(a))
+
+        P, S = angular.angular_quad(T, v, kappa, [float(e) for e in w[:N]], const)
+        s_lo, s_hi = A.lo(S), A.hi(S)
+        zero = arb(0)
+        lb = s_lo * s_lo if s_lo > zero else (s_hi * s_hi if s_hi < zero else zero)
+        return bool(_Ball.hi(A.hi(P) - lb) < zero)
+
     def witness(self, A, w, kappa) -> str:
         x = [float.fromhex(v) for v in w["x"]]
         qlo = [float.fromhex(v) for v in w["q_lo"]]
@@ -351,6 +382,8 @@ def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
             ok = ch.saddle_centred(A, lo, hi, kappa, data[0], int(data[1]))
         elif code == SADDLE_RADIAL:
             ok = ch.saddle_radial(A, lo, hi, kappa, data[0], int(data[1]))
+        elif code == SADDLE_ANGULAR:
+            ok = ch.saddle_angular(A, lo, hi, kappa, data[0], int(data[1]))
         else:
             return False
         if ok:

@@ -21,12 +21,14 @@ import numpy as np
 
 from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
+from canav_verify.navigation.angular import angular_quad
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
     SADDLE,
+    SADDLE_ANGULAR,
     SADDLE_CENTRED,
     SADDLE_RADIAL,
     split_point,
@@ -42,6 +44,7 @@ MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
 CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
+ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
 SLIVER = 1.0 / 64.0  # smallest side ratio that smear_dims still bisects
 
 
@@ -170,6 +173,62 @@ def _centred_saddle(ev, idx, r, V, blo, bhi, C, kappa, E, code, vector) -> None:
     vector[idx[r[ok]]] = E[r[ok]]
 
 
+def _sup_quad(P, S) -> np.ndarray:
+    """Sound ``sup (P - S^2)`` per row, ``inf S^2 = 0`` where S's enclosure holds 0 (NaN: inf)."""
+    SS = S * S  # [lo^2, hi^2] rounded outward when S has one sign
+    lb = np.maximum(np.asarray(SS.lo), 0.0)
+    up = np.asarray((P - Interval(lb, lb)).hi)
+    return np.where(np.isnan(up), np.inf, up)
+
+
+def angular_weights(ev, C, kappa) -> np.ndarray:
+    """Per centre, the eigenvector of the smallest eigenvalue of ``Theta_ab = V_a V_b psi`` (the
+    angular Hessian, :mod:`.angular`), rows of zeros where it is not finite (floats: a guide)."""
+    T, N = ev.angular, ev.region.n_robots
+    v = ev.angular_pieces_at(C)
+    n = C.shape[0]
+    with np.errstate(all="ignore"):
+        def q(w):
+            P, S = angular_quad(T, v, kappa, [np.full(n, float(a)) for a in w], lambda a: a)
+            return P - S * S
+        Th = np.empty((n, N, N))
+        eye = np.eye(N)
+        for a in range(N):
+            Th[:, a, a] = q(eye[a])
+        for a in range(N):
+            for b in range(a + 1, N):
+                Th[:, a, b] = Th[:, b, a] = (q(eye[a] + eye[b]) - Th[:, a, a] - Th[:, b, b]) / 2
+    W = np.zeros((n, N))
+    fin = np.all(np.isfinite(Th), axis=(1, 2))
+    if fin.any():
+        W[fin] = np.linalg.eigh(Th[fin])[1][:, :, 0]
+    return W
+
+
+def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector) -> None:
+    """Claim saddle_angular (:mod:`.angular`) on the batch rows ``r``: the weights of the
+    smallest angular curvature at the centre, then the rigid orbit ``w = 1``."""
+    if r.size == 0 or ev.angular is None:
+        return
+    N = ev.region.n_robots
+    v = ev.angular_pieces(blo[r], bhi[r])
+    cands = (angular_weights(ev, C[r], kappa), np.ones((r.size, N)))
+    todo = np.ones(r.size, dtype=bool)
+    for W in cands:
+        t = np.flatnonzero(todo & np.any(W != 0, axis=1))
+        if t.size == 0:
+            continue
+        sub = [Interval(np.asarray(x.lo)[t], np.asarray(x.hi)[t]) for x in v]
+        with np.errstate(all="ignore"):
+            P, S = angular_quad(ev.angular, sub, kappa, [W[t, j] for j in range(N)], _const)
+            ok = _sup_quad(P, S) < 0
+        rows = r[t[ok]]
+        code[idx[rows]] = SADDLE_ANGULAR
+        vector[idx[rows], :N] = W[t[ok]]
+        vector[idx[rows], N:] = 0.0
+        todo[t[ok]] = False
+
+
 def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     """Try every claim on the boxes ``[lo, hi]`` (arrays (n, 2N+2)).
 
@@ -269,6 +328,9 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             radial[idx[good]] = sgn * (j + 1)
             cone &= ~good
     width = (bhi - blo).max(axis=1)
+    if ANGULAR:
+        _angular_saddle(ev, idx, np.flatnonzero((code[idx] == OPEN) & (width <= saddle_width)),
+                        blo, bhi, C, kappa, code, vector)
     try_c = (code[idx] == OPEN) & (width <= saddle_width)
     if try_c.any():
         with np.errstate(all="ignore"):

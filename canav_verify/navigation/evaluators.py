@@ -15,7 +15,7 @@ import numpy as np
 from canav_verify.bounds._compile import point_function
 from canav_verify.intervals.arith import Interval
 from canav_verify.intervals.printer import interval_lambdify
-from canav_verify.navigation import centred, compose
+from canav_verify.navigation import angular, centred, compose
 
 __all__ = ["ClaimEvaluators", "dot_lower", "quad_upper"]
 
@@ -52,6 +52,19 @@ class ClaimEvaluators:
         return centred.third_layout(self.region.model)
 
     @cached_property
+    def angular(self) -> angular.AngularLayout | None:
+        """The pieces of the angular saddle claim (:mod:`.angular`), or None."""
+        return angular.angular_layout(self.region.model)
+
+    @cached_property
+    def _angular(self):
+        return interval_lambdify(self.syms, list(self.angular.exprs), name="nav_angular")
+
+    @cached_property
+    def _angular_at(self):
+        return point_function(self.syms, list(self.angular.exprs))
+
+    @cached_property
     def _pieces3(self):
         return interval_lambdify(self.syms, list(self.third.exprs), name="nav_pieces3")
 
@@ -83,6 +96,16 @@ class ClaimEvaluators:
         """Interval enclosures of the third-derivative pieces (``third`` must not be None)."""
         n = lo.shape[0]
         return [_clean(iv, n) for iv in self._pieces3(*_args(lo, hi))]
+
+    def angular_pieces(self, lo, hi) -> list:
+        """Interval enclosures of the angular pieces (``angular`` must not be None)."""
+        n = lo.shape[0]
+        return [_clean(iv, n) for iv in self._angular(*_args(lo, hi))]
+
+    def angular_pieces_at(self, P) -> list:
+        """Float angular pieces at points (n, 2N+2)."""
+        V = self._angular_at(P)
+        return [V[:, k] for k in range(V.shape[1])]
 
     @staticmethod
     def selectors(masks):

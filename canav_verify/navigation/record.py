@@ -27,7 +27,10 @@ stays independent of it. Leaf claims (``claims``, one ``uint8`` per leaf):
   third derivatives of J and log beta' (:mod:`.centred`);
 * ``SADDLE_RADIAL`` (6): the same form bounded as ``sup P - kappa inf S^2`` with ``P = kappa J
   H[eta, eta] - J^2 hess log beta'[eta, eta]``, ``S = grad J . eta``, H and S composed per
-  term of J (:func:`.centred.saddle_radial`; mask 0).
+  term of J (:func:`.centred.saddle_radial`; mask 0);
+* ``SADDLE_ANGULAR`` (7): ``W W psi < 0`` on the box, ``W = sum_j w_j V_j`` the field turning
+  robot j about x with weight ``w_j`` (:mod:`.angular`); the vector holds ``w`` then zeros
+  (mask 0).
 """
 
 from __future__ import annotations
@@ -40,13 +43,15 @@ import numpy as np
 from canav_verify.errors import ArgumentError
 
 __all__ = ["CLAIM_NAMES", "SADDLES", "FORMAT", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
-           "SADDLE_CENTRED", "SADDLE_RADIAL", "UNDECIDED", "NavigationTree", "split_point"]
+           "SADDLE_ANGULAR", "SADDLE_CENTRED", "SADDLE_RADIAL", "UNDECIDED", "NavigationTree",
+           "split_point"]
 
 FORMAT = "canav-navigation/1"
 OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED, SADDLE_RADIAL = range(7)
+SADDLE_ANGULAR = 7  # orbit5: the angular saddle claim (navigation/angular.py)
 CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
-               "saddle_radial")
-SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL)
+               "saddle_radial", "saddle_angular")
+SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR)
 SPLIT_RULE = ("split k cuts box split_parent[k] along split_dim[k] at lo + (hi - lo) / 2 "
               "(IEEE double); children 2k+1 (lower half) and 2k+2 (upper half); root id 0")
 
