@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["AngularLayout", "angular_layout", "angular_quad", "turn_field"]
+__all__ = ["AngularLayout", "angular_layout", "angular_quad", "in_target_frame", "turn_field"]
 
 
 def turn_field(model, j: int, expr) -> sp.Expr:
@@ -43,6 +43,33 @@ def turn_field(model, j: int, expr) -> sp.Expr:
     qx, qy = model.robot(j)
     ax, ay = qx - model.x[0], qy - model.x[1]
     return sp.expand(sp.diff(expr, qx) * (-ay) + sp.diff(expr, qy) * ax)
+
+
+def in_target_frame(model, expr) -> sp.Expr:
+    """A polynomial ``expr`` rewritten in ``a_j = q_j - x``: a sum of monomials of the
+    ``a_j``, each times its coefficient (a factored polynomial in x), ``a_j`` left unexpanded.
+
+    Equal to ``expr``; its natural interval extension is much tighter than the expanded one's
+    (``V_i D_ij = 2 (a_j x a_i)`` instead of twelve monomials of q and x).
+    """
+    a = []
+    back = {}
+    for j in range(model.N):
+        qx, qy = model.robot(j)
+        sx, sy = sp.Dummy(f"ax{j}"), sp.Dummy(f"ay{j}")
+        a += [(qx, sx + model.x[0]), (qy, sy + model.x[1])]
+        back[sx], back[sy] = qx - model.x[0], qy - model.x[1]
+    e = sp.expand(sp.sympify(expr).subs(a, simultaneous=True))
+    if e == 0:
+        return sp.Integer(0)
+    poly = sp.Poly(e, *back.keys())
+    out = sp.Integer(0)
+    for mon, coef in poly.terms():
+        term = sp.factor(coef)
+        for sym, k in zip(back.keys(), mon, strict=True):
+            term = term * back[sym] ** k
+        out += term
+    return out
 
 
 @dataclass(frozen=True)
@@ -103,12 +130,13 @@ def angular_layout(model) -> AngularLayout | None:
         s = turn_field(model, i, t.n2)
         tt = turn_field(model, i, s)
         pairs.append((i, j))
-        exprs += [p1.subs(r, n), p2.subs(r, n), s, tt]
+        exprs += [p1.subs(r, n), p2.subs(r, n), in_target_frame(model, s),
+                  in_target_frame(model, tt)]
     factors = tuple(model.pair_keys)
     for i, j in factors:
         b = model.beta_terms[(i, j)]
         vb = turn_field(model, i, b)
-        exprs += [b, vb, turn_field(model, i, vb)]
+        exprs += [b, in_target_frame(model, vb), in_target_frame(model, turn_field(model, i, vb))]
     return AngularLayout(tuple(exprs), tuple(pairs), factors, N)
 
 
