@@ -19,12 +19,13 @@ import numpy as np
 from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import Batch, Unsupported
-from canav_verify.navigation import compose
+from canav_verify.navigation import angular, compose
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
     SADDLE,
+    SADDLE_ANGULAR,
     SADDLES,
     split_point,
 )
@@ -44,6 +45,20 @@ class _Fast:
         self.fn = tuple(arb_code(syms, [L.exprs[i] for i in part], name="nav_arb").directed
                         for part in ch.parts) + (
             arb_code(syms, list(ch.region.constraints), name="nav_arb").directed,)
+        self._angular = None
+
+    def angular_values(self, lo, hi):
+        """``(layout, pieces)`` of the angular claim (:mod:`..navigation.angular`) on the boxes,
+        or ``(None, None)`` when the model has none; compiled on first use."""
+        if self._angular is None:
+            T = angular.angular_layout(self.ch.region.model)
+            fn = (arb_code(list(self.ch.region.symbols[:-1]), list(T.exprs),
+                           name="nav_arb").directed if T is not None else None)
+            self._angular = (T, fn)
+        T, fn = self._angular
+        if T is None:
+            return None, None
+        return T, fn(*[Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])])
 
     def values(self, lo, hi, which, full=False):
         box = [Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
@@ -157,6 +172,26 @@ class _Fast:
         return np.broadcast_to(s.hi < 0, (lo.shape[0],))
 
 
+    def saddle_angular(self, lo, hi, kappa, w):
+        """``sup W W psi < 0`` (mirrors ``_Checker.saddle_angular``; mask 0 by the caller)."""
+        n, N = lo.shape[0], self.ch.region.n_robots
+        T, v = self.angular_values(lo, hi)
+        if T is None:
+            return np.zeros(n, dtype=bool)
+        ok = np.all(w[:, N:] == 0.0, axis=1)
+
+        def const(a):
+            return Batch(a, a)
+
+        P, S = angular.angular_quad(T, list(v), kappa, [w[:, j] for j in range(N)], const)
+        s_lo = np.broadcast_to(S.lo, (n,))
+        s_hi = np.broadcast_to(S.hi, (n,))
+        lb = np.where(s_lo > 0, s_lo, np.where(s_hi < 0, -s_hi, 0.0))
+        L = Batch(lb, lb)
+        up = np.broadcast_to((P - L * L).hi if isinstance(P, Batch) else P, (n,))
+        return ok & (up < 0)
+
+
 def _data_index(claims, tree):
     """Per leaf, the row of its recorded data (constraint, vector, mask, radial robot)."""
     def rows(sel):
@@ -188,7 +223,7 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     fast = _Fast(ch)
     io, iv, im, ir = _data_index(claims, tree)
     try:
-        for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE):
+        for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR):
             leaves = np.flatnonzero(claims == code)
             if not leaves.size:
                 continue
@@ -220,4 +255,6 @@ def _claim(fast, code, key, g, tree, lo, hi, kappa, idx) -> np.ndarray:
     u = np.asarray(tree.vectors, dtype=np.float64)[iv[g]]
     if code == NO_CRITICAL:
         return fast.no_critical(blo, bhi, kappa, u, key)
+    if code == SADDLE_ANGULAR:
+        return fast.saddle_angular(blo, bhi, kappa, u) if key == 0 else np.zeros(g.size, bool)
     return fast.saddle(blo, bhi, kappa, u, key)
