@@ -22,6 +22,7 @@ from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     SADDLE,
+    SADDLE_ANGULAR,
     SADDLE_CENTRED,
     SADDLE_RADIAL,
     UNDECIDED,
@@ -132,7 +133,11 @@ def centred_leaf(fig3):
     p, region, ev = fig3
     kappa = p.workspace.navigation.kappa
     lo, hi, parents, dims, leaf = _box(region, np.array(NEAR_SADDLE), 0.09)
-    cl = close_batch(ev, lo[None], hi[None], kappa, saddle_width=4.0)
+    angular, closing.ANGULAR = closing.ANGULAR, False  # the angular claim comes first
+    try:
+        cl = close_batch(ev, lo[None], hi[None], kappa, saddle_width=4.0)
+    finally:
+        closing.ANGULAR = angular
     return p, region, kappa, lo, hi, parents, dims, leaf, cl
 
 
@@ -141,12 +146,23 @@ def test_radial_saddle_closes_a_box_the_natural_form_does_not(centred_leaf):
     assert int(cl.code[0]) == SADDLE_RADIAL and int(cl.mask[0]) == 0
 
 
+def test_angular_saddle_closes_the_same_box_first(fig3, centred_leaf):
+    """With the angular claim on (the default) the same box is closed by it, before (c)."""
+    p, region, ev = fig3
+    lo, hi = centred_leaf[3], centred_leaf[4]
+    cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
+    assert int(cl.code[0]) == SADDLE_ANGULAR
+    w = cl.vector[0]
+    assert w[0] * w[1] < 0 and np.all(w[2:] == 0)  # the counter-rotation, weights then zeros
+
+
 def test_centred_claim_closes_the_box_when_tried(fig3, monkeypatch):
     """The prover's centred claim (off by default) closes the same box when the per-term form
     is skipped."""
     p, region, ev = fig3
     lo, hi, *_ = _box(region, np.array(NEAR_SADDLE), 0.09)
     monkeypatch.setattr(closing, "CENTRED_WIDTH", 1.0)
+    monkeypatch.setattr(closing, "ANGULAR", False)
     monkeypatch.setattr(closing, "_radial_saddle", lambda ev, idx, r, *a: np.ones(r.size, bool))
     cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
     assert int(cl.code[0]) == SADDLE_CENTRED
