@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.navigation import compose
+from canav_verify.navigation import closing, compose
 from canav_verify.navigation.conditions import navigation_conditions
 from canav_verify.navigation.kappa import find_kappa
 from canav_verify.navigation.nf_region import navigation_region
@@ -94,7 +94,13 @@ def behind():
 
 @pytest.fixture(scope="module")
 def behind_holds(behind):
-    r = prove_navigation(behind, kappa=2.0, delta=0.5, budget_s=60, max_boxes=2_000_000)
+    # the angular claim off: the tampering tests below alter natural saddle (c) leaves, which
+    # the angular claim would otherwise take (its own tests: test_navigation_orbit.py)
+    angular, closing.ANGULAR = closing.ANGULAR, False
+    try:
+        r = prove_navigation(behind, kappa=2.0, delta=0.5, budget_s=60, max_boxes=2_000_000)
+    finally:
+        closing.ANGULAR = angular
     assert r.verdict == "holds"
     return r
 

@@ -322,3 +322,37 @@ def test_every_angular_leaf_is_negative_at_sampled_points_at_50_digits(seed):
         point = [sp.Rational(float(v)) for v in z]
         with mpmath.workdps(50):
             assert mpmath.diff(_turned_psi(m, KAPPA, point, w), 0, 2) < 0
+
+
+def test_along_piece_is_e_j_dot_grad_j_j_and_tighter_than_expanded(two):
+    """compose's ``e_j . grad_j J`` (term by term) equals the expanded form at points, and its
+    enclosure at J's cone point with the other robot in pair range is the tighter one."""
+    from canav_verify.navigation import compose
+    from canav_verify.symbolic.functions import UnitX, UnitY
+
+    m = two.model
+    L = compose.piece_layout(m)
+    syms = [*m.q, *m.x]
+    rng = np.random.default_rng(3)
+    for j in range(2):
+        qj = m.robot(j)
+        ux, uy = UnitX(qj[0] - m.x[0], qj[1] - m.x[1]), UnitY(qj[0] - m.x[0], qj[1] - m.x[1])
+        g = m.grad_q_J_engine
+        ref = sp.lambdify(syms, expand_units(ux * g[2 * j] + uy * g[2 * j + 1]), "mpmath")
+        got = sp.lambdify(syms, expand_units(L.exprs[L.along[j]]), "mpmath")
+        for _ in range(5):
+            with mpmath.workdps(30):
+                z = [mpmath.mpf(float(v)) for v in rng.uniform(-6, 6, size=6)]
+                assert abs(got(*z) - ref(*z)) < mpmath.mpf(10) ** -20
+    # the enclosure on a box at J's cone point of robot 0, robot 1 in pair range (r_12 ~ 3.6)
+    from canav_verify.intervals.printer import interval_lambdify
+
+    z = np.array([3.01, 0.02, 6.8, 0.0, 3.0, 0.0])
+    box = [Interval(np.array([v - 0.04]), np.array([v + 0.04])) for v in z]
+    qj = m.robot(0)
+    ux, uy = UnitX(qj[0] - m.x[0], qj[1] - m.x[1]), UnitY(qj[0] - m.x[0], qj[1] - m.x[1])
+    g = m.grad_q_J_engine
+    expanded = sp.expand(sp.expand(ux * g[0] + uy * g[1]).subs(ux**2, 1 - uy**2))
+    new, old = interval_lambdify(syms, [L.exprs[L.along[0]], expanded], name="along_t")(*box)
+    assert float(new.hi[0]) < 0 <= float(old.hi[0])  # only the new one gives the radial sign
+    assert float(new.lo[0]) >= float(old.lo[0])

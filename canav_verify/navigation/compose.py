@@ -90,8 +90,11 @@ def piece_layout(model) -> PieceLayout:
         # unexpanded) changed the shared subexpressions of the compiled pieces so that eq 51's
         # grad J became whole-line on every box touching the base station (a removable
         # Heaviside(r - 1) * q/r at r = 0), and the small noise world no longer closed
-        al = sp.expand(ux * gJe[2 * j] + uy * gJe[2 * j + 1])
-        along.append(put(sp.expand(al.subs(ux**2, 1 - uy**2))))
+        if model._noise_terms:
+            al = sp.expand(ux * gJe[2 * j] + uy * gJe[2 * j + 1])
+            along.append(put(sp.expand(al.subs(ux**2, 1 - uy**2))))
+        else:
+            along.append(put(_along(model, j, ux, uy)))
         e.append((put(ux), put(uy)))
     dgx = {}
     for a in range(n):
@@ -102,6 +105,28 @@ def piece_layout(model) -> PieceLayout:
     gxJ = tuple(put(g) for g in model.grad_x_J_engine)
     return PieceLayout(tuple(exprs), n, pairs, J, gJ, beta, gb, HJ, tuple(along), tuple(e), hb,
                        dgx, gxJ)
+
+
+def _along(model, j: int, ux, uy) -> sp.Expr:
+    """``e_j . grad_j J`` term by term, nothing expanded (eq 14's terms ``f(||a||)``): robot j's
+    sensing term gives ``f'`` exactly (``e_j . e_j = 1``), every other term ``s f' (u . e_j)``
+    with ``u = a/||a||`` and ``da/dq_j = s I``. Its natural enclosure stays tight where the
+    expanded form's (``sqrt`` of an expanded square) is not: at J's cone point with a second
+    robot in pair range, the expanded piece bounded ``e_j . grad_j J`` by [-12, 17] instead of
+    about [-16, -4] on paper-fig3 (orbit5). Not used for eq 51 (see ``piece_layout``)."""
+    out = sp.Integer(0)
+    qj = model.robot(j)
+    own = (qj[0] - model.x[0], qj[1] - model.x[1])
+    for t in model._radials:
+        for k, sgn in t.blocks:
+            if k != j:
+                continue
+            if tuple(t.a) == own and t.x_sign == -1:
+                out += sgn * t.f1
+            else:
+                vx, vy = t.unit_engine
+                out += sgn * t.f1 * (vx * ux + vy * uy)
+    return out
 
 
 class _Weights:
