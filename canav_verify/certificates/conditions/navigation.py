@@ -16,6 +16,7 @@ from canav_verify.certificates.conditions._base import Advice, Check, Context, D
 from canav_verify.certificates.conditions.noise_goal import goal_level
 from canav_verify.certificates.schema import FindingModel, NavigationModel
 from canav_verify.navigation.conditions import STATEMENT
+from canav_verify.navigation.record import CLAIM_NAMES, SADDLES
 
 KEY = "navigation"
 TITLE = "Navigation function NF(κ, δ)"
@@ -109,7 +110,8 @@ def advice(model: NavigationModel, quantities, fmt, *, n_robots: int, epsilon: f
     """What NF decided, and what would decide it."""
     c = model.leaf_counts
     if model.verdict == "holds":
-        hint = (f"certified: {c.get('saddle', 0)} saddle, {c.get('no_critical_point', 0)} "
+        saddles = sum(c.get(CLAIM_NAMES[k], 0) for k in SADDLES)  # every saddle claim form
+        hint = (f"certified: {saddles} saddle, {c.get('no_critical_point', 0)} "
                 f"no-critical-point, {c.get('radial', 0)} radial and {c.get('outside', 0)} "
                 "outside leaves")
     elif model.verdict == "fails":
