@@ -135,9 +135,15 @@ def test_tampering_is_rejected(one):
     k2 = kinds.copy()
     k2[v] = OS.TRIANGLE
     assert _recheck(p, nav, kw, dict(rec, kinds=_b64(k2, "i1"))) != ""  # vector count
-    vec = np.frombuffer(base64.b64decode(rec["vectors"]), "<f2").copy()
-    vec[:] = 0.0
-    assert "not re-proved" in _recheck(p, nav, kw, dict(rec, vectors=_b64(vec, "<f2")))
+    # every box that meets F3 claimed by a zero vector: the boxes where J N > 0 (the sup is
+    # positive, so there are some) have no proved lower bound of ||F|| any more
+    assert summ["sup_R_upper"] > 0
+    k3 = np.where(kinds == OS.MISS, OS.MISS, OS.VECTOR).astype(np.int8)
+    zeros = np.zeros(int(np.count_nonzero(k3 == OS.VECTOR)) * p.workspace.n_robots * 2,
+                     dtype="<f2")
+    forged = dict(rec, kinds=_b64(k3, "i1"), vectors=_b64(zeros, "<f2"),
+                  radial=_b64(np.zeros(0, dtype=np.int8), "i1"))
+    assert "not re-proved" in _recheck(p, nav, kw, forged)
     assert "malformed" in _recheck(p, nav, kw, {k: v for k, v in rec.items() if k != "kinds"})
 
 
