@@ -219,7 +219,12 @@ def test_condition_entry_is_reported_and_rechecked(one, monkeypatch):
     ctx = CheckContext(p, cm.quantities, conds, proof, tools)
     assert all(ch.ok for ch in MT._recheck_off_saddle(ctx, m))
     laws = copy.deepcopy(off["laws"])
-    laws["psi"]["log10_mu_min"]["upper"] = float(laws["psi"]["log10_mu_min"]["upper"]) - 0.5
+    psi = laws["psi"]["log10_mu_min"]
+    psi_lo, psi_hi = float(psi["lower"]), float(psi["upper"])
+    psi["upper"] = (psi_lo + psi_hi) / 2  # lowered, still above the witness side
+    bad = m.model_copy(update={"off_saddle": dict(off, laws=laws)})
+    assert not all(ch.ok for ch in MT._recheck_off_saddle(ctx, bad))
+    psi["upper"] = psi_lo - 0.5  # below its own lower side: a failed check, not an error
     bad = m.model_copy(update={"off_saddle": dict(off, laws=laws)})
     assert not all(ch.ok for ch in MT._recheck_off_saddle(ctx, bad))
     bad = m.model_copy(update={"off_saddle": dict(off, sup_R=dict(off["sup_R"], upper=hi / 2))})

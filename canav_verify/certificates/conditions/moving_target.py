@@ -644,6 +644,10 @@ def _recheck_off_saddle(ctx, model) -> list[Check]:
             out.append(Check(f"moving_target:off_saddle:{name}", False, "missing"))
             continue
         lo, hi = unnum(rec["log10_mu_min"]["lower"]), unnum(rec["log10_mu_min"]["upper"])
+        if not lo <= hi:  # a malformed bracket is a failed check, not an error
+            out.append(Check(f"moving_target:off_saddle:{name}", False,
+                             f"recorded log10 mu_min {(lo, hi)}: lower above upper"))
+            continue
         v = law_verdict(gain_of(ctx.prepared.workspace, name), (lo, hi))
         out.append(Check(f"moving_target:off_saddle:{name}", lo < math.inf and _law_hi_ok(
             ctx, name, R_hi, hi) and rec.get("holds_at_gain") == v,
