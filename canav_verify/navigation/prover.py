@@ -188,7 +188,9 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
         order = np.argsort(-vols, kind="stable")[:20]
         und = tuple(_file_box(prepared, out.undecided_lo[i], out.undecided_hi[i])
                     for i in order)
-        msg = (f"budget exhausted with {counts['undecided']} undecided boxes "
+        floor = (f", {out.floored} of them given up at the width floor"
+                 if out.floored else "")
+        msg = (f"budget exhausted with {counts['undecided']} undecided boxes{floor} "
                f"({und_vol / vol:.3g} of the root box's volume)")
     record = {**base, "verdict": verdict, "tree": out.tree.to_dict(), "witness": None}
     return NavigationResult(verdict, status, kappa, delta, counts, out.boxes, seconds, record,

@@ -1,0 +1,107 @@
+"""The NF search's frontier (canav_verify.navigation.search): order, width floor, cap, budgets.
+
+Known answers: the claims and splits depend on the box alone, so breadth-first and depth-first
+orders give the same leaves with the same claims (only the numbering differs); the leaves of any
+record tile the root box; a budget too small to decide anything is inconclusive, with the whole
+root box undecided.
+"""
+
+from __future__ import annotations
+
+import base64
+
+import numpy as np
+import pytest
+
+from canav_verify.checker.navigation_replay import recheck_navigation
+from canav_verify.navigation import search
+from canav_verify.navigation.evaluators import ClaimEvaluators
+from canav_verify.navigation.nf_region import navigation_region
+from canav_verify.navigation.prover import prove_navigation
+from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED
+from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
+
+
+@pytest.fixture(scope="module")
+def one():
+    ws = load_scenario("ref-one-robot-certified")
+    p = prepare(ws)
+    region = navigation_region(p, delta=ws.certification.delta)
+    return p, ClaimEvaluators(region), region, ws.navigation.kappa, ws.certification.delta
+
+
+def _leaf_set(tree):
+    lo, hi, _ = tree.boxes()
+    return sorted(zip(map(tuple, lo), map(tuple, hi), tree.claims.tolist(), strict=True))
+
+
+def _tiles_root(tree, region):
+    lo, hi, _ = tree.boxes()
+    rlo, rhi = region.root
+    w = rhi - rlo
+    return float(np.prod((hi - lo) / w, axis=1).sum())
+
+
+def test_breadth_and_depth_first_give_the_same_leaves(one, monkeypatch):
+    _, ev, region, kappa, _ = one
+    monkeypatch.setattr(search, "BATCH", 512)
+    wide = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
+    monkeypatch.setattr(search, "WIDE_OPEN", 0)  # always the deepest boxes first
+    deep = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
+    assert not wide.exhausted and not deep.exhausted
+    assert wide.boxes == deep.boxes
+    assert not np.array_equal(wide.tree.split_parent, deep.tree.split_parent)
+    assert _leaf_set(wide.tree) == _leaf_set(deep.tree)
+    assert _tiles_root(wide.tree, region) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_width_floor_gives_up_small_boxes_and_covers_the_rest(one):
+    _, ev, region, kappa, _ = one
+    floor = 2.0 ** -3
+    out = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0, floor=floor)
+    w = region.root[1] - region.root[0]
+    assert out.exhausted and out.floored > 0
+    assert out.tree.counts()["undecided"] == out.floored == out.undecided_lo.shape[0]
+    vol = np.prod((out.undecided_hi - out.undecided_lo) / w, axis=1)
+    assert np.all(vol <= floor ** region.dim * (1 + 1e-9))
+    assert _tiles_root(out.tree, region) == pytest.approx(1.0, rel=1e-12)
+    # the undecided volume fraction after each batch never grows, and ends at the floor's boxes
+    v = np.array([t[2] for t in out.trace])
+    assert np.all(np.diff(v) <= 1e-12)
+    und = np.prod((out.undecided_hi - out.undecided_lo) / w, axis=1).sum()
+    assert v[-1] == pytest.approx(und, rel=1e-9)
+
+
+def test_frontier_cap_bounds_the_open_boxes(one, monkeypatch):
+    _, ev, region, kappa, _ = one
+    monkeypatch.setattr(search, "MAX_OPEN", 300)
+    monkeypatch.setattr(search, "BATCH", 64)
+    seen = []
+    out = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0,
+                            progress=lambda done, n_open: seen.append(n_open))
+    assert max(seen) <= 300
+    assert out.exhausted and out.tree.counts()["undecided"] == out.undecided_lo.shape[0] > 0
+    assert _tiles_root(out.tree, region) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_inconclusive_record_rechecks_its_closed_leaves(one):
+    p, ev, region, kappa, delta = one
+    r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=3000)
+    assert r.verdict == "inconclusive" and r.counts["undecided"] > 0
+    assert 0 < r.undecided_volume < r.region_volume
+    assert recheck_navigation(r.record, p) == []
+
+
+@pytest.mark.parametrize("budget", [{"max_boxes": 1}, {"budget_s": 1e-9}])
+def test_a_budget_too_small_is_inconclusive_with_the_whole_box(one, budget):
+    p, _, _, kappa, delta = one
+    r = prove_navigation(p, kappa=kappa, delta=delta, **budget)
+    assert r.verdict == "inconclusive" and r.status == "budget"
+    assert r.undecided_volume == pytest.approx(r.region_volume, rel=1e-12)
+    assert len(r.undecided_boxes) >= 1
+    assert set(r.counts) == set(CLAIM_NAMES)
+    assert sum(r.counts.values()) == r.counts["undecided"] >= 1
+    assert "undecided" in r.message
+    claims = np.frombuffer(base64.b64decode(r.record["tree"]["claims"]), dtype="u1")
+    assert int(UNDECIDED) in claims
