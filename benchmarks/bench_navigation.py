@@ -1,25 +1,35 @@
 """Benchmark: the navigation-function certificate NF(kappa, delta) of paper-fig2 and paper-fig3.
 
-    python benchmarks/bench_navigation.py [--fig2-budget 60] [--fig3-budget 600] [--skip-check]
+    python benchmarks/bench_navigation.py [--full] [--fig2-budget S] [--fig3-budget S]
+                                          [--skip-check] [--only NAME]
 
-For each scenario at its own kappa and delta: certify time (prove_navigation; targets issue 14:
-paper-fig2 <= 60 s, paper-fig3 <= 600 s on a 2-core machine), verdict, leaves by claim, boxes
-per second, the arb re-check time of the record (target: no more than the certify time) and the
-peak resident memory of the process (target < 2 GB). An inconclusive run prints where its
-undecided boxes are.
+For each scenario at its own kappa and delta, in a process of its own (so that its peak resident
+memory is its own): certify time (prove_navigation; targets of issue 14: paper-fig2 <= 60 s,
+paper-fig3 <= 600 s on a 2-core machine, stretch 120 s), verdict, leaves by claim, boxes per
+second, the undecided volume fraction (and how it fell: boxes and seconds to reach 10%, 1%,
+0.1%), the arb re-check time of the record (target: no more than the certify time) and the peak
+resident memory (target < 2 GB), printed side by side. The default run gives paper-fig3 120 s
+(about 4 min in all with the re-check); ``--full`` gives it the 600 s of the target.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import resource
+import subprocess
 import sys
 import time
 
-from canav_verify.checker.navigation_replay import recheck_navigation  # noqa: E402
-from canav_verify.navigation.prover import prove_navigation  # noqa: E402
+import numpy as np
+
+from canav_verify.checker.navigation_replay import recheck_navigation
+from canav_verify.navigation.nf_region import navigation_region
+from canav_verify.navigation.prover import prove_navigation
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
+
+LEVELS = (0.1, 0.01, 0.001)
 
 
 def _peak_mb() -> float:
@@ -27,45 +37,98 @@ def _peak_mb() -> float:
     return r / 1024.0 if sys.platform != "darwin" else r / 2**20
 
 
-def run(name: str, budget: float, check: bool, max_boxes: int) -> list[str]:
+def measure(name: str, budget: float, check: bool) -> dict:
+    """One scenario: certify, then (optionally) the arb re-check; a JSON-able summary."""
     ws = load_scenario(name)
     p = prepare(ws)
     kappa, delta = ws.navigation.kappa, ws.certification.delta
-    r = prove_navigation(p, kappa=kappa, delta=delta, budget_s=budget, max_boxes=max_boxes)
-    lines = [f"{name}: kappa={kappa:g} delta={delta:g} verdict={r.verdict} ({r.status}) "
-             f"certify {r.seconds:.1f} s, {r.boxes} boxes, {r.boxes_per_second:,.0f} boxes/s",
-             f"  leaves: {r.counts}"]
-    if r.verdict == "inconclusive":
-        lines.append(f"  undecided volume fraction {r.undecided_volume / r.region_volume:.3g}; "
-                     f"largest undecided boxes (file frame):")
-        for b in r.undecided_boxes[:3]:
-            lines.append(f"    lo={b['lo']} hi={b['hi']}")
+    r = prove_navigation(p, kappa=kappa, delta=delta, budget_s=budget, max_boxes=10**9)
+    out = {"name": name, "kappa": kappa, "delta": delta, "verdict": r.verdict,
+           "certify_s": r.seconds, "boxes": r.boxes, "boxes_per_s": r.boxes_per_second,
+           "counts": r.counts, "undecided": r.undecided_volume / r.region_volume,
+           "largest_undecided": list(r.undecided_boxes[:2]), "message": r.message}
+    tr = np.array(r.trace) if r.trace else np.zeros((0, 3))
+    out["reach"] = {}
+    for lv in LEVELS:
+        k = np.flatnonzero(tr[:, 2] <= lv) if tr.size else []
+        out["reach"][lv] = (int(tr[k[0], 0]), float(tr[k[0], 1])) if len(k) else None
     if check:
         t = time.perf_counter()
         problems = recheck_navigation(r.record, p)
-        dt = time.perf_counter() - t
-        lines.append(f"  arb re-check {dt:.1f} s ({'verified' if not problems else problems[:2]}),"
-                     f" check/certify ratio {dt / max(r.seconds, 1e-9):.2f} (target <= 1)")
-    lines.append(f"  peak memory {_peak_mb():.0f} MB (target < 2048)")
-    return lines
+        out["check_s"] = time.perf_counter() - t
+        out["check"] = "verified" if not problems else "; ".join(problems[:2])
+    out["dim"] = navigation_region(p, delta=delta).dim
+    out["floored"] = r.floored
+    out["peak_mb"] = _peak_mb()
+    return out
+
+
+def _child(name: str, budget: float, check: bool) -> dict:
+    cmd = [sys.executable, __file__, "--child", name, "--budget", str(budget)]
+    if not check:
+        cmd.append("--skip-check")
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if res.returncode:
+        raise SystemExit(f"{name}: benchmark child failed:\n{res.stderr[-2000:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def table(rows: list) -> list[str]:
+    """The side-by-side table (one column per scenario)."""
+    def reach(r, lv):
+        v = r["reach"].get(lv) or r["reach"].get(str(lv))
+        return f"{v[0]:,} / {v[1]:.0f} s" if v else "-"
+    lines = [("", *(r["name"] for r in rows)),
+             ("kappa, delta", *(f"{r['kappa']:g}, {r['delta']:g}" for r in rows)),
+             ("dimension (q, x)", *(str(r["dim"]) for r in rows)),
+             ("verdict", *(r["verdict"] for r in rows)),
+             ("certify s", *(f"{r['certify_s']:.1f}" for r in rows)),
+             ("boxes", *(f"{r['boxes']:,}" for r in rows)),
+             ("boxes/s", *(f"{r['boxes_per_s']:,.0f}" for r in rows)),
+             ("undecided volume", *(f"{r['undecided']:.3g}" for r in rows)),
+             *((f"undecided <= {lv:g} after (boxes / s)", *(reach(r, lv) for r in rows))
+               for lv in LEVELS),
+             ("saddle leaves", *(str(sum(v for k, v in r["counts"].items() if "saddle" in k))
+                                 for r in rows)),
+             ("undecided leaves", *(f"{r['counts']['undecided']:,}" for r in rows)),
+             ("  of which at the width floor", *(f"{r['floored']:,}" for r in rows)),
+             ("re-check s", *(f"{r['check_s']:.1f}" if "check_s" in r else "-" for r in rows)),
+             ("check/certify (<= 1)", *(f"{r['check_s'] / max(r['certify_s'], 1e-9):.2f}"
+                                        if "check_s" in r else "-" for r in rows)),
+             ("re-check", *(r.get("check", "-") for r in rows)),
+             ("peak MB (< 2048)", *(f"{r['peak_mb']:.0f}" for r in rows))]
+    w0 = max(len(x[0]) for x in lines)
+    ws = [max(len(x[i]) for x in lines) for i in range(1, len(rows) + 1)]
+    return ["  ".join([x[0].ljust(w0), *(v.rjust(w) for v, w in zip(x[1:], ws, strict=True))])
+            for x in lines]
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fig2-budget", type=float, default=60.0)
-    ap.add_argument("--fig3-budget", type=float, default=600.0)
-    ap.add_argument("--max-boxes", type=int, default=200_000_000)
+    ap.add_argument("--fig3-budget", type=float, default=None,
+                    help="seconds for paper-fig3 (default 120, or 600 with --full)")
+    ap.add_argument("--full", action="store_true", help="paper-fig3 at the 600 s target")
     ap.add_argument("--skip-check", action="store_true")
     ap.add_argument("--only", choices=("paper-fig2", "paper-fig3"))
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--budget", type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    out = []
-    for name, budget in (("paper-fig2", args.fig2_budget), ("paper-fig3", args.fig3_budget)):
+    if args.child:
+        print(json.dumps(measure(args.child, args.budget, not args.skip_check)))
+        return
+    fig3 = args.fig3_budget if args.fig3_budget is not None else (600.0 if args.full else 120.0)
+    rows = []
+    for name, budget in (("paper-fig2", args.fig2_budget), ("paper-fig3", fig3)):
         if args.only and name != args.only:
             continue
-        out += run(name, budget, not args.skip_check, args.max_boxes)
-        print("\n".join(out[-6:]), file=sys.stderr)
+        rows.append(_child(name, budget, not args.skip_check))
+        print(f"{name}: {rows[-1]['message']}", file=sys.stderr)
     print("== key figures ==")
-    print("\n".join(out))
+    print("\n".join(table(rows)))
+    for r in rows:
+        for b in r["largest_undecided"]:
+            print(f"{r['name']} undecided box (file frame): lo={b['lo']} hi={b['hi']}")
 
 
 if __name__ == "__main__":

@@ -60,6 +60,10 @@ class NavigationResult:
     critical_points : tuple of dict
         Critical points found numerically (file frame), with their Morse index.
     message : str
+    floored : int
+        Undecided boxes given up at the search's width floor (:mod:`.search`).
+    trace : tuple of (int, float, float)
+        ``(boxes examined, seconds of search, undecided volume fraction)`` after every batch.
     """
 
     verdict: str
@@ -76,6 +80,8 @@ class NavigationResult:
     undecided_boxes: tuple = field(repr=False)
     critical_points: tuple = field(repr=False)
     message: str = ""
+    floored: int = 0
+    trace: tuple = field(default=(), repr=False)
 
     @property
     def success(self) -> bool:
@@ -194,6 +200,6 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
                f"({und_vol / vol:.3g} of the root box's volume)")
     record = {**base, "verdict": verdict, "tree": out.tree.to_dict(), "witness": None}
     return NavigationResult(verdict, status, kappa, delta, counts, out.boxes, seconds, record,
-                            None, und_vol, vol, und, crit_out, msg)
+                            None, und_vol, vol, und, crit_out, msg, out.floored, out.trace)
 
 
