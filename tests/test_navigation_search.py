@@ -18,17 +18,48 @@ from canav_verify.navigation import search
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
-from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED
+from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED, NavigationTree
 from canav_verify.pipeline import prepare
-from canav_verify.scenarios import load_scenario
+from canav_verify.workspace import loads_workspace
+
+WORLD = """
+name = "search-test"
+description = "one robot, no obstacle"
+[workspace]
+center = [0.0, 0.0]
+radius = 10.0
+[[robots]]
+name = "r1"
+radius = 1.0
+start = [-5.0, 0.0]
+[base_station]
+position = [0.0, 0.0]
+[target]
+start = [2.0, 0.0]
+region = { center = [2.0, 0.0], radius = 0.5 }
+[sensing]
+alpha = 0.01
+r_s = 3.0
+[objective]
+nu = 10.0
+d = 4.0
+[navigation]
+kappa = 4.0
+mu = 1.0
+[certification]
+delta = 0.5
+epsilon = 2.0
+[channel]
+enabled = false
+"""
 
 
 @pytest.fixture(scope="module")
 def one():
-    ws = load_scenario("ref-one-robot-certified")
-    p = prepare(ws)
-    region = navigation_region(p, delta=ws.certification.delta)
-    return p, ClaimEvaluators(region), region, ws.navigation.kappa, ws.certification.delta
+    """A one-robot world NF holds on with about 3,500 boxes."""
+    p = prepare(loads_workspace(WORLD))
+    region = navigation_region(p, delta=0.5)
+    return p, ClaimEvaluators(region), region, 4.0, 0.5
 
 
 def _leaf_set(tree):
@@ -45,7 +76,7 @@ def _tiles_root(tree, region):
 
 def test_breadth_and_depth_first_give_the_same_leaves(one, monkeypatch):
     _, ev, region, kappa, _ = one
-    monkeypatch.setattr(search, "BATCH", 512)
+    monkeypatch.setattr(search, "BATCH", 64)
     wide = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
     monkeypatch.setattr(search, "WIDE_OPEN", 0)  # always the deepest boxes first
     deep = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
@@ -87,7 +118,7 @@ def test_frontier_cap_bounds_the_open_boxes(one, monkeypatch):
 
 def test_inconclusive_record_rechecks_its_closed_leaves(one):
     p, ev, region, kappa, delta = one
-    r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=3000)
+    r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=1000)
     assert r.verdict == "inconclusive" and r.counts["undecided"] > 0
     assert 0 < r.undecided_volume < r.region_volume
     assert recheck_navigation(r.record, p) == []
@@ -105,3 +136,52 @@ def test_a_budget_too_small_is_inconclusive_with_the_whole_box(one, budget):
     assert "undecided" in r.message
     claims = np.frombuffer(base64.b64decode(r.record["tree"]["claims"]), dtype="u1")
     assert int(UNDECIDED) in claims
+
+
+class _InProcessPool:
+    """multiprocessing's Pool, run in this process (the merge without the processes)."""
+
+    def __init__(self, n, initializer, initargs):
+        initializer(*initargs)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def map(self, fn, tasks, chunksize=1):
+        return [fn(t) for t in tasks]
+
+
+class _InProcess:
+    Pool = _InProcessPool
+
+
+def test_subtrees_merge_into_the_same_leaves(one, monkeypatch):
+    _, ev, region, kappa, _ = one
+    monkeypatch.setattr(search, "BATCH", 64)
+    monkeypatch.setattr(search, "SUBTREES_PER_WORKER", 2)
+    single = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
+    monkeypatch.setattr(search.mp, "get_context", lambda method: _InProcess)
+    merged = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0, workers=3)
+    assert not merged.exhausted and merged.boxes == single.boxes
+    assert _leaf_set(merged.tree) == _leaf_set(single.tree)
+    assert merged.trace[-1][0] == merged.boxes
+    assert merged.trace[-1][2] == pytest.approx(0.0, abs=1e-12)
+    # a box budget shared by the subtrees: still a tiling of the root, undecided where it bound
+    cut = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0, workers=3)
+    assert cut.exhausted and cut.tree.counts()["undecided"] == cut.undecided_lo.shape[0] > 0
+    assert _tiles_root(cut.tree, region) == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_two_workers_give_the_same_leaves_and_a_valid_record(one):
+    p, ev, region, kappa, delta = one
+    single = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
+    r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=10**7, budget_s=600.0,
+                         workers=2)
+    assert r.verdict == "holds" and r.boxes == single.boxes
+    from_record = NavigationTree.from_dict(r.record["tree"])
+    assert _leaf_set(from_record) == _leaf_set(single.tree)
+    assert recheck_navigation(r.record, p) == []

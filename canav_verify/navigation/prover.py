@@ -123,7 +123,8 @@ def _file_box(prepared, lo, hi) -> dict:
 
 
 def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
-                     budget_s: float = 60.0, seed: int = 0, progress=None) -> NavigationResult:
+                     budget_s: float = 60.0, seed: int = 0, progress=None,
+                     workers: int = 1) -> NavigationResult:
     """Prove, refute or leave undecided NF(kappa, delta) for a prepared workspace.
 
     Parameters
@@ -142,6 +143,9 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
         Seed of the numerical critical-point search (the proof does not depend on it).
     progress : callable, optional
         ``progress(boxes_done, boxes_open)`` after each batch.
+    workers : int
+        Processes for the branch and bound (:func:`.search.run_search`; the record does not
+        depend on it when no budget binds).
 
     Returns
     -------
@@ -150,6 +154,7 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
     kappa = check_gain(kappa, "kappa")
     delta = check_gain(delta, "delta")
     max_boxes = _check_count(max_boxes, "max_boxes")
+    workers = _check_count(workers, "workers")
     budget_s = check_gain(budget_s, "budget_s")
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ArgumentError(f"seed: must be an integer >= 0, got {seed!r}")
@@ -179,7 +184,7 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
                 "positive-definite Hessian)")
     left = budget_s - (time.perf_counter() - t0)
     out = run_search(ev, kappa, max_boxes=max_boxes, budget_s=max(left, 0.0),
-                     progress=progress)
+                     progress=progress, workers=workers)
     counts = out.tree.counts()
     seconds = time.perf_counter() - t0
     if not out.exhausted:

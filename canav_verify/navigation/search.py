@@ -22,12 +22,16 @@ claim needs), which dominate the memory of a long run.
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from canav_verify.errors import ArgumentError
 from canav_verify.navigation.closing import OPEN, close_batch, smear_dims
+from canav_verify.navigation.evaluators import ClaimEvaluators
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
@@ -46,6 +50,7 @@ MAX_OPEN = 1 << 22  # hard cap of the frontier (about 0.5 GB for three robots)
 # default width floor (fraction of the root's sides): on paper-fig3 the claims close J's
 # collinear family at half-widths of 0.01-0.08 m, about 2^-11 of the root's 40 m
 FLOOR = 2.0 ** -14
+SUBTREES_PER_WORKER = 8  # tasks per worker process (each an open box of the first levels)
 
 
 @dataclass(frozen=True)
@@ -115,8 +120,8 @@ class _Frontier:
         return d, lo, hi, ids
 
     def drain(self):
-        """Every open box, shallowest first (deterministic order)."""
-        out = [c for d in sorted(self.buckets) for c in self.buckets[d]]
+        """Every open chunk ``(depth, lo, hi, ids, volume)``, shallowest first (deterministic)."""
+        out = [(d, *c) for d in sorted(self.buckets) for c in self.buckets[d]]
         self.buckets, self.size, self.volume = {}, 0, 0.0
         return out
 
@@ -174,8 +179,156 @@ def _volumes(lo, hi, root_w) -> np.ndarray:
     return np.prod(r, axis=1)
 
 
+class _Growth:
+    """One branch and bound from a frontier: its splits and leaves, numbered from local id 0."""
+
+    def __init__(self, ev, kappa, floor: float, root_w):
+        self.ev, self.kappa, self.root_w = ev, kappa, root_w
+        self.saddle_width = 0.05 * float(np.max(root_w))
+        dim = ev.region.dim
+        self.max_depth = int(np.ceil(dim * np.log2(1.0 / floor))) if floor > 0 else np.inf
+        self.front = _Frontier(root_w)
+        self.parents, self.dims = [], []
+        self.n_splits = 0
+        self.leaves = _Leaves(ev.psi.dim)
+        self.und_lo, self.und_hi = [], []
+        self.given_up = 0.0
+        self.floored = self.boxes = 0
+        self.trace = []
+        self.exhausted = False
+
+    def _give_up(self, lo, hi, ids) -> None:
+        self.leaves.add(ids, np.full(ids.size, UNDECIDED, dtype=np.uint8))
+        self.und_lo.append(lo)
+        self.und_hi.append(hi)
+        self.given_up += float(_volumes(lo, hi, self.root_w).sum())
+        self.exhausted = True
+
+    def grow(self, max_boxes: int, deadline: float, t0: float, progress=None,
+             stop_open: int | None = None) -> None:
+        """Examine batches until the frontier is empty, a budget is spent or (``stop_open``)
+        the frontier holds that many boxes."""
+        ev, kappa, front = self.ev, self.kappa, self.front
+        while front.size and (stop_open is None or front.size < stop_open):
+            if self.boxes >= max_boxes or time.perf_counter() > deadline:
+                self.exhausted = True
+                break
+            depth, lo, hi, ids = front.pop(BATCH, deepest=front.size > WIDE_OPEN)
+            self.boxes += lo.shape[0]
+            cl = close_batch(ev, lo, hi, kappa, saddle_width=self.saddle_width)
+            done = cl.code != OPEN
+            self.leaves.add(ids[done], cl.code[done], cl.constraint[done], cl.vector[done],
+                            cl.mask[done], cl.radial[done])
+            op = ~done
+            if depth >= self.max_depth and op.any():
+                self.floored += int(op.sum())
+                self._give_up(lo[op], hi[op], ids[op])
+                op[:] = False
+            if op.any():
+                plo, phi, pid = lo[op], hi[op], ids[op]
+                j = smear_dims(ev, plo, phi, kappa)
+                k = self.n_splits + np.arange(pid.size, dtype=np.int64)
+                self.n_splits += pid.size
+                self.parents.append(pid)
+                self.dims.append(j.astype(np.uint8))
+                r = np.arange(pid.size)
+                mid = split_point(plo[r, j], phi[r, j])
+                ahi, blo = phi.copy(), plo.copy()
+                ahi[r, j] = mid
+                blo[r, j] = mid
+                clo, chi = np.concatenate([plo, blo]), np.concatenate([ahi, phi])
+                front.push(depth + 1, clo, chi, np.concatenate([2 * k + 1, 2 * k + 2]),
+                           float(_volumes(clo, chi, self.root_w).sum()))
+            while front.size > MAX_OPEN:  # the cap: give up the deepest boxes
+                self._give_up(*front.pop(front.size - MAX_OPEN, deepest=True)[1:])
+            self.trace.append((self.boxes, time.perf_counter() - t0,
+                               front.volume + self.given_up))
+            if progress is not None:
+                progress(self.boxes, front.size)
+
+    def close_out(self) -> None:
+        """The boxes still open become UNDECIDED leaves."""
+        for _, lo, hi, ids, _ in self.front.drain():
+            self._give_up(lo, hi, ids)
+
+    def relabel(self, root_id: int, first_split: int) -> None:
+        """Local ids to global ones: local 0 is ``root_id``, local split k is global split
+        ``first_split + k`` (so local box ``b > 0`` is global ``b + 2 first_split``)."""
+        def glob(b):
+            return np.where(b == 0, root_id, b + 2 * first_split)
+        self.parents = [glob(a) for a in self.parents]
+        self.leaves.ids = [glob(a) for a in self.leaves.ids]
+
+    def absorb(self, other: _Growth) -> None:
+        """Append another (relabelled) growth's splits, leaves and undecided boxes."""
+        self.parents += other.parents
+        self.dims += other.dims
+        self.n_splits += other.n_splits
+        for a in ("ids", "codes", "con", "vec", "mask", "rad"):
+            getattr(self.leaves, a).extend(getattr(other.leaves, a))
+        self.und_lo += other.und_lo
+        self.und_hi += other.und_hi
+        self.boxes += other.boxes
+        self.floored += other.floored
+        self.exhausted |= other.exhausted
+
+    def outcome(self, region) -> SearchOutcome:
+        codes, con, vec, msk, rad = self.leaves.sorted()
+        self.leaves = None
+        rlo, rhi = region.root
+        p = np.concatenate(self.parents) if self.parents else np.zeros(0, np.int64)
+        if p.size and int(p.max()) > np.iinfo(np.int32).max:
+            raise ArgumentError("max_boxes: the record numbers boxes in int32; too many splits")
+        tree = NavigationTree(
+            dim=region.dim, root_lo=rlo, root_hi=rhi, split_parent=p,
+            split_dim=np.concatenate(self.dims) if self.dims else np.zeros(0, np.uint8),
+            claims=codes, constraint=con, vectors=vec, masks=msk, radial=rad)
+        d = region.dim
+        return SearchOutcome(tree, self.boxes, self.exhausted,
+                             np.concatenate(self.und_lo) if self.und_lo else np.zeros((0, d)),
+                             np.concatenate(self.und_hi) if self.und_hi else np.zeros((0, d)),
+                             self.floored, tuple(self.trace))
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(prepared, delta, kappa, floor) -> None:
+    region = navigation_region(prepared, delta=delta)
+    _WORKER.update(ev=ClaimEvaluators(region), kappa=kappa, floor=floor)
+
+
+def _grow_subtree(task) -> _Growth:
+    """One subtree in a worker process: ``(lo, hi, depth, max_boxes, deadline, t0)``."""
+    lo, hi, depth, max_boxes, deadline, t0 = task
+    ev = _WORKER["ev"]
+    rlo, rhi = ev.region.root
+    g = _Growth(ev, _WORKER["kappa"], _WORKER["floor"], rhi - rlo)
+    g.front.push(depth, lo[None, :], hi[None, :], np.zeros(1, dtype=np.int64),
+                 float(_volumes(lo[None, :], hi[None, :], rhi - rlo)[0]))
+    # deadlines are compared on the parent's clock: perf_counter is system-wide on Linux
+    g.grow(max_boxes, deadline, t0)
+    g.close_out()
+    g.ev = None
+    g.front = None
+    return g
+
+
+def _merge_traces(head: list, parts: list, start: list) -> list:
+    """The parent's trace, then the workers' events in time order with running totals."""
+    vol = list(start)
+    boxes = [0] * len(parts)
+    b0 = head[-1][0] if head else 0
+    events = sorted((t, k, b, v) for k, tr in enumerate(parts) for b, t, v in tr)
+    out = list(head)
+    for t, k, b, v in events:
+        vol[k], boxes[k] = v, b
+        out.append((b0 + sum(boxes), t, sum(vol)))
+    return out
+
+
 def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
-               floor: float = FLOOR) -> SearchOutcome:
+               floor: float = FLOOR, workers: int = 1) -> SearchOutcome:
     """Run the branch and bound (see the module docstring).
 
     Parameters
@@ -187,87 +340,41 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
     budget_s : float
         Seconds.
     progress : callable, optional
-        ``progress(boxes_done, boxes_open)`` after each batch.
+        ``progress(boxes_done, boxes_open)`` after each batch (of this process only).
     floor : float
         Width floor, a fraction of the root's sides (0: never give up a box); in 0 <= floor < 1.
+    workers : int
+        Processes. With more than one, this process grows the tree breadth first until
+        :data:`SUBTREES_PER_WORKER` boxes per worker are open, then each open box is a task of
+        its own (``max_boxes`` shared equally) run by a pool and merged in task order, so the
+        record does not depend on which worker ran what.
     """
     region = ev.region
     rlo, rhi = region.root
-    root_w = rhi - rlo
-    q = ev.psi.dim
-    saddle_width = 0.05 * float(np.max(root_w))
-    max_depth = int(np.ceil(region.dim * np.log2(1.0 / floor))) if floor > 0 else np.inf
-    front = _Frontier(root_w)
-    front.push(0, rlo[None, :].copy(), rhi[None, :].copy(), np.zeros(1, dtype=np.int64), 1.0)
-    parents, dims = [], []
-    n_splits = 0
-    leaves = _Leaves(q)
-    und_lo, und_hi = [], []
-    given_up_vol = 0.0
-    floored = 0
-    boxes = 0
-    trace = []
     t0 = time.perf_counter()
-    exhausted = False
-    while front.size:
-        if boxes >= max_boxes or time.perf_counter() - t0 > budget_s:
-            exhausted = True
-            break
-        depth, lo, hi, ids = front.pop(BATCH, deepest=front.size > WIDE_OPEN)
-        boxes += lo.shape[0]
-        cl = close_batch(ev, lo, hi, kappa, saddle_width=saddle_width)
-        done = cl.code != OPEN
-        leaves.add(ids[done], cl.code[done], cl.constraint[done], cl.vector[done],
-                   cl.mask[done], cl.radial[done])
-        op = ~done
-        if depth >= max_depth:
-            small = op
-            if small.any():
-                floored += int(small.sum())
-                leaves.add(ids[small], np.full(int(small.sum()), UNDECIDED, dtype=np.uint8))
-                und_lo.append(lo[small])
-                und_hi.append(hi[small])
-                given_up_vol += float(_volumes(lo[small], hi[small], root_w).sum())
-                op &= ~small
-        if op.any():
-            plo, phi, pid = lo[op], hi[op], ids[op]
-            j = smear_dims(ev, plo, phi, kappa)
-            k = n_splits + np.arange(pid.size, dtype=np.int64)
-            n_splits += pid.size
-            parents.append(pid.astype(np.int32))
-            dims.append(j.astype(np.uint8))
-            r = np.arange(pid.size)
-            mid = split_point(plo[r, j], phi[r, j])
-            alo, ahi = plo, phi.copy()
-            ahi[r, j] = mid
-            blo, bhi = plo.copy(), phi
-            blo[r, j] = mid
-            clo, chi = np.concatenate([alo, blo]), np.concatenate([ahi, bhi])
-            front.push(depth + 1, clo, chi, np.concatenate([2 * k + 1, 2 * k + 2]),
-                       float(_volumes(clo, chi, root_w).sum()))
-        while front.size > MAX_OPEN:  # the cap: give up the deepest boxes
-            _, slo, shi, sid = front.pop(front.size - MAX_OPEN, deepest=True)
-            leaves.add(sid, np.full(sid.size, UNDECIDED, dtype=np.uint8))
-            und_lo.append(slo)
-            und_hi.append(shi)
-            given_up_vol += float(_volumes(slo, shi, root_w).sum())
-        trace.append((boxes, time.perf_counter() - t0, front.volume + given_up_vol))
-        if progress is not None:
-            progress(boxes, front.size)
-    for lo, hi, ids, _ in front.drain():
-        leaves.add(ids, np.full(ids.size, UNDECIDED, dtype=np.uint8))
-        und_lo.append(lo)
-        und_hi.append(hi)
-    exhausted = exhausted or bool(und_lo)
-    codes, con, vec, msk, rad = leaves.sorted()
-    del leaves
-    tree = NavigationTree(
-        dim=region.dim, root_lo=rlo, root_hi=rhi,
-        split_parent=np.concatenate(parents) if parents else np.zeros(0, np.int32),
-        split_dim=np.concatenate(dims) if dims else np.zeros(0, np.uint8),
-        claims=codes, constraint=con, vectors=vec, masks=msk, radial=rad)
-    d = region.dim
-    return SearchOutcome(tree, boxes, exhausted,
-                         np.concatenate(und_lo) if und_lo else np.zeros((0, d)),
-                         np.concatenate(und_hi) if und_hi else np.zeros((0, d)),
-                         floored, tuple(trace))
+    deadline = t0 + budget_s
+    g = _Growth(ev, kappa, floor, rhi - rlo)
+    g.front.push(0, rlo[None, :].copy(), rhi[None, :].copy(), np.zeros(1, dtype=np.int64), 1.0)
+    if workers <= 1:
+        g.grow(max_boxes, deadline, t0, progress)
+        g.close_out()
+        return g.outcome(region)
+    g.grow(max_boxes, deadline, t0, progress, stop_open=SUBTREES_PER_WORKER * workers)
+    if g.exhausted or not g.front.size:
+        g.close_out()
+        return g.outcome(region)
+    chunks = g.front.drain()
+    boxes = [(lo[i], hi[i], int(ids[i]), depth)
+             for depth, lo, hi, ids, _ in chunks for i in range(ids.size)]
+    share = max(1, (max_boxes - g.boxes) // len(boxes))
+    tasks = [(lo, hi, depth, share, deadline, t0) for lo, hi, _, depth in boxes]
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(workers, _init_worker, (region.prepared, region.delta, kappa, floor)) as pool:
+        parts = pool.map(_grow_subtree, tasks, chunksize=1)
+    start = [float(_volumes(b[0][None], b[1][None], rhi - rlo)[0]) for b in boxes]
+    trace = _merge_traces(g.trace, [p.trace for p in parts], start)
+    for (_, _, gid, _), part in zip(boxes, parts, strict=True):
+        part.relabel(gid, g.n_splits)
+        g.absorb(part)
+    g.trace = trace
+    return g.outcome(region)
