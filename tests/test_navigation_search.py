@@ -18,7 +18,7 @@ from canav_verify.navigation import search
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
-from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED, NavigationTree
+from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED
 from canav_verify.pipeline import prepare
 from canav_verify.workspace import loads_workspace
 
@@ -138,50 +138,61 @@ def test_a_budget_too_small_is_inconclusive_with_the_whole_box(one, budget):
     assert int(UNDECIDED) in claims
 
 
+class _Done:
+    def __init__(self, value):
+        self.value = value
+
+    def get(self):
+        return self.value
+
+
 class _InProcessPool:
-    """multiprocessing's Pool, run in this process (the merge without the processes)."""
+    """multiprocessing's Pool, run in this process (the sharing out without the processes)."""
 
     def __init__(self, n, initializer, initargs):
+        self.jobs = 0
         initializer(*initargs)
 
-    def __enter__(self):
-        return self
+    def apply_async(self, fn, args):
+        self.jobs += 1
+        return _Done(fn(*args))
 
-    def __exit__(self, *exc):
-        return False
+    def terminate(self):
+        _InProcess.jobs += self.jobs
 
-    def map(self, fn, tasks, chunksize=1):
-        return [fn(t) for t in tasks]
+    def join(self):
+        pass
 
 
 class _InProcess:
+    jobs = 0
     Pool = _InProcessPool
 
 
-def test_subtrees_merge_into_the_same_leaves(one, monkeypatch):
+def test_batches_shared_out_give_the_same_record(one, monkeypatch):
     _, ev, region, kappa, _ = one
     monkeypatch.setattr(search, "BATCH", 64)
-    monkeypatch.setattr(search, "SUBTREES_PER_WORKER", 2)
+    monkeypatch.setattr(search, "MIN_SHARE", 8)
     single = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
     monkeypatch.setattr(search.mp, "get_context", lambda method: _InProcess)
-    merged = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0, workers=3)
-    assert not merged.exhausted and merged.boxes == single.boxes
-    assert _leaf_set(merged.tree) == _leaf_set(single.tree)
-    assert merged.trace[-1][0] == merged.boxes
-    assert merged.trace[-1][2] == pytest.approx(0.0, abs=1e-12)
-    # a box budget shared by the subtrees: still a tiling of the root, undecided where it bound
+    shared = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0, workers=3)
+    assert _InProcess.jobs > 0
+    assert not shared.exhausted and shared.boxes == single.boxes
+    assert shared.tree.to_dict() == single.tree.to_dict()
     cut = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0, workers=3)
-    assert cut.exhausted and cut.tree.counts()["undecided"] == cut.undecided_lo.shape[0] > 0
+    ref = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0)
+    assert cut.exhausted and cut.tree.to_dict() == ref.tree.to_dict()
     assert _tiles_root(cut.tree, region) == pytest.approx(1.0, rel=1e-12)
 
 
 @pytest.mark.slow
-def test_two_workers_give_the_same_leaves_and_a_valid_record(one):
+def test_two_workers_give_the_same_record(one, monkeypatch):
     p, ev, region, kappa, delta = one
+    monkeypatch.setattr(search, "MIN_SHARE", 8)
+    monkeypatch.setattr(search, "BATCH", 64)
     single = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
     r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=10**7, budget_s=600.0,
                          workers=2)
     assert r.verdict == "holds" and r.boxes == single.boxes
-    from_record = NavigationTree.from_dict(r.record["tree"])
-    assert _leaf_set(from_record) == _leaf_set(single.tree)
+    assert r.record["tree"] == single.tree.to_dict()
     assert recheck_navigation(r.record, p) == []

@@ -50,7 +50,7 @@ MAX_OPEN = 1 << 22  # hard cap of the frontier (about 0.5 GB for three robots)
 # default width floor (fraction of the root's sides): on paper-fig3 the claims close J's
 # collinear family at half-widths of 0.01-0.08 m, about 2^-11 of the root's 40 m
 FLOOR = 2.0 ** -14
-SUBTREES_PER_WORKER = 8  # tasks per worker process (each an open box of the first levels)
+MIN_SHARE = 1024  # smallest batch share worth sending to another process
 
 
 @dataclass(frozen=True)
@@ -179,11 +179,31 @@ def _volumes(lo, hi, root_w) -> np.ndarray:
     return np.prod(r, axis=1)
 
 
-class _Growth:
-    """One branch and bound from a frontier: its splits and leaves, numbered from local id 0."""
+def _examine(ev, kappa, saddle_width, lo, hi) -> tuple:
+    """Claims of a batch and, for its open boxes, the side to bisect (in row order)."""
+    cl = close_batch(ev, lo, hi, kappa, saddle_width=saddle_width)
+    op = cl.code == OPEN
+    j = smear_dims(ev, lo[op], hi[op], kappa) if op.any() else np.zeros(0, dtype=np.int64)
+    return cl.code, cl.constraint, cl.vector, cl.mask, cl.radial, j
 
-    def __init__(self, ev, kappa, floor: float, root_w):
+
+_WORKER: dict = {}
+
+
+def _init_worker(prepared, delta) -> None:
+    _WORKER["ev"] = ClaimEvaluators(navigation_region(prepared, delta=delta))
+
+
+def _examine_in_worker(args) -> tuple:
+    return _examine(_WORKER["ev"], *args)
+
+
+class _Growth:
+    """The branch and bound's state: frontier, splits and leaves (numbered from the root, 0)."""
+
+    def __init__(self, ev, kappa, floor: float, root_w, pool=None, workers: int = 1):
         self.ev, self.kappa, self.root_w = ev, kappa, root_w
+        self.pool, self.workers = pool, workers
         self.saddle_width = 0.05 * float(np.max(root_w))
         dim = ev.region.dim
         self.max_depth = int(np.ceil(dim * np.log2(1.0 / floor))) if floor > 0 else np.inf
@@ -204,29 +224,39 @@ class _Growth:
         self.given_up += float(_volumes(lo, hi, self.root_w).sum())
         self.exhausted = True
 
-    def grow(self, max_boxes: int, deadline: float, t0: float, progress=None,
-             stop_open: int | None = None) -> None:
-        """Examine batches until the frontier is empty, a budget is spent or (``stop_open``)
-        the frontier holds that many boxes."""
-        ev, kappa, front = self.ev, self.kappa, self.front
-        while front.size and (stop_open is None or front.size < stop_open):
+    def _examine(self, lo, hi) -> tuple:
+        """:func:`_examine`, its rows shared out to the pool (this process takes the first
+        share); each box's result depends on the box alone, so the record does not depend on
+        the number of workers."""
+        args = (self.kappa, self.saddle_width)
+        n = lo.shape[0]
+        if self.pool is None or n < MIN_SHARE * self.workers:
+            return _examine(self.ev, *args, lo, hi)
+        cuts = np.linspace(0, n, self.workers + 1).astype(int)
+        jobs = [self.pool.apply_async(_examine_in_worker, ((*args, lo[a:b], hi[a:b]),))
+                for a, b in zip(cuts[1:-1], cuts[2:], strict=True)]
+        parts = [_examine(self.ev, *args, lo[:cuts[1]], hi[:cuts[1]])]
+        parts += [job.get() for job in jobs]
+        return tuple(np.concatenate([p[k] for p in parts]) for k in range(6))
+
+    def grow(self, max_boxes: int, deadline: float, t0: float, progress=None) -> None:
+        """Examine batches until the frontier is empty or a budget is spent."""
+        front = self.front
+        while front.size:
             if self.boxes >= max_boxes or time.perf_counter() > deadline:
                 self.exhausted = True
                 break
             depth, lo, hi, ids = front.pop(BATCH, deepest=front.size > WIDE_OPEN)
             self.boxes += lo.shape[0]
-            cl = close_batch(ev, lo, hi, kappa, saddle_width=self.saddle_width)
-            done = cl.code != OPEN
-            self.leaves.add(ids[done], cl.code[done], cl.constraint[done], cl.vector[done],
-                            cl.mask[done], cl.radial[done])
+            code, con, vec, mask, rad, j = self._examine(lo, hi)
+            done = code != OPEN
+            self.leaves.add(ids[done], code[done], con[done], vec[done], mask[done], rad[done])
             op = ~done
             if depth >= self.max_depth and op.any():
                 self.floored += int(op.sum())
                 self._give_up(lo[op], hi[op], ids[op])
-                op[:] = False
-            if op.any():
+            elif op.any():
                 plo, phi, pid = lo[op], hi[op], ids[op]
-                j = smear_dims(ev, plo, phi, kappa)
                 k = self.n_splits + np.arange(pid.size, dtype=np.int64)
                 self.n_splits += pid.size
                 self.parents.append(pid)
@@ -251,27 +281,6 @@ class _Growth:
         for _, lo, hi, ids, _ in self.front.drain():
             self._give_up(lo, hi, ids)
 
-    def relabel(self, root_id: int, first_split: int) -> None:
-        """Local ids to global ones: local 0 is ``root_id``, local split k is global split
-        ``first_split + k`` (so local box ``b > 0`` is global ``b + 2 first_split``)."""
-        def glob(b):
-            return np.where(b == 0, root_id, b + 2 * first_split)
-        self.parents = [glob(a) for a in self.parents]
-        self.leaves.ids = [glob(a) for a in self.leaves.ids]
-
-    def absorb(self, other: _Growth) -> None:
-        """Append another (relabelled) growth's splits, leaves and undecided boxes."""
-        self.parents += other.parents
-        self.dims += other.dims
-        self.n_splits += other.n_splits
-        for a in ("ids", "codes", "con", "vec", "mask", "rad"):
-            getattr(self.leaves, a).extend(getattr(other.leaves, a))
-        self.und_lo += other.und_lo
-        self.und_hi += other.und_hi
-        self.boxes += other.boxes
-        self.floored += other.floored
-        self.exhausted |= other.exhausted
-
     def outcome(self, region) -> SearchOutcome:
         codes, con, vec, msk, rad = self.leaves.sorted()
         self.leaves = None
@@ -290,43 +299,6 @@ class _Growth:
                              self.floored, tuple(self.trace))
 
 
-_WORKER: dict = {}
-
-
-def _init_worker(prepared, delta, kappa, floor) -> None:
-    region = navigation_region(prepared, delta=delta)
-    _WORKER.update(ev=ClaimEvaluators(region), kappa=kappa, floor=floor)
-
-
-def _grow_subtree(task) -> _Growth:
-    """One subtree in a worker process: ``(lo, hi, depth, max_boxes, deadline, t0)``."""
-    lo, hi, depth, max_boxes, deadline, t0 = task
-    ev = _WORKER["ev"]
-    rlo, rhi = ev.region.root
-    g = _Growth(ev, _WORKER["kappa"], _WORKER["floor"], rhi - rlo)
-    g.front.push(depth, lo[None, :], hi[None, :], np.zeros(1, dtype=np.int64),
-                 float(_volumes(lo[None, :], hi[None, :], rhi - rlo)[0]))
-    # deadlines are compared on the parent's clock: perf_counter is system-wide on Linux
-    g.grow(max_boxes, deadline, t0)
-    g.close_out()
-    g.ev = None
-    g.front = None
-    return g
-
-
-def _merge_traces(head: list, parts: list, start: list) -> list:
-    """The parent's trace, then the workers' events in time order with running totals."""
-    vol = list(start)
-    boxes = [0] * len(parts)
-    b0 = head[-1][0] if head else 0
-    events = sorted((t, k, b, v) for k, tr in enumerate(parts) for b, t, v in tr)
-    out = list(head)
-    for t, k, b, v in events:
-        vol[k], boxes[k] = v, b
-        out.append((b0 + sum(boxes), t, sum(vol)))
-    return out
-
-
 def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
                floor: float = FLOOR, workers: int = 1) -> SearchOutcome:
     """Run the branch and bound (see the module docstring).
@@ -340,41 +312,28 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
     budget_s : float
         Seconds.
     progress : callable, optional
-        ``progress(boxes_done, boxes_open)`` after each batch (of this process only).
+        ``progress(boxes_done, boxes_open)`` after each batch.
     floor : float
         Width floor, a fraction of the root's sides (0: never give up a box); in 0 <= floor < 1.
     workers : int
-        Processes. With more than one, this process grows the tree breadth first until
-        :data:`SUBTREES_PER_WORKER` boxes per worker are open, then each open box is a task of
-        its own (``max_boxes`` shared equally) run by a pool and merged in task order, so the
-        record does not depend on which worker ran what.
+        Processes examining each batch (this one and ``workers - 1`` spawned ones, each with
+        its own evaluators); the record is the same for any number.
     """
     region = ev.region
     rlo, rhi = region.root
     t0 = time.perf_counter()
-    deadline = t0 + budget_s
-    g = _Growth(ev, kappa, floor, rhi - rlo)
-    g.front.push(0, rlo[None, :].copy(), rhi[None, :].copy(), np.zeros(1, dtype=np.int64), 1.0)
-    if workers <= 1:
-        g.grow(max_boxes, deadline, t0, progress)
-        g.close_out()
-        return g.outcome(region)
-    g.grow(max_boxes, deadline, t0, progress, stop_open=SUBTREES_PER_WORKER * workers)
-    if g.exhausted or not g.front.size:
-        g.close_out()
-        return g.outcome(region)
-    chunks = g.front.drain()
-    boxes = [(lo[i], hi[i], int(ids[i]), depth)
-             for depth, lo, hi, ids, _ in chunks for i in range(ids.size)]
-    share = max(1, (max_boxes - g.boxes) // len(boxes))
-    tasks = [(lo, hi, depth, share, deadline, t0) for lo, hi, _, depth in boxes]
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, _init_worker, (region.prepared, region.delta, kappa, floor)) as pool:
-        parts = pool.map(_grow_subtree, tasks, chunksize=1)
-    start = [float(_volumes(b[0][None], b[1][None], rhi - rlo)[0]) for b in boxes]
-    trace = _merge_traces(g.trace, [p.trace for p in parts], start)
-    for (_, _, gid, _), part in zip(boxes, parts, strict=True):
-        part.relabel(gid, g.n_splits)
-        g.absorb(part)
-    g.trace = trace
+    pool = None
+    if workers > 1:
+        pool = mp.get_context("spawn").Pool(workers - 1, _init_worker,
+                                            (region.prepared, region.delta))
+    try:
+        g = _Growth(ev, kappa, floor, rhi - rlo, pool, workers)
+        g.front.push(0, rlo[None, :].copy(), rhi[None, :].copy(), np.zeros(1, dtype=np.int64),
+                     1.0)
+        g.grow(max_boxes, t0 + budget_s, t0, progress)
+    finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+    g.close_out()
     return g.outcome(region)
