@@ -1,7 +1,7 @@
 """Benchmark: the navigation-function certificate NF(kappa, delta) of paper-fig2 and paper-fig3.
 
     python benchmarks/bench_navigation.py [--full] [--fig2-budget S] [--fig3-budget S]
-                                          [--skip-check] [--only NAME]
+                                          [--skip-check] [--only NAME] [--workers N]
 
 For each scenario at its own kappa and delta, in a process of its own (so that its peak resident
 memory is its own): certify time (prove_navigation; targets of issue 14: paper-fig2 <= 60 s,
@@ -37,13 +37,14 @@ def _peak_mb() -> float:
     return r / 1024.0 if sys.platform != "darwin" else r / 2**20
 
 
-def measure(name: str, budget: float, check: bool) -> dict:
+def measure(name: str, budget: float, check: bool, workers: int = 1) -> dict:
     """One scenario: certify, then (optionally) the arb re-check; a JSON-able summary."""
     ws = load_scenario(name)
     p = prepare(ws)
     kappa, delta = ws.navigation.kappa, ws.certification.delta
-    r = prove_navigation(p, kappa=kappa, delta=delta, budget_s=budget, max_boxes=10**9)
-    out = {"name": name, "kappa": kappa, "delta": delta, "verdict": r.verdict,
+    r = prove_navigation(p, kappa=kappa, delta=delta, budget_s=budget, max_boxes=10**9,
+                         workers=workers)
+    out = {"name": name, "workers": workers, "kappa": kappa, "delta": delta, "verdict": r.verdict,
            "certify_s": r.seconds, "boxes": r.boxes, "boxes_per_s": r.boxes_per_second,
            "counts": r.counts, "undecided": r.undecided_volume / r.region_volume,
            "largest_undecided": list(r.undecided_boxes[:2]), "message": r.message}
@@ -63,8 +64,9 @@ def measure(name: str, budget: float, check: bool) -> dict:
     return out
 
 
-def _child(name: str, budget: float, check: bool) -> dict:
-    cmd = [sys.executable, __file__, "--child", name, "--budget", str(budget)]
+def _child(name: str, budget: float, check: bool, workers: int) -> dict:
+    cmd = [sys.executable, __file__, "--child", name, "--budget", str(budget),
+           "--workers", str(workers)]
     if not check:
         cmd.append("--skip-check")
     res = subprocess.run(cmd, capture_output=True, text=True, check=False)
@@ -81,6 +83,7 @@ def table(rows: list) -> list[str]:
     lines = [("", *(r["name"] for r in rows)),
              ("kappa, delta", *(f"{r['kappa']:g}, {r['delta']:g}" for r in rows)),
              ("dimension (q, x)", *(str(r["dim"]) for r in rows)),
+             ("worker processes", *(str(r["workers"]) for r in rows)),
              ("verdict", *(r["verdict"] for r in rows)),
              ("certify s", *(f"{r['certify_s']:.1f}" for r in rows)),
              ("boxes", *(f"{r['boxes']:,}" for r in rows)),
@@ -111,18 +114,19 @@ def main(argv=None):
     ap.add_argument("--full", action="store_true", help="paper-fig3 at the 600 s target")
     ap.add_argument("--skip-check", action="store_true")
     ap.add_argument("--only", choices=("paper-fig2", "paper-fig3"))
+    ap.add_argument("--workers", type=int, default=1, help="processes per batch (default 1)")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--budget", type=float, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        print(json.dumps(measure(args.child, args.budget, not args.skip_check)))
+        print(json.dumps(measure(args.child, args.budget, not args.skip_check, args.workers)))
         return
     fig3 = args.fig3_budget if args.fig3_budget is not None else (600.0 if args.full else 120.0)
     rows = []
     for name, budget in (("paper-fig2", args.fig2_budget), ("paper-fig3", fig3)):
         if args.only and name != args.only:
             continue
-        rows.append(_child(name, budget, not args.skip_check))
+        rows.append(_child(name, budget, not args.skip_check, args.workers))
         print(f"{name}: {rows[-1]['message']}", file=sys.stderr)
     print("== key figures ==")
     print("\n".join(table(rows)))

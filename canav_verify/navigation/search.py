@@ -317,7 +317,9 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
         Width floor, a fraction of the root's sides (0: never give up a box); in 0 <= floor < 1.
     workers : int
         Processes examining each batch (this one and ``workers - 1`` spawned ones, each with
-        its own evaluators); the record is the same for any number.
+        its own evaluators); the record is the same for any number. A script that asks for
+        more than one needs the ``if __name__ == "__main__":`` guard (spawned processes import
+        the main module).
     """
     region = ev.region
     rlo, rhi = region.root
