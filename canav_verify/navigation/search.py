@@ -5,14 +5,18 @@ largest smear of the field (:func:`.closing.smear_dims`; the side is recorded). 
 examined first changes neither the claims nor the splits (both depend on the box alone), only
 the numbering of the record and what is left open when the budget runs out:
 
-* the open boxes are kept by depth; while fewer than :data:`WIDE_OPEN` are open the shallowest
-  (largest) come first, so the undecided volume falls as fast as it can; above that the deepest
-  come first (depth first), so the frontier grows by at most ``2 * BATCH`` boxes per level;
+* the open boxes are kept by depth and the shallowest (largest) come first, so the undecided
+  volume falls as fast as it can (breadth first); beyond :data:`MAX_OPEN` open boxes the
+  deepest are given up (UNDECIDED leaves), which bounds the memory. Above :data:`WIDE_OPEN`
+  (by default the cap itself) the deepest come first instead (depth first: the frontier then
+  grows by at most ``2 * BATCH`` boxes per level, so a deep finite tree completes in bounded
+  memory, but a region no claim closes takes all the budget: on a two-robot world depth
+  first above 65,536 open boxes left 1.35% of the root undecided after 1.4 M boxes, breadth
+  first 0.02% after 1.5 M);
 * a box still open at depth ``dim * log2(1 / floor)`` (its volume ``floor^dim`` of the root's,
-  as if every side were ``floor`` times the root's) is given up (an UNDECIDED leaf) instead of
-  split, so a region no claim closes (e.g. J's collinear critical family) does not take the
-  whole budget; ``floor = 0`` never gives up;
-* beyond :data:`MAX_OPEN` open boxes the deepest are given up too (a safety cap).
+  as if every side were ``floor`` times the root's) is given up instead of split, so a region
+  no claim closes (e.g. J's collinear critical family) does not take the whole budget;
+  ``floor = 0`` never gives up.
 
 The run ends when no box is left, or when ``max_boxes`` boxes were examined or ``budget_s``
 seconds passed: the boxes still open are then UNDECIDED leaves. The record is stored as it
@@ -28,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from canav_verify.errors import ArgumentError
 from canav_verify.navigation.closing import OPEN, close_batch, smear_dims
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
@@ -45,11 +48,12 @@ from canav_verify.navigation.record import (
 __all__ = ["FLOOR", "SearchOutcome", "run_search"]
 
 BATCH = 16384
-WIDE_OPEN = 1 << 19  # below this many open boxes the shallowest are examined first
-MAX_OPEN = 1 << 22  # hard cap of the frontier (about 0.5 GB for three robots)
+MAX_OPEN = 1 << 22  # cap of the frontier (about 0.45 GB for two robots, 0.6 GB for three)
+WIDE_OPEN = MAX_OPEN  # above this many open boxes the deepest are examined first
 # default width floor (fraction of the root's sides): on paper-fig3 the claims close J's
 # collinear family at half-widths of 0.01-0.08 m, about 2^-11 of the root's 40 m
 FLOOR = 2.0 ** -14
+ID_LIMIT = 2**31 - 1  # the record's box ids are int32: the search stops before them
 MIN_SHARE = 1024  # smallest batch share worth sending to another process
 
 
@@ -243,7 +247,8 @@ class _Growth:
         """Examine batches until the frontier is empty or a budget is spent."""
         front = self.front
         while front.size:
-            if self.boxes >= max_boxes or time.perf_counter() > deadline:
+            if (self.boxes >= max_boxes or time.perf_counter() > deadline
+                    or 2 * (self.n_splits + BATCH) + 2 > ID_LIMIT):
                 self.exhausted = True
                 break
             depth, lo, hi, ids = front.pop(BATCH, deepest=front.size > WIDE_OPEN)
@@ -259,7 +264,7 @@ class _Growth:
                 plo, phi, pid = lo[op], hi[op], ids[op]
                 k = self.n_splits + np.arange(pid.size, dtype=np.int64)
                 self.n_splits += pid.size
-                self.parents.append(pid)
+                self.parents.append(pid.astype(np.int32))
                 self.dims.append(j.astype(np.uint8))
                 r = np.arange(pid.size)
                 mid = split_point(plo[r, j], phi[r, j])
@@ -285,9 +290,7 @@ class _Growth:
         codes, con, vec, msk, rad = self.leaves.sorted()
         self.leaves = None
         rlo, rhi = region.root
-        p = np.concatenate(self.parents) if self.parents else np.zeros(0, np.int64)
-        if p.size and int(p.max()) > np.iinfo(np.int32).max:
-            raise ArgumentError("max_boxes: the record numbers boxes in int32; too many splits")
+        p = np.concatenate(self.parents) if self.parents else np.zeros(0, np.int32)
         tree = NavigationTree(
             dim=region.dim, root_lo=rlo, root_hi=rhi, split_parent=p,
             split_dim=np.concatenate(self.dims) if self.dims else np.zeros(0, np.uint8),
