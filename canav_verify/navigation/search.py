@@ -158,18 +158,24 @@ class _Leaves:
     def sorted(self):
         """``(codes, constraint, vectors, masks, radial)`` in increasing leaf id."""
         ids = np.concatenate(self.ids)
+        self.ids = []  # each list is freed once concatenated (the peak of a long run)
         codes = np.concatenate(self.codes)
+        self.codes = []
         order = np.argsort(ids, kind="stable")
         del ids
         out = [codes[order]]
-        for sel, lst, shape, dt in (
-                (codes == OUTSIDE, self.con, (0,), np.uint8),
-                (_has_vec(codes), self.vec, (0, self.q), np.float64),
-                (_has_vec(codes) | (codes == RADIAL), self.mask, (0,), np.uint32),
-                (codes == RADIAL, self.rad, (0,), np.int8)):
+        for sel, name, shape, dt in (
+                (codes == OUTSIDE, "con", (0,), np.uint8),
+                (_has_vec(codes), "vec", (0, self.q), np.float64),
+                (_has_vec(codes) | (codes == RADIAL), "mask", (0,), np.uint32),
+                (codes == RADIAL, "rad", (0,), np.int8)):
+            lst = getattr(self, name)
             sub = np.concatenate(lst) if lst else np.zeros(shape, dtype=dt)
+            setattr(self, name, [])
+            del lst
             rank = np.cumsum(sel) - 1
             out.append(sub[rank[order[sel[order]]]])
+            del sub, rank
         return tuple(out)
 
 
