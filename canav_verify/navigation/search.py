@@ -50,8 +50,9 @@ __all__ = ["FLOOR", "SearchOutcome", "run_search"]
 BATCH = 16384
 MAX_OPEN = 1 << 22  # cap of the frontier (about 0.45 GB for two robots, 0.6 GB for three)
 WIDE_OPEN = MAX_OPEN  # above this many open boxes the deepest are examined first
-# default width floor (fraction of the root's sides): on paper-fig3 the claims close J's
-# collinear family at half-widths of 0.01-0.08 m, about 2^-11 of the root's 40 m
+# default width floor (fraction of the root's sides, as a volume): on paper-fig3 the claims
+# close J's collinear family at half-widths of 0.01-0.08 m, 2^-12 to 2^-9 of the root's 81.7 m
+# robot sides, so 2^-14 gives up only well below that (never reached in a 4-minute run)
 FLOOR = 2.0 ** -14
 ID_LIMIT = 2**31 - 1  # the record's box ids are int32: the search stops before them
 MIN_SHARE = 1024  # smallest batch share worth sending to another process
