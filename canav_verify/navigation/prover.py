@@ -60,6 +60,10 @@ class NavigationResult:
     critical_points : tuple of dict
         Critical points found numerically (file frame), with their Morse index.
     message : str
+    floored : int
+        Undecided boxes given up at the search's width floor (:mod:`.search`).
+    trace : tuple of (int, float, float)
+        ``(boxes examined, seconds of search, undecided volume fraction)`` after every batch.
     """
 
     verdict: str
@@ -76,6 +80,8 @@ class NavigationResult:
     undecided_boxes: tuple = field(repr=False)
     critical_points: tuple = field(repr=False)
     message: str = ""
+    floored: int = 0
+    trace: tuple = field(default=(), repr=False)
 
     @property
     def success(self) -> bool:
@@ -117,7 +123,8 @@ def _file_box(prepared, lo, hi) -> dict:
 
 
 def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
-                     budget_s: float = 60.0, seed: int = 0, progress=None) -> NavigationResult:
+                     budget_s: float = 60.0, seed: int = 0, progress=None,
+                     workers: int = 1) -> NavigationResult:
     """Prove, refute or leave undecided NF(kappa, delta) for a prepared workspace.
 
     Parameters
@@ -136,6 +143,9 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
         Seed of the numerical critical-point search (the proof does not depend on it).
     progress : callable, optional
         ``progress(boxes_done, boxes_open)`` after each batch.
+    workers : int
+        Processes for the branch and bound (:func:`.search.run_search`; the record does not
+        depend on it when no budget binds).
 
     Returns
     -------
@@ -144,6 +154,7 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
     kappa = check_gain(kappa, "kappa")
     delta = check_gain(delta, "delta")
     max_boxes = _check_count(max_boxes, "max_boxes")
+    workers = _check_count(workers, "workers")
     budget_s = check_gain(budget_s, "budget_s")
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ArgumentError(f"seed: must be an integer >= 0, got {seed!r}")
@@ -173,7 +184,7 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
                 "positive-definite Hessian)")
     left = budget_s - (time.perf_counter() - t0)
     out = run_search(ev, kappa, max_boxes=max_boxes, budget_s=max(left, 0.0),
-                     progress=progress)
+                     progress=progress, workers=workers)
     counts = out.tree.counts()
     seconds = time.perf_counter() - t0
     if not out.exhausted:
@@ -188,10 +199,12 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
         order = np.argsort(-vols, kind="stable")[:20]
         und = tuple(_file_box(prepared, out.undecided_lo[i], out.undecided_hi[i])
                     for i in order)
-        msg = (f"budget exhausted with {counts['undecided']} undecided boxes "
+        floor = (f", {out.floored} of them given up at the width floor"
+                 if out.floored else "")
+        msg = (f"budget exhausted with {counts['undecided']} undecided boxes{floor} "
                f"({und_vol / vol:.3g} of the root box's volume)")
     record = {**base, "verdict": verdict, "tree": out.tree.to_dict(), "witness": None}
     return NavigationResult(verdict, status, kappa, delta, counts, out.boxes, seconds, record,
-                            None, und_vol, vol, und, crit_out, msg)
+                            None, und_vol, vol, und, crit_out, msg, out.floored, out.trace)
 
 
