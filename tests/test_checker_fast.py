@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import copy
+import dataclasses
 import json
 import math
 from fractions import Fraction
@@ -38,7 +39,7 @@ from canav_verify.checker.navigation_replay import _Checker, _leaf_ok, recheck_n
 from canav_verify.checker.rebuilt_regions import CheckRegion, quantity_region
 from canav_verify.checker.tree_reader import read_tree
 from canav_verify.navigation.nf_region import navigation_region
-from canav_verify.navigation.record import NavigationTree
+from canav_verify.navigation.record import SADDLE_RADIAL, SADDLES, NavigationTree
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.functions import UnitX
 from canav_verify.workspace import Workspace
@@ -219,7 +220,7 @@ def test_every_nf_leaf_the_fast_pass_proves_arb_proves_too():
         if code == 0:
             data.append(tree.constraint[io])
             io += 1
-        elif code in (1, 3):
+        elif code == 1 or code in SADDLES:
             data.append((tree.vectors[iv], tree.masks[im]))
             iv, im = iv + 1, im + 1
         elif code == 2:
@@ -350,3 +351,29 @@ def test_data_index_counts_the_vector_of_every_saddle_form():
     io, iv, im, ir = _data_index(claims, None)
     assert iv[4] == 3 and iv[0] == 0  # three vectors before the natural saddle leaf
     assert im[5] == 4 and ir[5] == 0 and io[2] == 0
+
+
+def test_the_fast_pass_proves_per_term_saddle_leaves_and_rejects_a_flipped_direction():
+    """paper-fig2's per-term saddle leaves (saddle_radial) are decided in directed rounding,
+    each one the arb re-check proves too; a direction turned by 90 degrees is refused."""
+    rec, _, ch, tree = _nav("paper-fig2")
+    lo, hi, _ = tree.boxes()
+    kappa = float.fromhex(rec["kappa"])
+    claims = np.asarray(tree.claims)
+    idx = np.flatnonzero(claims == SADDLE_RADIAL)
+    if not idx.size:
+        pytest.skip("this record has no per-term saddle leaf")
+    fast = prove_leaves(ch, tree, lo, hi, kappa)
+    assert fast[idx].all()
+    has_v = (claims == 1) | np.isin(claims, SADDLES)
+    rows = np.cumsum(has_v) - 1
+    vec = np.asarray(tree.vectors, dtype=np.float64)
+    for i in idx[:5]:
+        eta = vec[rows[i]]
+        assert _leaf_ok(ch, lo[i], hi[i], kappa, SADDLE_RADIAL, (eta, 0))
+    turned = tree.vectors.copy()
+    for i in idx:
+        e = turned[rows[i]].copy()
+        turned[rows[i]] = np.array([-e[1], e[0]] + list(e[2:]))  # the orthogonal direction
+    bad = dataclasses.replace(tree, vectors=turned)
+    assert not prove_leaves(ch, bad, lo, hi, kappa)[idx].any()

@@ -19,13 +19,14 @@ import numpy as np
 from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import Batch, Unsupported
-from canav_verify.navigation import angular, compose
+from canav_verify.navigation import angular, centred, compose
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
     SADDLE,
     SADDLE_ANGULAR,
+    SADDLE_RADIAL,
     SADDLES,
     split_point,
 )
@@ -46,6 +47,20 @@ class _Fast:
                         for part in ch.parts) + (
             arb_code(syms, list(ch.region.constraints), name="nav_arb").directed,)
         self._angular = None
+        self._third = None
+
+    def third_values(self, lo, hi):
+        """``(layout, pieces)`` of the third-derivative layout (:mod:`..navigation.centred`) on
+        the boxes, or ``(None, None)`` when the model has none; compiled on first use."""
+        if self._third is None:
+            T = centred.third_layout(self.ch.region.model)
+            fn = (arb_code(list(self.ch.region.symbols[:-1]), list(T.exprs),
+                           name="nav_arb").directed if T is not None else None)
+            self._third = (T, fn)
+        T, fn = self._third
+        if T is None:
+            return None, None
+        return T, fn(*[Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])])
 
     def angular_values(self, lo, hi):
         """``(layout, pieces)`` of the angular claim (:mod:`..navigation.angular`) on the boxes,
@@ -172,6 +187,27 @@ class _Fast:
         return np.broadcast_to(s.hi < 0, (lo.shape[0],))
 
 
+    def saddle_radial(self, lo, hi, kappa, eta):
+        """``sup P - kappa inf S^2 < 0`` (mirrors ``_Checker.saddle_radial``; mask 0 by the
+        caller)."""
+        n = lo.shape[0]
+        T, v3 = self.third_values(lo, hi)
+        if T is None:
+            return np.zeros(n, dtype=bool)
+        V = self.values(lo, hi, 0, full=True)
+
+        def const(a):
+            return Batch(a, a)
+
+        P, S = centred.saddle_radial(self.ch.L, T, V, list(v3), kappa,
+                                     [eta[:, k] for k in range(eta.shape[1])], const)
+        s_lo = np.broadcast_to(S.lo, (n,))
+        s_hi = np.broadcast_to(S.hi, (n,))
+        lb = np.where(s_lo > 0, s_lo, np.where(s_hi < 0, -s_hi, 0.0))
+        L = Batch(lb, lb)
+        up = np.broadcast_to((P - (L * L) * kappa).hi if isinstance(P, Batch) else P, (n,))
+        return up < 0
+
     def saddle_angular(self, lo, hi, kappa, w):
         """``sup W W psi < 0`` (mirrors ``_Checker.saddle_angular``; mask 0 by the caller)."""
         n, N = lo.shape[0], self.ch.region.n_robots
@@ -223,7 +259,7 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     fast = _Fast(ch)
     io, iv, im, ir = _data_index(claims, tree)
     try:
-        for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR):
+        for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR, SADDLE_RADIAL):
             leaves = np.flatnonzero(claims == code)
             if not leaves.size:
                 continue
@@ -257,4 +293,6 @@ def _claim(fast, code, key, g, tree, lo, hi, kappa, idx) -> np.ndarray:
         return fast.no_critical(blo, bhi, kappa, u, key)
     if code == SADDLE_ANGULAR:
         return fast.saddle_angular(blo, bhi, kappa, u) if key == 0 else np.zeros(g.size, bool)
+    if code == SADDLE_RADIAL:
+        return fast.saddle_radial(blo, bhi, kappa, u) if key == 0 else np.zeros(g.size, bool)
     return fast.saddle(blo, bhi, kappa, u, key)
