@@ -44,9 +44,13 @@ BUDGET_OVERRIDES = {
     "paper-fig4": {"max_boxes": 2_000, "navigation_max_boxes": 5_000},
 }
 
-SKIPPED: dict[str, str] = {}
-"""Bundled scenarios without a committed certificate, with the reason (none: paper-fig4, the
-communication-noise receiver, is certified since issue 17)."""
+SKIPPED: dict[str, str] = {
+    "ref-two-robots-certified": (
+        "its navigation-function proof has about 8.2 M leaves (about 170 MB of JSON): too large "
+        "to commit; `canav certify ref-two-robots-certified` decides it in a few minutes and a "
+        "slow test certifies and re-checks it"),
+}
+"""Bundled scenarios without a committed certificate, with the reason."""
 
 
 def bundled_names() -> list[str]:
