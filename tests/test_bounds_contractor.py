@@ -117,6 +117,24 @@ def test_raw_narrowing_ignores_nan_candidates():
         assert np.isnan(d) or d == -np.inf
 
 
+def test_a_signalling_nan_candidate_is_no_information():
+    """The one-ulp step down of a negative NaN (what inf - inf and inf / inf give) is a
+    signalling NaN, which np.fmax does not ignore: narrowing must still keep the old end. Found
+    on paper-fig3's sup_moving_target_V0, whose boxes the contractor emptied around a feasible
+    witness: the minimal case is y / x^2 on x in [-1, 1], y in [1/2, 2] (y / x^2 >= 4 at
+    (1/2, 1)), with or without a cut."""
+    s_nan = round_down(np.array([-np.nan]))
+    empty = np.zeros(1, dtype=bool)
+    lo, hi = raw.narrow(np.array([0.5]), np.array([2.0]), s_nan, round_up(np.array([-np.nan])),
+                        empty)
+    assert not empty[0] and lo[0] == 0.5 and hi[0] == 2.0
+    C = Contractor((X, Y), [Y / X**2])
+    for cut in ((-np.inf, np.inf), (4.0, np.inf)):
+        clo, chi, emptied = C(np.array([[-1.0, 0.5]]), np.array([[1.0, 2.0]]), [cut])
+        assert not emptied[0]
+        assert clo[0, 0] <= 0.5 <= chi[0, 0] and clo[0, 1] <= 1.0 <= chi[0, 1]
+
+
 def test_contractor_known_answer_disc():
     """x^2 + y^2 <= 2 on x in [-4, 4], y = 0: x contracts to [-sqrt 2, sqrt 2], outward."""
     (rel,) = relations(X**2 + Y**2 <= 2)

@@ -201,6 +201,11 @@ def narrow(ol, oh, cl, ch, empty):
     old ends, so the arithmetic that follows stays well defined.
     """
     nl, nh = np.fmax(ol, cl), np.fmin(oh, ch)
+    # (brackets, round 5) the one-ulp step of a negative NaN (inf - inf, inf / inf) is a
+    # signalling NaN, which fmax/fmin do not ignore: such an end means "no information" too
+    nan_l, nan_h = np.isnan(nl), np.isnan(nh)
+    if nan_l.any() or nan_h.any():
+        nl, nh = np.where(nan_l, ol, nl), np.where(nan_h, oh, nh)
     dead = ~(nl <= nh)
     if dead.any():
         empty |= dead
