@@ -278,19 +278,25 @@ def _last(forms):
 
 def _runs(run, forms, spec, options):
     """The quantity's engine runs (``spec.runs``); a centred run the engine refuses (a jump the
-    mean-value form cannot see, e.g. eq 51's shadow chords) is left out, the original kept."""
+    mean-value form cannot see, e.g. eq 51's shadow chords, or a derivative it cannot enclose,
+    e.g. Lemma 5's atan2) is left out, the natural enclosure kept (contracted if asked)."""
     runs, kinds = [], []
+    options = options.replace(max_boxes=spec.max_boxes(options.max_boxes))
     for kind in spec.runs:
+        flags = kind.split("+")
         try:
             runs.append(run(forms, spec.region, options=options.replace(
-                centered=kind == "centered")))
+                centered="centered" in flags, contract="contracted" in flags)))
         except ArgumentError as exc:
-            if kind != "centered" or "jump" not in str(exc):
-                raise
+            if "centered" not in flags or not str(exc).startswith("centered: the "):
+                raise  # only a refused centred form (a jump, an underivable atan2) is left out
             continue
         kinds.append(kind)
-    if not runs:  # only a refused centred run was asked for: the original form
-        runs, kinds = [run(forms, spec.region, options=options)], ["original"]
+    if not runs:  # only refused centred runs were asked for: the natural enclosure
+        kind = "contracted" if any("contracted" in k.split("+") for k in spec.runs) \
+            else "original"
+        runs, kinds = [run(forms, spec.region, options=options.replace(
+            contract=kind == "contracted"))], [kind]
     return runs, kinds
 
 
@@ -324,9 +330,12 @@ def _source(spec, forms, b) -> str:
     exact_form = isinstance(forms, tuple | list) and spec.name in SOURCES
     if exact_form:
         return SOURCES[spec.name]
-    if "(centered" in b.method:
-        return "centred forms: mean-value enclosure and Lagrangian relaxation"
-    return "original: interval branch and bound"
+    run = b.method.partition("(")[2].partition(";")[0].rstrip(")").split("+")
+    text = ("centred forms: mean-value enclosure and Lagrangian relaxation" if "centered" in run
+            else "original: interval branch and bound")
+    if "contracted" in run:
+        text += "; HC4 contraction (region constraints and objective cut, recorded)"
+    return text
 
 
 def _why_not(b, gap: float) -> str:

@@ -17,7 +17,7 @@ from canav_verify.certificates.conditions import lemma1, lemma4, lemma5
 from canav_verify.certificates.conditions.lemma5 import eps_s_of
 from canav_verify.certificates.paper_regions import region_of
 
-__all__ = ["ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_of", "f3_region",
+__all__ = ["ENGINE_BOXES", "ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_of", "f3_region",
            "lemma1_region", "lemma5_quantities", "paper_quantities"]
 
 ENGINE_OPTIONS = {
@@ -30,9 +30,15 @@ ENGINE_OPTIONS = {
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
 ``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
-Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker). With two runs
-the tighter sound side and the better witness side are kept. The contractor
-(``contract=True``) is not used: the checker does not replay contraction records yet."""
+Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker), and
+``"+contracted"`` (``"contracted"``, ``"centered+contracted"``) narrows every new box by HC4 on
+the region's constraints and the objective cut (``contract=True``; the tree records each
+contraction, which the checker re-proves slab by slab). With two runs the tighter sound side and
+the better witness side are kept."""
+
+ENGINE_BOXES = {}
+"""Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
+deterministic, sized where a quantity measured close to its gap target."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +73,10 @@ class QuantitySpec:
     def runs(self) -> tuple:
         """The engine runs for this quantity (:data:`ENGINE_OPTIONS`)."""
         return ENGINE_OPTIONS.get(self.name, ("original",))
+
+    def max_boxes(self, budget: int) -> int:
+        """The box budget of each of its runs (:data:`ENGINE_BOXES` times ``budget``)."""
+        return int(round(budget * ENGINE_BOXES.get(self.name, 1)))
 
     def expression(self, grad_floor=None):
         """The SymPy expression (with the ``||grad J||`` floor where it applies)."""

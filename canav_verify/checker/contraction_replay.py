@@ -23,6 +23,10 @@ from canav_verify.checker.tree_reader import BOUNDED, OUTSIDE
 
 __all__ = ["replay", "slabs"]
 
+_CHUNK = 16
+"""Records handed to the arb HC4 at once: the first chunk with a record that does not re-prove
+ends the replay (a false claim is refused in about the time of its first bad record)."""
+
 
 def slabs(pre_lo, pre_hi, lo, hi):
     """The slabs of ``[pre_lo, pre_hi] - [lo, hi]`` per record (a NaN row ``lo``/``hi``: the
@@ -80,6 +84,17 @@ def replay(leaves, tree, forms, region, claim, arith, refine_depth, prec, counts
     fast = leaves.fast(s_lo, s_hi, codes) if arith == "auto" else np.zeros(rec.size, bool)
     counts["fast"] += int(fast.sum())
     open_ = np.zeros(ids.size, dtype=bool)
+    pending: list[int] = []
+
+    def hc4(r) -> str:
+        """The checker's arb HC4 on the records ``r`` whose slabs did not re-prove."""
+        r = np.asarray(r, dtype=np.int64)
+        sub = _Records(tree.kind, np.asarray(tree.root_lo), np.asarray(tree.root_hi),
+                       (ids[r], pre_lo[r], pre_hi[r], lo[r], hi[r]))
+        res = check_contractions(sub, None if tree.kind == "empty" else forms,
+                                 region.constraint, region.symbols, claim, prec=prec)
+        return "" if res.ok else f"contraction: {res.message}"
+
     for n in np.flatnonzero(~fast):
         r = int(rec[n])
         if open_[r]:
@@ -87,13 +102,15 @@ def replay(leaves, tree, forms, region, claim, arith, refine_depth, prec, counts
         a, b = tuple(s_lo[n].tolist()), tuple(s_hi[n].tolist())
         if not (leaves.prove(a, b, code, refine_depth) or leaves.prove(a, b, code, 0)):
             open_[r] = True
-    rest = np.flatnonzero(open_)
-    if rest.size:
-        sub = _Records(tree.kind, np.asarray(tree.root_lo), np.asarray(tree.root_hi),
-                       (ids[rest], pre_lo[rest], pre_hi[rest], lo[rest], hi[rest]))
-        res = check_contractions(sub, None if tree.kind == "empty" else forms,
-                                 region.constraint, region.symbols, claim, prec=prec)
-        if not res.ok:
-            return f"contraction: {res.message}"
+            pending.append(r)
+            if len(pending) == _CHUNK:  # a false record ends the replay at its chunk
+                msg = hc4(sorted(pending))
+                if msg:
+                    return msg
+                pending = []
+    if pending:
+        msg = hc4(sorted(pending))
+        if msg:
+            return msg
     counts["contractions"] += int(ids.size)
     return ""

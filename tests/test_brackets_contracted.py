@@ -1,0 +1,134 @@
+"""Issues 16 and 21: certify's contracted runs, as certify records them, re-prove in the checker,
+and tampered contraction records are refused.
+
+The bracket is ref-one-robot-empty's ``sup_J`` over F3 (the fast rerun test's quantity), bounded
+by certify's own run list with contraction and coarsened as certify writes it. The tampering is
+judged by the checker's own reader and replay (:mod:`canav_verify.checker`), not by the engine.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+
+import numpy as np
+import pytest
+
+from canav_verify.bounds import _compile
+from canav_verify.bounds.bracket import certificate_status
+from canav_verify.bounds.coarsen import coarsen
+from canav_verify.bounds.engine import bound_sup
+from canav_verify.bounds.options import SearchOptions
+from canav_verify.certificates import certify as certify_module
+from canav_verify.certificates.quantities import ENGINE_OPTIONS, paper_quantities
+from canav_verify.checker.leaf_replay import replay_tree
+from canav_verify.checker.tree_reader import TreeError, read_tree
+from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
+from canav_verify.symbolic.spec import exact
+
+BOXES = 3000
+
+
+def _sup_J():
+    """ref-one-robot-empty's sup_J over F3 (with its exact forms), as certify builds it."""
+    ws = load_scenario("ref-one-robot-empty")
+    c = ws.certification
+    p = prepare(ws)
+    delta, eps = exact(c.delta, "delta"), exact(c.epsilon, "epsilon")
+    (spec,) = [s for s in paper_quantities(p, delta=delta, epsilon=eps) if s.name == "sup_J"]
+    return spec, c
+
+
+@pytest.fixture(scope="module")
+def contracted():
+    """sup_J bounded by a ``contracted`` run, kept, widened and coarsened as certify does, and
+    its recorded tree (JSON form)."""
+    spec, c = _sup_J()
+    opts = SearchOptions(budget_s=3000, max_boxes=BOXES, gap=1e-9, seed=c.seed,
+                         split="absolute", contract=True)
+    b = certify_module._best_of([bound_sup(spec.expr, spec.region, options=opts)],
+                                ["contracted"])
+    b = certify_module._widen_sound_side(b)
+    tree = coarsen(b.proof, spec.region, certify_module._last(spec.expr), b.sound)
+    return spec, b, tree.to_dict()
+
+
+def test_run_kinds_are_known():
+    flags = {f for runs in ENGINE_OPTIONS.values() for k in runs for f in k.split("+")}
+    assert flags <= {"original", "centered", "contracted"}
+
+
+def test_a_contracted_certify_bracket_replays(contracted):
+    spec, b, d = contracted
+    assert "contraction" in certify_module._source(spec, spec.expr, b)
+    tree = read_tree(json.loads(json.dumps(d)))
+    assert tree.contractions[0].size > 0  # the tree does rely on contractions
+    res = replay_tree(tree, [certify_module._last(spec.expr)], spec.region, b.upper)
+    assert res.ok, res.message
+    assert res.n_contractions == tree.contractions[0].size
+
+
+def _rows(a) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, "<f8").tobytes()).decode("ascii")
+
+
+def _ids(a) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, "<i4").tobytes()).decode("ascii")
+
+
+def test_records_that_hide_the_points_beyond_a_false_claim_are_refused(contracted):
+    """A claim just below the witness side is false (the witness is a feasible point above
+    it). Emptying, by contraction records, every leaf whose enclosure exceeds the claim lets
+    the leaves pass; the removed slabs hold region points beyond the claim (the witness among
+    them), and the checker refuses the records."""
+    spec, b, d = contracted
+    claim = b.lower - 1e-6 * abs(b.lower)
+    tree = read_tree(d)
+    f = certify_module._last(spec.expr)
+    assert not replay_tree(tree, [f], spec.region, claim).ok  # the false claim alone fails
+    E = _compile.interval_evaluator(spec.region.symbols, [f])
+    live = ~np.isnan(tree.leaf_lo[:, 0])
+    _, hi = E(np.where(live[:, None], tree.leaf_lo, 0.0), np.where(live[:, None], tree.leaf_hi,
+                                                                    0.0))
+    _, out = spec.region.classify(tree.leaf_lo[live], tree.leaf_hi[live])
+    bad = np.zeros(tree.n_leaves, bool)
+    bad[np.flatnonzero(live)[~out]] = hi[live][~out, 0] > claim
+    assert bad.any()
+    ids, lo, hi_ = (a.copy() for a in (tree.contractions[0], tree.contractions[3],
+                                      tree.contractions[4]))
+    rows = {int(i): (lo[k], hi_[k]) for k, i in enumerate(ids)}
+    nan = np.full(len(spec.region.names), np.nan)
+    for i in tree.leaf_ids[bad]:
+        rows[int(i)] = (nan, nan)
+    keys = sorted(rows)
+    forged = {**d, "bound": float(claim).hex(), "contractions": {
+        "ids": _ids(np.array(keys)), "lo": _rows(np.array([rows[k][0] for k in keys])),
+        "hi": _rows(np.array([rows[k][1] for k in keys]))}}
+    t2 = read_tree(forged)
+    res = replay_tree(t2, [f], spec.region, claim)
+    assert not res.ok and "contraction" in res.message
+
+
+def test_a_contracted_box_outside_its_box_is_refused(contracted):
+    _, _, d = contracted
+    tree = read_tree(d)
+    ids, pre_lo, pre_hi, lo, hi = tree.contractions
+    k = int(np.flatnonzero(~np.isnan(lo[:, 0]))[0])
+    lo, hi = lo.copy(), hi.copy()
+    lo[k] = pre_lo[k] - 1.0  # the "contracted" box reaches beyond the box it replaces
+    forged = {**d, "contractions": {**d["contractions"], "lo": _rows(lo)}}
+    with pytest.raises(TreeError, match="contracted inside"):
+        read_tree(forged)
+
+
+def test_a_contracted_bracket_is_reproduced_byte_for_byte():
+    """Fast representative of the rerun test with contraction: twice, byte for byte."""
+    spec, _ = _sup_J()
+    texts = []
+    for _ in range(2):
+        b = bound_sup(spec.expr, spec.region, max_boxes=400, budget_s=3000, gap=1e-9,
+                      contract=True)
+        d = {**b.to_dict(), "seconds": 0.0, "status": certificate_status(b)}
+        texts.append(json.dumps(d) + json.dumps(b.proof.to_dict()))
+    assert texts[0] == texts[1] and '"contractions"' in texts[0]
