@@ -132,3 +132,40 @@ def test_a_contracted_bracket_is_reproduced_byte_for_byte():
         d = {**b.to_dict(), "seconds": 0.0, "status": certificate_status(b)}
         texts.append(json.dumps(d) + json.dumps(b.proof.to_dict()))
     assert texts[0] == texts[1] and '"contractions"' in texts[0]
+
+
+def test_a_contracted_run_the_checker_could_not_afford_is_rerun_without(monkeypatch):
+    """Over certify.MAX_CONTRACTIONS records (here 0) the contracted run is replaced by the same
+    run without contraction, and the message says why; under it, it is kept."""
+    spec, c = _sup_J()
+    monkeypatch.setitem(ENGINE_OPTIONS, "sup_J", ("contracted",))
+    opts = SearchOptions(budget_s=3000, max_boxes=400, gap=1e-3, seed=c.seed, split="absolute")
+    monkeypatch.setattr(certify_module, "MAX_CONTRACTIONS", 0)
+    (b,), kinds = certify_module._runs(bound_sup, spec.expr, spec, opts)
+    assert kinds == ["original"] and b.proof.contract_ids.size == 0
+    assert "contraction records" in b.message and "rerun without" in b.message
+    monkeypatch.setattr(certify_module, "MAX_CONTRACTIONS", 10**9)
+    monkeypatch.setattr(certify_module, "_replayable", lambda b: True)
+    (b,), kinds = certify_module._runs(bound_sup, spec.expr, spec, opts)
+    assert kinds == ["contracted"] and b.proof.contract_ids.size > 0
+
+
+def test_the_checker_shares_a_constraint_node_with_the_objective():
+    """paper-fig3's sup_J records emptied boxes by the cut plus ``||q_0 - q_1||^2 >= 20``: the
+    constraint's ``||q_0 - q_1||^2`` (without its constant) is the node under the objective's
+    square root. Here ``f = Max(0, 8 - r)^3 <= (8 - sqrt 20)^3 < 45`` on the region, so the
+    checker's HC4 must empty the whole box under the cut ``f >= 100`` (it did not when the
+    constant kept the two nodes apart), and not under ``f >= 40`` (``f > 44`` at ``r^2 = 20``)."""
+    import sympy as sp
+    from flint import arb
+
+    from canav_verify.checker.arb_endpoints import ArbInterval
+    from canav_verify.checker.contract import _Arb, _conjuncts
+
+    a, b, c, d = syms = sp.symbols("a b c d", real=True)
+    r2 = (a - c) ** 2 + (b - d) ** 2
+    f = sp.Max(0, 8 - sp.sqrt(r2)) ** 3
+    for cut, emptied in ((100.0, True), (40.0, False)):
+        box = [ArbInterval.from_floats(-10.0, 10.0) for _ in syms]
+        got = _Arb(syms).contract(box, _conjuncts(r2 - 20 >= 0) + [(f, arb(cut), None)])
+        assert (got is None) is emptied

@@ -285,19 +285,46 @@ def _runs(run, forms, spec, options):
     for kind in spec.runs:
         flags = kind.split("+")
         try:
-            runs.append(run(forms, spec.region, options=options.replace(
-                centered="centered" in flags, contract="contracted" in flags)))
+            b = run(forms, spec.region, options=options.replace(
+                centered="centered" in flags, contract="contracted" in flags))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
                 raise  # only a refused centred form (a jump, an underivable atan2) is left out
             continue
+        if "contracted" in flags and not _replayable(b):
+            why = (f"contracted run: {b.status}, {_n_records(b)} contraction records (the "
+                   f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
+            flags = [f for f in flags if f != "contracted"] or ["original"]
+            b = run(forms, spec.region, options=options.replace(centered="centered" in flags))
+            b = dataclasses.replace(b, message=f"{b.message}; {why}")
+            kind = "+".join(flags)
+        runs.append(b)
         kinds.append(kind)
     if not runs:  # only refused centred runs were asked for: the natural enclosure
         kind = "contracted" if any("contracted" in k.split("+") for k in spec.runs) \
             else "original"
-        runs, kinds = [run(forms, spec.region, options=options.replace(
-            contract=kind == "contracted"))], [kind]
+        b = run(forms, spec.region, options=options.replace(contract=kind == "contracted"))
+        if kind == "contracted" and not _replayable(b):
+            b, kind = run(forms, spec.region, options=options), "original"
+        runs, kinds = [b], [kind]
     return runs, kinds
+
+
+MAX_CONTRACTIONS = 30_000
+"""A contracted run is kept when it converged with at most this many contraction records;
+otherwise the quantity is bounded again without contraction. The checker re-proves a record
+whose removed slabs its vectorised pass cannot decide by a scalar arb HC4 (ms per record):
+paper-fig3's sup_J, converged at 1e-3 with 155,596 records, took over 400 s to check against
+certify's 61 s; its sup_A_norm2, 14,557 records, 0.9 s."""
+
+
+def _n_records(b) -> int:
+    return 0 if b.proof is None else int(b.proof.contract_ids.size)
+
+
+def _replayable(b) -> bool:
+    """A contracted bracket the checker re-proves in about certify's time (see above)."""
+    return b.status in ("converged", "empty-region") and _n_records(b) <= MAX_CONTRACTIONS
 
 
 def _best_of(runs, kinds):

@@ -77,12 +77,24 @@ def _conjuncts(constraint) -> list:
     out = []
     for r in (c.args if isinstance(c, sp.And) else (c,)):
         if isinstance(r, sp.GreaterThan | sp.StrictGreaterThan):
-            out.append((r.lhs - r.rhs, arb(0), None))
+            out.append(_shifted(r.lhs - r.rhs, True, False))
         elif isinstance(r, sp.LessThan | sp.StrictLessThan):
-            out.append((r.lhs - r.rhs, None, arb(0)))
+            out.append(_shifted(r.lhs - r.rhs, False, True))
         elif isinstance(r, sp.Equality):
-            out.append((r.lhs - r.rhs, arb(0), arb(0)))
+            out.append(_shifted(r.lhs - r.rhs, True, True))
     return out
+
+
+def _shifted(e, lower: bool, upper: bool):
+    """``(rest, lo, hi)`` for ``0 <= e`` / ``e <= 0`` with ``e = c + rest``, ``c`` a number:
+    the bounds ``-c`` rounded outward (a weaker constraint). Without the constant, ``rest`` is
+    the same SymPy node as in the objective (e.g. ``||q_i - q_j||^2`` under a square root), so a
+    narrowing of it serves both, as in the engine's DAG."""
+    c, rest = e.as_coeff_Add()
+    if c == 0 or not rest.free_symbols:
+        return e, arb(0) if lower else None, arb(0) if upper else None
+    v = _exact(-c)
+    return rest, v.lo if lower else None, v.hi if upper else None
 
 
 def _exact_values(e) -> tuple[Fraction, ...]:
