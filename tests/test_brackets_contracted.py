@@ -135,12 +135,12 @@ def test_a_contracted_bracket_is_reproduced_byte_for_byte():
 
 
 def test_a_contracted_run_the_checker_could_not_afford_is_rerun_without(monkeypatch):
-    """Over certify.MAX_CONTRACTIONS records (here 0) the contracted run is replaced by the same
+    """Over certify.MAX_CONTRACTIONS records (here 1) the contracted run is replaced by the same
     run without contraction, and the message says why; under it, it is kept."""
     spec, c = _sup_J()
     monkeypatch.setitem(ENGINE_OPTIONS, "sup_J", ("contracted",))
     opts = SearchOptions(budget_s=3000, max_boxes=400, gap=1e-3, seed=c.seed, split="absolute")
-    monkeypatch.setattr(certify_module, "MAX_CONTRACTIONS", 0)
+    monkeypatch.setattr(certify_module, "MAX_CONTRACTIONS", 1)
     (b,), kinds = certify_module._runs(bound_sup, spec.expr, spec, opts)
     assert kinds == ["original"] and b.proof.contract_ids.size == 0
     assert "contraction records" in b.message and "rerun without" in b.message

@@ -284,9 +284,11 @@ def _runs(run, forms, spec, options):
     options = options.replace(max_boxes=spec.max_boxes(options.max_boxes))
     for kind in spec.runs:
         flags = kind.split("+")
-        try:
+        contract = "contracted" in flags
+        try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run(forms, spec.region, options=options.replace(
-                centered="centered" in flags, contract="contracted" in flags))
+                centered="centered" in flags, contract=contract, max_boxes=min(
+                    options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
                 raise  # only a refused centred form (a jump, an underivable atan2) is left out
@@ -303,19 +305,22 @@ def _runs(run, forms, spec, options):
     if not runs:  # only refused centred runs were asked for: the natural enclosure
         kind = "contracted" if any("contracted" in k.split("+") for k in spec.runs) \
             else "original"
-        b = run(forms, spec.region, options=options.replace(contract=kind == "contracted"))
+        b = run(forms, spec.region, options=options.replace(
+            contract=kind == "contracted", max_boxes=min(options.max_boxes, MAX_CONTRACTIONS)
+            if kind == "contracted" else options.max_boxes))
         if kind == "contracted" and not _replayable(b):
             b, kind = run(forms, spec.region, options=options), "original"
         runs, kinds = [b], [kind]
     return runs, kinds
 
 
-MAX_CONTRACTIONS = 30_000
-"""A contracted run is kept when it converged with at most this many contraction records;
-otherwise the quantity is bounded again without contraction. The checker re-proves a record
+MAX_CONTRACTIONS = 50_000
+"""A contracted run is kept when it converged with at most this many contraction records (it
+is given at most this many boxes, and a box has at most one record); otherwise the quantity is
+bounded again without contraction, at the full box budget. The checker re-proves a record
 whose removed slabs its vectorised pass cannot decide by a scalar arb HC4 (ms per record):
 paper-fig3's sup_J, converged at 1e-3 with 155,596 records, took over 400 s to check against
-certify's 61 s; its sup_A_norm2, 14,557 records, 0.9 s."""
+certify's 61 s; its sup_A_norm2, 41,957 records (14,557 after coarsening), 0.9 s."""
 
 
 def _n_records(b) -> int:
