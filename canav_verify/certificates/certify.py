@@ -282,8 +282,15 @@ def _runs(run, forms, spec, options):
     e.g. Lemma 5's atan2) is left out, the natural enclosure kept (contracted if asked)."""
     runs, kinds = [], []
     options = options.replace(max_boxes=spec.max_boxes(options.max_boxes))
+    exact_form = isinstance(forms, tuple | list) and len(forms) > 1
     for kind in spec.runs:
         flags = kind.split("+")
+        if exact_form and "contracted" in flags:
+            # a proved exact form (exact_forms) equals the original on the region only: HC4 may
+            # leave a box off the region where the two forms' enclosures are disjoint, which the
+            # engine refuses; the exact form needs no contraction (it converges at the root)
+            flags = [f for f in flags if f != "contracted"] or ["original"]
+            kind = "+".join(flags)
         contract = "contracted" in flags
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run(forms, spec.region, options=options.replace(
