@@ -304,8 +304,9 @@ def _runs(run, forms, spec, options):
             why = (f"contracted run: {b.status}, {_n_records(b)} contraction records (the "
                    f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
             flags = [f for f in flags if f != "contracted"] or ["original"]
+            tried = b.seconds
             b = run(forms, spec.region, options=options.replace(centered="centered" in flags))
-            b = dataclasses.replace(b, message=f"{b.message}; {why}")
+            b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
             kind = "+".join(flags)
         runs.append(b)
         kinds.append(kind)
