@@ -13,6 +13,8 @@ import json
 
 import numpy as np
 import pytest
+import sympy as sp
+from flint import arb
 
 from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import certificate_status
@@ -21,6 +23,8 @@ from canav_verify.bounds.engine import bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.certificates import certify as certify_module
 from canav_verify.certificates.quantities import ENGINE_OPTIONS, paper_quantities
+from canav_verify.checker.arb_endpoints import ArbInterval
+from canav_verify.checker.contract import _Arb, _conjuncts
 from canav_verify.checker.leaf_replay import replay_tree
 from canav_verify.checker.tree_reader import TreeError, read_tree
 from canav_verify.pipeline import prepare
@@ -156,12 +160,6 @@ def test_the_checker_shares_a_constraint_node_with_the_objective():
     square root. Here ``f = Max(0, 8 - r)^3 <= (8 - sqrt 20)^3 < 45`` on the region, so the
     checker's HC4 must empty the whole box under the cut ``f >= 100`` (it did not when the
     constant kept the two nodes apart), and not under ``f >= 40`` (``f > 44`` at ``r^2 = 20``)."""
-    import sympy as sp
-    from flint import arb
-
-    from canav_verify.checker.arb_endpoints import ArbInterval
-    from canav_verify.checker.contract import _Arb, _conjuncts
-
     a, b, c, d = syms = sp.symbols("a b c d", real=True)
     r2 = (a - c) ** 2 + (b - d) ** 2
     f = sp.Max(0, 8 - sp.sqrt(r2)) ** 3
