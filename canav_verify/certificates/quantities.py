@@ -21,31 +21,26 @@ __all__ = ["ENGINE_BOXES", "ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_
            "lemma1_region", "lemma5_quantities", "paper_quantities"]
 
 ENGINE_OPTIONS = {
-    # measured (issues 16, 21; 200,000 boxes, gap 1e-3; relative gaps before -> after, the
-    # "before" being last round's runs: natural or centred enclosures without contraction)
+    # measured (issues 16, 21; 200,000 boxes, gap 1e-3), relative gaps without -> with HC4
+    # contraction. A contracted run is kept only when it converges within
+    # certify.MAX_CONTRACTIONS records: else the checker's replay of its records costs more
+    # than certify (paper-fig3 sup_J: 1.0e-3 at 220k boxes but 155,596 records, > 400 s).
     # paper-fig3 1.9e-2 -> 7.8e-4 (49k boxes); paper-fig2 8.2e-4 -> 4.2e-4 (115 boxes)
     "sup_A_norm2": ("contracted",),
-    # paper-fig3 0.26 -> 1.0e-3 at 220k boxes (1.2e-3 at 200k), but with 155,596 records, over
-    # certify.MAX_CONTRACTIONS: rerun without; paper-fig2 (1.4e-3 at 200k) -> 1.9e-4 in 5.7k
-    # boxes; ref-three-robots 0.73 -> 0.61
-    "sup_J": ("centered+contracted",),
-    # paper-fig2 8.9e-3 -> 1.7e-3; paper-fig3 7.7e-2 -> 4.8e-2; ref-three-robots 0.25 -> 0.16
-    "sup_grad_beta_over_beta": ("contracted",),
-    # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes)
+    # paper-fig2 9.5e-5 (200k boxes) -> 3.5e-4 in 323 boxes; paper-fig3: rerun without
+    "sup_J": ("contracted",),
+    # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes; the checker's replay 2.2 s)
     "sup_ratio_eq32": ("contracted",),
-    # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes)
+    # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes; replay 6.6 s)
     "inf_beta_grad_J": ("contracted",),
-    # paper-fig2 (centred: 9.9e-4 in 31k boxes) -> 9.7e-4 in 27k; paper-fig3 0.49 -> 0.26
-    "sup_beta": ("centered+contracted",),
-    # paper-fig2 (original and centred, 2.3e-3) -> 7.6e-4 in 8k boxes; paper-fig3 0.53 -> 0.40
-    "sup_beta_grad_x_J_norm_x": ("centered+contracted",),
-    # paper-fig2 (centred: 8.3e-4 in 39k boxes) -> 9.0e-4 in 9k boxes
-    "sup_moving_target_R0": ("centered+contracted",),
-    # paper-fig2 0.31 -> 0.22
-    "sup_moving_target_V0": ("centered+contracted",),
-    # every inf_eps_ij:<pair> (the centred form is refused: atan2): paper-fig2 0.43 -> 0.36
-    # and 0.82 -> 0.62
-    "inf_eps_ij": ("contracted",),
+    # paper-fig2 sup_beta 3.1e-2 -> 9.9e-4 in 31k boxes, sup_moving_target_R0 1.7e-2 -> 8.3e-4
+    # in 40k boxes (issue 16). Centred and contracted: 9.7e-4 in 27k and 9.0e-4 in 9k boxes,
+    # but the checker's replay of those trees took 16 s and 20 s (centred leaves in arb)
+    "sup_beta": ("centered",),
+    "sup_moving_target_R0": ("centered",),
+    # ref-one-robot-certified 3.0e-3 -> 9.0e-4, but paper-fig2 1.2e-2 -> 2.1e-2: run both.
+    # Centred and contracted: paper-fig2 7.6e-4 in 8k boxes, replay 6.7 s: left out
+    "sup_beta_grad_x_J_norm_x": ("original", "centered"),
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
 ``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
