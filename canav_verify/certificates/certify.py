@@ -278,20 +278,66 @@ def _last(forms):
 
 def _runs(run, forms, spec, options):
     """The quantity's engine runs (``spec.runs``); a centred run the engine refuses (a jump the
-    mean-value form cannot see, e.g. eq 51's shadow chords) is left out, the original kept."""
+    mean-value form cannot see, e.g. eq 51's shadow chords, or a derivative it cannot enclose,
+    e.g. Lemma 5's atan2) is left out, the natural enclosure kept (contracted if asked)."""
     runs, kinds = [], []
+    options = options.replace(max_boxes=spec.max_boxes(options.max_boxes))
+    exact_form = isinstance(forms, tuple | list) and len(forms) > 1
     for kind in spec.runs:
-        try:
-            runs.append(run(forms, spec.region, options=options.replace(
-                centered=kind == "centered")))
+        flags = kind.split("+")
+        if exact_form and "contracted" in flags:
+            # a proved exact form (exact_forms) equals the original on the region only: HC4 may
+            # leave a box off the region where the two forms' enclosures are disjoint, which the
+            # engine refuses; the exact form needs no contraction (it converges at the root)
+            flags = [f for f in flags if f != "contracted"] or ["original"]
+            kind = "+".join(flags)
+        contract = "contracted" in flags
+        try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
+            b = run(forms, spec.region, options=options.replace(
+                centered="centered" in flags, contract=contract, max_boxes=min(
+                    options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes))
         except ArgumentError as exc:
-            if kind != "centered" or "jump" not in str(exc):
-                raise
+            if "centered" not in flags or not str(exc).startswith("centered: the "):
+                raise  # only a refused centred form (a jump, an underivable atan2) is left out
             continue
+        if "contracted" in flags and not _replayable(b):
+            why = (f"contracted run: {b.status}, {_n_records(b)} contraction records (the "
+                   f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
+            flags = [f for f in flags if f != "contracted"] or ["original"]
+            tried = b.seconds
+            b = run(forms, spec.region, options=options.replace(centered="centered" in flags))
+            b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
+            kind = "+".join(flags)
+        runs.append(b)
         kinds.append(kind)
-    if not runs:  # only a refused centred run was asked for: the original form
-        runs, kinds = [run(forms, spec.region, options=options)], ["original"]
+    if not runs:  # only refused centred runs were asked for: the natural enclosure
+        kind = "contracted" if any("contracted" in k.split("+") for k in spec.runs) \
+            else "original"
+        b = run(forms, spec.region, options=options.replace(
+            contract=kind == "contracted", max_boxes=min(options.max_boxes, MAX_CONTRACTIONS)
+            if kind == "contracted" else options.max_boxes))
+        if kind == "contracted" and not _replayable(b):
+            b, kind = run(forms, spec.region, options=options), "original"
+        runs, kinds = [b], [kind]
     return runs, kinds
+
+
+MAX_CONTRACTIONS = 50_000
+"""A contracted run is kept when it converged with at most this many contraction records (it
+is given at most this many boxes, and a box has at most one record); otherwise the quantity is
+bounded again without contraction, at the full box budget. The checker re-proves a record
+whose removed slabs its vectorised pass cannot decide by a scalar arb HC4 (ms per record):
+paper-fig3's sup_J, converged at 1e-3 with 155,596 records, took over 400 s to check against
+certify's 61 s; its sup_A_norm2, 41,957 records (14,557 after coarsening), 0.9 s."""
+
+
+def _n_records(b) -> int:
+    return 0 if b.proof is None else int(b.proof.contract_ids.size)
+
+
+def _replayable(b) -> bool:
+    """A contracted bracket the checker re-proves in about certify's time (see above)."""
+    return b.status in ("converged", "empty-region") and _n_records(b) <= MAX_CONTRACTIONS
 
 
 def _best_of(runs, kinds):
@@ -324,9 +370,12 @@ def _source(spec, forms, b) -> str:
     exact_form = isinstance(forms, tuple | list) and spec.name in SOURCES
     if exact_form:
         return SOURCES[spec.name]
-    if "(centered" in b.method:
-        return "centred forms: mean-value enclosure and Lagrangian relaxation"
-    return "original: interval branch and bound"
+    run = b.method.partition("(")[2].partition(";")[0].rstrip(")").split("+")
+    text = ("centred forms: mean-value enclosure and Lagrangian relaxation" if "centered" in run
+            else "original: interval branch and bound")
+    if "contracted" in run:
+        text += "; HC4 contraction (region constraints and objective cut, recorded)"
+    return text
 
 
 def _why_not(b, gap: float) -> str:

@@ -17,22 +17,44 @@ from canav_verify.certificates.conditions import lemma1, lemma4, lemma5
 from canav_verify.certificates.conditions.lemma5 import eps_s_of
 from canav_verify.certificates.paper_regions import region_of
 
-__all__ = ["ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_of", "f3_region",
+__all__ = ["ENGINE_BOXES", "ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_of", "f3_region",
            "lemma1_region", "lemma5_quantities", "paper_quantities"]
 
 ENGINE_OPTIONS = {
-    # measured (issue 16, 200,000 boxes, gap 1e-3): paper-fig2 sup_beta 3.1e-2 -> 9.9e-4 in
-    # 31k boxes, sup_moving_target_R0 1.7e-2 -> 8.3e-4 in 40k boxes
+    # measured (issues 16, 21; 200,000 boxes, gap 1e-3), relative gaps without -> with HC4
+    # contraction. A contracted run is kept only when it converges within
+    # certify.MAX_CONTRACTIONS records: else the checker's replay of its records costs more
+    # than certify (paper-fig3 sup_J: 1.0e-3 at 220k boxes but 155,596 records, > 400 s).
+    # paper-fig3 1.9e-2 -> 7.8e-4 (49k boxes); paper-fig2 8.2e-4 -> 4.2e-4 (115 boxes)
+    "sup_A_norm2": ("contracted",),
+    # paper-fig2 9.5e-5 (200k boxes) -> 3.5e-4 in 323 boxes; paper-fig3: rerun without
+    "sup_J": ("contracted",),
+    # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes; the checker's replay 2.2 s)
+    "sup_ratio_eq32": ("contracted",),
+    # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes; replay 6.6 s)
+    "inf_beta_grad_J": ("contracted",),
+    # paper-fig2 sup_beta 3.1e-2 -> 9.9e-4 in 31k boxes, sup_moving_target_R0 1.7e-2 -> 8.3e-4
+    # in 40k boxes (issue 16). Centred and contracted: 9.7e-4 in 27k and 9.0e-4 in 9k boxes,
+    # but the checker's replay of those trees took 16 s and 20 s (centred leaves in arb)
     "sup_beta": ("centered",),
     "sup_moving_target_R0": ("centered",),
-    # ref-one-robot-certified 3.0e-3 -> 9.0e-4, but paper-fig2 1.2e-2 -> 2.1e-2: run both
+    # ref-one-robot-certified 3.0e-3 -> 9.0e-4, but paper-fig2 1.2e-2 -> 2.1e-2: run both.
+    # Centred and contracted: paper-fig2 7.6e-4 in 8k boxes, replay 6.7 s: left out
     "sup_beta_grad_x_J_norm_x": ("original", "centered"),
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
 ``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
-Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker). With two runs
-the tighter sound side and the better witness side are kept. The contractor
-(``contract=True``) is not used: the checker does not replay contraction records yet."""
+Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker), and
+``"+contracted"`` (``"contracted"``, ``"centered+contracted"``) narrows every new box by HC4 on
+the region's constraints and the objective cut (``contract=True``; the tree records each
+contraction, which the checker re-proves slab by slab). A contracted run that does not converge
+within ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction (its
+proof would cost the checker far more than certify). With two runs the tighter sound side and
+the better witness side are kept."""
+
+ENGINE_BOXES: dict = {}
+"""Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
+deterministic, sized where a quantity measured close to its gap target."""
 
 
 @dataclass(frozen=True)
@@ -65,8 +87,14 @@ class QuantitySpec:
 
     @property
     def runs(self) -> tuple:
-        """The engine runs for this quantity (:data:`ENGINE_OPTIONS`)."""
-        return ENGINE_OPTIONS.get(self.name, ("original",))
+        """The engine runs for this quantity (:data:`ENGINE_OPTIONS`, by its name or the part
+        before ``:``, e.g. ``inf_eps_ij``)."""
+        return ENGINE_OPTIONS.get(self.name, ENGINE_OPTIONS.get(self.name.partition(":")[0],
+                                                                ("original",)))
+
+    def max_boxes(self, budget: int) -> int:
+        """The box budget of each of its runs (:data:`ENGINE_BOXES` times ``budget``)."""
+        return int(round(budget * ENGINE_BOXES.get(self.name, 1)))
 
     def expression(self, grad_floor=None):
         """The SymPy expression (with the ``||grad J||`` floor where it applies)."""
