@@ -295,7 +295,12 @@ def _conditions(pdf: _Doc, r: Report, figures: dict):
                         + (f"\nwitness: {e.witness.text(r.robot_names)}" if e.witness else ""))
                        for e in c.validity], (24, 62, 20, 28, 56), size=6.8, verdict_col=2)
         if c.table:
-            pdf.table(c.table[0], c.table[1:], (30, 62, 40, 24, 34), size=7, mono_cols=(2, 3))
+            if len(c.table[0]) == 7:  # the laws with their gains off NF's saddle boxes
+                pdf.table(c.table[0], c.table[1:], (20, 40, 32, 18, 22, 34, 24), size=6.8,
+                          mono_cols=(2, 3, 5))
+            else:
+                pdf.table(c.table[0], c.table[1:], (30, 62, 40, 24, 34), size=7,
+                          mono_cols=(2, 3))
         if c.key == "navigation":
             pdf.figure(figures.get("nf-critical"), FIGURE_WIDTH_MM["wide"])
         if c.note:
