@@ -127,7 +127,8 @@ def _ctx(p, cm, mt):
 
 def test_recheck_accepts_and_rejects_a_lowered_gain(moving):
     p, cm = moving
-    mt = cm.conditions.moving_target
+    # the condition on all of F3 (the off-saddle entry needs the checker's tools: its own test)
+    mt = cm.conditions.moving_target.model_copy(update={"off_saddle": None})
     assert all(c.ok for c in MT.recheck(_ctx(p, cm, mt), mt))
     psi = mt.laws["psi"]
     lowered = psi.log10_mu_min.model_copy(update={"upper": float(psi.log10_mu_min.upper) - 0.5})

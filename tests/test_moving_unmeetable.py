@@ -20,6 +20,7 @@ from canav_verify.certificates.conditions.moving_witness import prove, saddle_su
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.checker.moving_off_saddle_replay import recheck_off_saddle
 from canav_verify.checker.moving_replay import recheck_moving_witness
+from canav_verify.navigation.record import CLAIM_NAMES, SADDLES
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import Workspace
@@ -125,7 +126,8 @@ def test_every_law_fails_with_a_finding_and_the_recheck_agrees(fig2):
     assert all(c.ok for c in MT.recheck(ctx, m))
     # issue 18 item 2: off NF's saddle boxes a finite gain works for the psi law
     off = m.off_saddle
-    assert off is not None and "106 saddle boxes" in off["region"]
+    n_saddle = sum(cm.conditions.navigation.leaf_counts[CLAIM_NAMES[k]] for k in SADDLES)
+    assert off is not None and f"{n_saddle} saddle boxes" in off["region"]
     assert float(off["laws"]["psi"]["log10_mu_min"]["upper"]) < 3.0
     m = m.model_copy(update={"off_saddle": None})  # below: the unmeetable part only
     bad = m.model_copy(update={"unmeetable": dict(m.unmeetable, psi_dot_lower=1.0)})
@@ -153,7 +155,7 @@ def test_saddle_boxes_of_the_navigation_record(fig2):
     p, cm, own = fig2
     s = own.saddle
     counts = cm.conditions.navigation.leaf_counts
-    assert s["boxes"] == sum(counts[k] for k in ("saddle", "saddle_radial", "saddle_centred")) > 0
+    assert s["boxes"] == sum(counts[CLAIM_NAMES[k]] for k in SADDLES) > 0
     assert 0 < s["fraction"] < 0.05 and s["volume"] > 0  # a small part of the root box
     bb = s["bounding_box"]
     for c in cm.conditions.navigation.critical_points:

@@ -34,6 +34,8 @@ def crafted(tmp_path_factory, request):
     cert = json.loads((root / CERT).read_text())
     cert["workspace"] = Workspace.from_dict(d).to_dict()
     cert["conditions"]["navigation"].update({"verdict": "holds", "kappa": 1.0, "delta": 1.0})
+    # the off-saddle gain was proved at the file's kappa = 10: not a claim about this world
+    cert["conditions"]["moving_target"]["off_saddle"] = None
     cert_path = tmp / "certificate.json"
     cert_path.write_text(json.dumps(cert))
     return ws_path, cert_path, tmp
