@@ -12,9 +12,10 @@ from canav_verify.certificates.bundled import bundled_names
 ROOT = Path(__file__).resolve().parents[1]
 
 
-# paper-fig4's report simulates eq 51's runs and its noise-variance grid (~25-35 s): slow; the
-# other reports are the fast representatives of this check
-SLOW_REPORTS = {"paper-fig4"}
+# paper-fig4's report simulates eq 51's runs and its noise-variance grid (~25-35 s), and
+# paper-fig2-moving's its kappa = 1500 runs with the moving-target checks (~15-18 s): slow; the
+# other reports (paper-fig2 among them, the same world) are the fast representatives
+SLOW_REPORTS = {"paper-fig4", "paper-fig2-moving"}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_REPORTS

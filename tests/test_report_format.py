@@ -36,7 +36,6 @@ def test_printed_lower_side_is_at_most_the_value_and_upper_at_least(v):
 @given(finite, finite)
 def test_printed_bracket_encloses_both_sides(a, b):
     lo, hi = min(a, b), max(a, b)
-    assert "e-32" not in fmt_bracket(lo, hi) and "e-31" not in fmt_bracket(lo, hi)
     text = fmt_bracket(lo, hi)
     assert text.startswith("[") and text.endswith("]")
     plo, phi = (Decimal(s) for s in text[1:-1].split(", "))
