@@ -46,34 +46,28 @@ class _Fast:
         self.fn = tuple(arb_code(syms, [L.exprs[i] for i in part], name="nav_arb").directed
                         for part in ch.parts) + (
             arb_code(syms, list(ch.region.constraints), name="nav_arb").directed,)
-        self._angular = None
-        self._third = None
+        self._layouts = {}
+
+    def _layout_values(self, key, build, lo, hi):
+        """``(layout, pieces)`` of an extra piece layout (``build(model)``, or None when the model
+        has none) on the boxes; compiled on first use and kept under ``key``."""
+        if key not in self._layouts:
+            T = build(self.ch.region.model)
+            fn = (arb_code(list(self.ch.region.symbols[:-1]), list(T.exprs),
+                           name="nav_arb").directed if T is not None else None)
+            self._layouts[key] = (T, fn)
+        T, fn = self._layouts[key]
+        if T is None:
+            return None, None
+        return T, fn(*[Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])])
 
     def third_values(self, lo, hi):
-        """``(layout, pieces)`` of the third-derivative layout (:mod:`..navigation.centred`) on
-        the boxes, or ``(None, None)`` when the model has none; compiled on first use."""
-        if self._third is None:
-            T = centred.third_layout(self.ch.region.model)
-            fn = (arb_code(list(self.ch.region.symbols[:-1]), list(T.exprs),
-                           name="nav_arb").directed if T is not None else None)
-            self._third = (T, fn)
-        T, fn = self._third
-        if T is None:
-            return None, None
-        return T, fn(*[Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])])
+        """The third-derivative layout (:mod:`..navigation.centred`) and its pieces."""
+        return self._layout_values("third", centred.third_layout, lo, hi)
 
     def angular_values(self, lo, hi):
-        """``(layout, pieces)`` of the angular claim (:mod:`..navigation.angular`) on the boxes,
-        or ``(None, None)`` when the model has none; compiled on first use."""
-        if self._angular is None:
-            T = angular.angular_layout(self.ch.region.model)
-            fn = (arb_code(list(self.ch.region.symbols[:-1]), list(T.exprs),
-                           name="nav_arb").directed if T is not None else None)
-            self._angular = (T, fn)
-        T, fn = self._angular
-        if T is None:
-            return None, None
-        return T, fn(*[Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])])
+        """The angular layout (:mod:`..navigation.angular`) and its pieces."""
+        return self._layout_values("angular", angular.angular_layout, lo, hi)
 
     def values(self, lo, hi, which, full=False):
         box = [Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
