@@ -38,6 +38,7 @@ been re-proved (the leaves' claims and boxes come from it).
 from __future__ import annotations
 
 import base64
+import math
 import time
 
 import numpy as np
@@ -413,7 +414,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         "vectors": _b64(U[kind == VECTOR], "<f2"),  # any u != 0 is valid: float16 suffices
         "radial": _b64(S[kind == RADIAL_BOX], "i1"),
         "leaf_bounds": _b64(per_leaf, "<f8"),
-        "sup_R_upper": sup,
+        # JSON has no infinity (the writer would make it null): an unbounded sup is "inf"
+        "sup_R_upper": float(sup) if math.isfinite(sup) else "inf",
     }
     summary = {"sup_R_upper": sup, "sup_R_lower": best_R, "boxes": int(kind.size),
                "boxes_meeting_F3": int(live.sum()), "leaves": int(leaves.size),
