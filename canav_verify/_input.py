@@ -48,7 +48,10 @@ __all__ = [
 ]
 
 MAX_FILE_BYTES = 16 * 2**20
-"""Largest input file (16 MB; the largest committed certificate is 4.7 MB)."""
+"""Largest input file but a certificate (16 MB)."""
+MAX_CERTIFICATE_BYTES = 2**30
+"""Largest certificate (1 GB): a team's navigation-function record can hold millions of leaves
+(ref-two-robots-certified: about 180 MB of JSON); the committed ones are at most 6.4 MB."""
 MAX_DEPTH = 64
 """Deepest nesting of tables/arrays (the certificates nest 9 deep)."""
 MAX_STRING = 10_000
@@ -77,30 +80,32 @@ class InputError(CanavError, ValueError):
         super().__init__(f"{what}: {field}: {message}" if field else f"{what}: {message}")
 
 
-def read_bytes(path, what: str) -> bytes:
-    """The bytes of ``path``, refused (one line) when unreadable or larger than 16 MB.
+def read_bytes(path, what: str, *, max_bytes: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of ``path``, refused (one line) when unreadable or larger than ``max_bytes``.
 
     Parameters
     ----------
     path : path-like
     what : str
         What the file is (``"workspace"``, ``"certificate"``, ...), the first word of errors.
+    max_bytes : int
+        The size limit (16 MB; certificates :data:`MAX_CERTIFICATE_BYTES`).
     """
     p = Path(path)
     try:
         with open(p, "rb") as fh:
-            data = fh.read(MAX_FILE_BYTES + 1)
+            data = fh.read(max_bytes + 1)
     except OSError as exc:
         raise InputError(f"{what} {str(p)!r}", "", f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_FILE_BYTES:
+    if len(data) > max_bytes:
         raise InputError(f"{what} {str(p)!r}", "",
-                         f"larger than {MAX_FILE_BYTES // 2**20} MB ({len(data) - 1} bytes read)")
+                         f"larger than {max_bytes // 2**20} MB ({len(data) - 1} bytes read)")
     return data
 
 
-def read_text(path, what: str) -> str:
+def read_text(path, what: str, *, max_bytes: int = MAX_FILE_BYTES) -> str:
     """The text of ``path`` decoded as UTF-8 (a leading BOM is dropped)."""
-    data = read_bytes(path, what)
+    data = read_bytes(path, what, max_bytes=max_bytes)
     if data.startswith(_BOM):
         data = data[len(_BOM):]
     try:
@@ -186,9 +191,11 @@ def parse_toml(text: str, what: str) -> Any:
     return check_tree(data, what)
 
 
-def read_json(path, what: str, *, long_ok: tuple[str, ...] = ()) -> Any:
+def read_json(path, what: str, *, long_ok: tuple[str, ...] = (),
+              max_bytes: int = MAX_FILE_BYTES) -> Any:
     """Read, decode, parse and check a JSON file (the errors name ``what`` and the file)."""
-    return parse_json(read_text(path, what), f"{what} {str(path)!r}", long_ok=long_ok)
+    return parse_json(read_text(path, what, max_bytes=max_bytes), f"{what} {str(path)!r}",
+                      long_ok=long_ok)
 
 
 def read_toml(path, what: str) -> Any:
@@ -211,7 +218,7 @@ def load_certificate(path) -> dict:
         certificate (the message names the first offending field).
     """
     what = f"certificate {str(path)!r}"
-    data = read_json(path, "certificate", long_ok=("proof",))
+    data = read_json(path, "certificate", long_ok=("proof",), max_bytes=MAX_CERTIFICATE_BYTES)
     if not isinstance(data, dict):
         raise InputError(what, "", f"not a {SCHEMA_ID} certificate (a JSON object is needed, "
                                    f"got {type(data).__name__})")

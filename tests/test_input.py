@@ -77,6 +77,15 @@ def test_json_nan_and_infinities_are_refused_with_the_field(text):
         parse_json(text, "x")
 
 
+def test_a_certificate_may_exceed_16_mb(tmp_path):
+    # a team's NF record is ~180 MB: the size check lets it through to the JSON parser
+    p = tmp_path / "big.json"
+    p.write_bytes(b'{"schema": 1' + b" " * (_input.MAX_FILE_BYTES + 1) + b"}")
+    with pytest.raises(InputError) as err:
+        load_certificate(p)
+    assert "larger than" not in str(err.value) and "schema" in str(err.value)
+
+
 def test_files_over_16_mb_are_refused(tmp_path):
     p = tmp_path / "big.json"
     with open(p, "wb") as fh:
