@@ -275,3 +275,11 @@ def test_not_for_eq_51():
     model = SimpleNamespace(off_saddle={"sup_R": {"lower": 0.0, "upper": 1.0}})
     checks = MT._recheck_off_saddle(CheckContext(p, {}, {}, {}, None), model)
     assert [c.ok for c in checks] == [False] and "eq 51" in checks[0].message
+
+
+def test_an_unbounded_sup_is_recorded_as_inf_and_re_checks(one):
+    """JSON has no infinity: an unbounded sound side is the string "inf" (a null, which the
+    writer made of a float infinity, is a malformed record)."""
+    p, cert, nav, kw, rec, summ, _ = one
+    assert _recheck(p, nav, kw, json.loads(json.dumps(dict(rec, sup_R_upper="inf")))) == ""
+    assert "malformed" in _recheck(p, nav, kw, dict(rec, sup_R_upper=None))
