@@ -515,10 +515,11 @@ def _moving_target_lines(m) -> tuple[ValueLine, ...]:
         lines += [ValueLine("sup R over F3 minus NF's saddle boxes (witness, sound side)",
                             fmt_bracket(to_float(r["lower"]), to_float(r["upper"]))),
                   ValueLine("excluded boxes (saddle, undecided)",
-                            f"{ex.get('boxes', 0):,} saddle (volume {ex.get('volume') or 0:.4g}"
-                            f"), {ex.get('undecided_boxes', 0):,} undecided (volume "
-                            f"{ex.get('undecided_volume') or 0:.4g}) over (q, x)"),
-                  ValueLine("off NF's saddle boxes", off["statement"])]
+                            f"{ex.get('boxes', 0):,}, {ex.get('undecided_boxes', 0):,}",
+                            f"volume over (q, x): {ex.get('volume') or 0:.4g} saddle, "
+                            f"{ex.get('undecided_volume') or 0:.4g} undecided"),
+                  # the statement is prose: in the wide column, not the bracket column
+                  ValueLine("off NF's saddle boxes", "a Lyapunov decrease", off["statement"])]
     return tuple(lines)
 
 
