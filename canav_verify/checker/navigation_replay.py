@@ -135,28 +135,26 @@ class _Checker:
                    + (_compiled(syms, list(region.constraints), a.name),)
                    for a in (_Ball, _Ends)}
         self.syms = syms
-        self._third = None
-        self._angular = None
+        self._layouts = {}
+
+    def _layout(self, key, build, A):
+        """An extra piece layout (``build(model)``) and its arb function in the arithmetic
+        ``A`` (both compiled on first use), or None when the model has none."""
+        if key not in self._layouts:
+            T = build(self.region.model)
+            fns = ({a.name: _compiled(self.syms, list(T.exprs), a.name) for a in (_Ball, _Ends)}
+                   if T is not None else None)
+            self._layouts[key] = (T, fns)
+        T, fns = self._layouts[key]
+        return (T, fns[A.name]) if T is not None else None
 
     def third(self, A):
-        """The third-derivative layout and its arb function (compiled on first use), or None."""
-        if self._third is None:
-            T = centred.third_layout(self.region.model)
-            fns = ({a.name: _compiled(self.syms, list(T.exprs), a.name) for a in (_Ball, _Ends)}
-                   if T is not None else None)
-            self._third = (T, fns)
-        T, fns = self._third
-        return (T, fns[A.name]) if T is not None else None
+        """The third-derivative layout and its arb function, or None."""
+        return self._layout("third", centred.third_layout, A)
 
     def angular(self, A):
-        """The angular layout and its arb function (compiled on first use), or None."""
-        if self._angular is None:
-            T = angular.angular_layout(self.region.model)
-            fns = ({a.name: _compiled(self.syms, list(T.exprs), a.name) for a in (_Ball, _Ends)}
-                   if T is not None else None)
-            self._angular = (T, fns)
-        T, fns = self._angular
-        return (T, fns[A.name]) if T is not None else None
+        """The angular layout and its arb function, or None."""
+        return self._layout("angular", angular.angular_layout, A)
 
     def _values(self, A, lo, hi, which, full=False):
         box = A.box(lo, hi)

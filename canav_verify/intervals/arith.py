@@ -34,7 +34,7 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals.constants import double_enclosure, exact_values
-from canav_verify.intervals.raw import zero_factor
+from canav_verify.intervals.raw import whole_where_nan, zero_factor
 from canav_verify.intervals.rounding import _down, _up
 from canav_verify.intervals.truth import Truth
 
@@ -84,16 +84,6 @@ def _make(lo, hi) -> Interval:
     object.__setattr__(iv, "lo", lo)
     object.__setattr__(iv, "hi", hi)
     return iv
-
-
-def _whole_where_nan(lo, hi):
-    """Turn every element with a NaN end into the whole line (rounding needs NaN-free input)."""
-    bad = np.isnan(lo)
-    bad |= np.isnan(hi)
-    if bad.any():
-        lo = np.where(bad, -_INF, lo)
-        hi = np.where(bad, _INF, hi)
-    return lo, hi
 
 
 def _scalar(value):
@@ -348,7 +338,7 @@ def const(value) -> Interval:
 # -- + - * / -----------------------------------------------------------------------------------
 @_quietly
 def _add(a: Interval, b: Interval) -> Interval:
-    lo, hi = _whole_where_nan(a.lo + b.lo, a.hi + b.hi)  # inf - inf
+    lo, hi = whole_where_nan(a.lo + b.lo, a.hi + b.hi)  # inf - inf
     return _make(_down(lo), _up(hi))
 
 
@@ -367,7 +357,7 @@ def _mul(a: Interval, b: Interval) -> Interval:
     p4 = a.hi * b.hi
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))  # np.minimum propagates NaN
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
-    lo, hi = _whole_where_nan(lo, hi)  # 0 * inf
+    lo, hi = whole_where_nan(lo, hi)  # 0 * inf
     lo, hi = _down(lo), _up(hi)
     return _make(*zero_factor(a.lo, a.hi, b.lo, b.hi, lo, hi))
 
@@ -411,7 +401,7 @@ def _div(a: Interval, b: Interval) -> Interval:
         lo = np.where(lower_end & nonpos, q3, lo)
         hi = np.where(upper_end & nonpos, q4, hi)
         hi = np.where(lower_end & nonneg, q1, hi)
-    lo, hi = _whole_where_nan(lo, hi)  # inf / inf, 0 / 0
+    lo, hi = whole_where_nan(lo, hi)  # inf / inf, 0 / 0
     lo, hi = _down(lo), _up(hi)
     nought = (a.lo == 0.0) & (a.hi == 0.0)  # 0 / y = 0 for every y != 0 of the divisor
     if np.any(nought):

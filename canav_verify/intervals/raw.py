@@ -25,12 +25,13 @@ from canav_verify.intervals.rounding import _down, _up
 
 __all__ = ["add", "add_inv", "iabs", "iabs_inv", "imax", "imax_inv", "imin", "imin_inv", "mul",
            "mul_inv", "narrow", "neg", "scale", "scale_inv", "shift", "shift_inv", "sqr",
-           "sqr_inv", "sqrt", "sqrt_inv", "zero_factor"]
+           "sqr_inv", "sqrt", "sqrt_inv", "whole_where_nan", "zero_factor"]
 
 _INF = np.inf
 
 
-def _whole_where_nan(lo, hi):
+def whole_where_nan(lo, hi):
+    """Turn every element with a NaN end into the whole line (rounding needs NaN-free input)."""
     bad = np.isnan(lo)
     bad |= np.isnan(hi)
     if bad.any():
@@ -42,7 +43,7 @@ def _whole_where_nan(lo, hi):
 # ---- forward ---------------------------------------------------------------------------------
 def add(al, ah, bl, bh):
     """``a + b``."""
-    lo, hi = _whole_where_nan(al + bl, ah + bh)  # inf - inf
+    lo, hi = whole_where_nan(al + bl, ah + bh)  # inf - inf
     return _down(lo), _up(hi)
 
 
@@ -68,7 +69,7 @@ def mul(al, ah, bl, bh):
     p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))  # propagates NaN (0 * inf)
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
-    lo, hi = _whole_where_nan(lo, hi)
+    lo, hi = whole_where_nan(lo, hi)
     return zero_factor(al, ah, bl, bh, _down(lo), _up(hi))  # [0, 0] * x = [0, 0]
 
 
