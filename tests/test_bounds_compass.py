@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from canav_verify.bounds.compass import compass_search, directions
+from canav_verify.bounds.compass import _gradients, _restore, compass_search, directions
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.region import Region
@@ -76,3 +76,65 @@ def test_cut_gap_is_validated_and_travels_in_the_options():
             bound_sup(X, reg, contract=True, cut_gap=bad)
     b = bound_sup(X, reg, options=SearchOptions(gap=1e-3, contract=True, cut_gap=0.5))
     assert b.lower <= 1.0 <= b.upper
+
+
+def _circle_ridge():
+    """max x + y - 10 |x - y| on x^2 + y^2 <= 2: the maximum 2 is at (1, 1), on the circle
+    and on the ridge x = y (a kink: no axis move improves on the ridge)."""
+    def value(P):
+        return P[:, 0] + P[:, 1] - 10 * np.abs(P[:, 0] - P[:, 1])
+
+    def rel(P):
+        return (2.0 - (P ** 2).sum(axis=1))[:, None]
+
+    return value, rel
+
+
+def test_restoration_and_pattern_moves_slide_along_the_circle_on_the_ridge():
+    """From the far side of the circle, with restoration onto the conjunct and pattern moves,
+    every start reaches (1, 1) (value 2 within 1e-5), keeps a positive margin and never loses
+    value."""
+    value, rel = _circle_ridge()
+    lo, hi = np.array([-2.0, -2.0]), np.array([2.0, 2.0])
+    starts = np.array([[-1.0, -0.9], [-1.2, 0.5], [0.3, -1.3]])
+    step = np.full(starts.shape, 0.5)
+    out = compass_search(value, lambda P: rel(P)[:, 0], lo, hi, starts, step, iters=80,
+                         relations=rel, pattern=(1.0, 2.0, 4.0))
+    assert np.all(rel(out)[:, 0] > 0)
+    assert np.all(value(out) >= value(starts))
+    assert np.all(value(out) > 2.0 - 1e-5)
+    assert np.allclose(out, 1.0, atol=1e-5)
+
+
+def test_restoration_puts_violating_points_just_inside_the_boundary():
+    """Points outside the circle x^2 + y^2 <= 2, moved along the conjunct's gradient at
+    nearby points, end inside with a margin below 5 % of their violation (Newton along a
+    nearby gradient overshoots by the square of the correction)."""
+    _, rel = _circle_ridge()
+    lo, hi = np.array([-2.0, -2.0]), np.array([2.0, 2.0])
+    base = np.array([[1.0, 1.0], [-1.4, 0.1], [0.0, -1.41]])
+    N = _gradients(rel, base, np.arange(2))
+    assert np.allclose(N[:, 0, :], -2 * base, atol=1e-5)
+    P = base + np.array([[0.05, -0.02], [-0.03, 0.02], [0.01, -0.04]])
+    assert np.all(rel(P)[:, 0] < 0)
+    R = _restore(rel, P, N, lo, hi)
+    assert np.all(rel(R)[:, 0] >= 0)
+    assert np.all(rel(R)[:, 0] <= 0.05 * np.abs(rel(P)[:, 0]))
+
+
+def test_bound_sup_with_pattern_finds_the_witness_on_a_circle_and_a_ridge():
+    """The engine with pattern=True: sup of x + y - 10 |x - y| over the disc x^2 + y^2 <= 2 is
+    2, at (1, 1); the bracket holds it, its witness side is within the gap, and the tree
+    replays."""
+    reg = Region((X, Y), ([-2.0, -2.0], [2.0, 2.0]), X**2 + Y**2 <= 2, name="disc2")
+    f = X + Y - 10 * sp.Abs(X - Y)
+    b = bound_sup(f, reg, gap=1e-3, contract=True, cut_gap=0.5, pattern=True, n_starts=0,
+                  budget_s=30)
+    assert b.status == "converged" and b.lower <= 2.0 <= b.upper
+    assert b.lower >= 2.0 * (1 - 1e-3)
+    assert replay(b.proof, f, reg, b.upper).ok
+
+
+def test_pattern_is_validated():
+    with pytest.raises(ArgumentError, match="pattern"):
+        bound_sup(X, _disc(), contract=True, pattern=1)

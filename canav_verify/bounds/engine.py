@@ -45,7 +45,7 @@ from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
 from canav_verify.bounds.compass import compass_search
-from canav_verify.bounds.contractor import box_contractor
+from canav_verify.bounds.contractor import box_contractor, relations
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
@@ -64,6 +64,10 @@ _MAX_BACKOFF = 16
 _DEFER_BATCHES = 2  # with contraction: batches before the witness search's local polish  # at most this many batches between two witness-candidate attempts
 _N_COMPASS = 4  # with contraction: the best feasible candidates improved by compass search
 _COMPASS_STEPS = 24  # ... in at most this many steps (bounds.compass)
+_PATTERN = (1.0, 2.0, 4.0)  # with pattern=True: scalings of the last move tried (bounds.compass)
+_N_PATTERN_STARTS = 4  # ... and the best feasible samples searched before the first batch
+_PATTERN_STEPS = 20  # ... in at most this many steps
+_PATTERN_LOOP_STEPS = 4  # ... and in the witness attempts of the loop (from boxes near the top)
 _MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
 
@@ -253,7 +257,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       stop_at_witness: bool = False,
                       prepare: Callable | None = None,
                       contract: Callable | None = None, empty_code: int = BOUNDED,
-                      cut_gap: float = 0.0) -> _Run:
+                      cut_gap: float = 0.0, split_levels: int = 1,
+                      relations: Callable | None = None) -> _Run:
     """Maximise ``g`` over ``region``.
 
     ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
@@ -265,7 +270,9 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     emptied box becomes a leaf with claim ``empty_code``. ``cut_gap > 0`` raises the cut (and the
     pruning level) above the incumbent by that share of the gap (see ``cut_level``). With
     ``contract``, the witness candidates of each attempt are also improved by a compass search
-    (:mod:`.compass`).
+    (:mod:`.compass`). ``relations(P) -> (n, K)``, if given (the region's conjuncts ``e_k >= 0``
+    in floats), turns on the compass search's boundary restoration and pattern moves, and a
+    first compass search from the best feasible samples before the first batch.
     """
     t0 = time.perf_counter()
     d = region.dim
@@ -295,6 +302,31 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             deferred, w = False, witness_search(n_starts)
         if w.point is not None:
             inc, inc_point = search.sign * w.value, w.point
+    pattern = _PATTERN if relations is not None else ()
+
+    def improve(S, step, iters):
+        """Compass search from the points ``S`` (``contract`` only; bounds.compass)."""
+        return compass_search(search.float_g, region.margin, root_lo, root_hi, S,
+                              np.broadcast_to(step, S.shape), iters=iters,
+                              relations=relations, pattern=pattern)
+
+    if relations is not None and search is not None and not stop_at_witness:
+        # the best feasible samples (the witness search's own seeded samples), searched along
+        # the region's boundary before the first batch
+        P = np.random.default_rng(seed).uniform(root_lo, root_hi, size=(n_samples, d))
+        with np.errstate(invalid="ignore"):
+            P = P[region.margin(P) > 0]
+        S = P[np.argsort(-np.nan_to_num(search.float_g(P), nan=-np.inf),
+                         kind="stable")[:_N_PATTERN_STARTS]]
+        if inc_point is not None:
+            S = np.concatenate([S, inc_point[None, :]])
+        if S.size:
+            Q = improve(S, 0.25 * root_w, _PATTERN_STEPS)
+            feas = region.feasible(Q)
+            if feas.any():
+                p, val = search.best(Q[feas])
+                if val > inc:
+                    inc, inc_point = val, p
     if prepare is not None:
         prepare(inc_point)
     if stop_at_witness and inc_point is not None:
@@ -405,6 +437,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 break
         lo, hi, ub, ids, inside, sdim = open_.pop_best(k)
         k = ids.size
+        n_popped = k
 
         # bisect along the preferred (smear) side, else the widest scaled side, among the
         # sides that can still be cut
@@ -438,10 +471,41 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         cid = np.concatenate([2 * ks + 1, 2 * ks + 2])
         cin = np.concatenate([inside, inside])
         boxes += 2 * k
+        # multisection: when few boxes are open, cut the children again (widest scaled side)
+        # before any enclosure, so that one vectorized step covers several tree levels
+        extra = 0 if split_levels == 1 else \
+            min(split_levels - 1, int(math.log2(max(batch / n_popped, 1.0))))
+        for _ in range(extra):
+            m = cid.size
+            mids = split_point(clo, chi)
+            can = (clo < mids) & (mids < chi)
+            jj = np.argmax(np.where(can, (chi - clo) / scale, -1.0), axis=1)
+            rr = np.arange(m)
+            sp_ = np.flatnonzero(can[rr, jj])
+            if sp_.size == 0:
+                break
+            q, jq, mq = sp_.size, jj[sp_], mids[sp_, jj[sp_]]
+            parents.append(cid[sp_].astype(np.int32))
+            dims.append(jq.astype(np.uint8))
+            ks = n_splits + np.arange(q, dtype=np.int64)
+            n_splits += q
+            codes.ensure(2 * n_splits + 1)
+            rq = np.arange(q)
+            llo, lhi = clo[sp_], chi[sp_].copy()
+            ulo = llo.copy()
+            lhi[rq, jq] = mq
+            ulo[rq, jq] = mq
+            rest = np.ones(m, dtype=bool)
+            rest[sp_] = False
+            clo = np.concatenate([clo[rest], llo, ulo])
+            chi = np.concatenate([chi[rest], lhi, chi[sp_]])
+            cid = np.concatenate([cid[rest], 2 * ks + 1, 2 * ks + 2])
+            cin = np.concatenate([cin[rest], cin[sp_], cin[sp_]])
+            boxes += 2 * q
 
         # constraint (only where the parent was undecided: inside is inherited)
         und = np.flatnonzero(~cin)
-        keep = np.ones(2 * k, dtype=bool)
+        keep = np.ones(cid.size, dtype=bool)
         if und.size:
             yes, no = region.classify(clo[und], chi[und])
             cin[und] = yes
@@ -480,9 +544,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                                  kind="stable")[:_N_COMPASS]]
                 if inc_point is not None:
                     S = np.concatenate([S, inc_point[None, :]])
-                Q = compass_search(search.float_g, region.margin, root_lo, root_hi, S,
-                                   np.broadcast_to(0.25 * (chi[top[0]] - clo[top[0]]), S.shape),
-                                   iters=_COMPASS_STEPS)
+                Q = improve(S, 0.25 * (chi[top[0]] - clo[top[0]]),
+                            _PATTERN_LOOP_STEPS if pattern else _COMPASS_STEPS)
                 P, feas = np.concatenate([P, Q]), np.concatenate([feas, region.feasible(Q)])
             improved = False
             if feas.any():
@@ -550,7 +613,7 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
            max_open, n_samples, n_starts, split, centered=False, contract=False,
-           cut_gap=0.0) -> Bracket:
+           cut_gap=0.0, split_levels=1, pattern=False) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -564,6 +627,11 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
     if isinstance(cut_gap, bool) or not isinstance(cut_gap, int | float) \
             or not 0 <= cut_gap <= 0.5:
         raise ArgumentError(f"cut_gap: must be a number in [0, 0.5], got {cut_gap!r}")
+    if isinstance(split_levels, bool) or not isinstance(split_levels, int | np.integer) \
+            or not 1 <= split_levels <= 8:
+        raise ArgumentError(f"split_levels: must be an integer in [1, 8], got {split_levels!r}")
+    if not isinstance(pattern, bool):
+        raise ArgumentError(f"pattern: must be True or False, got {pattern!r}")
     if split == "smear" and not centered:
         raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
@@ -598,7 +666,9 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             max_open=int(max_open), n_samples=int(n_samples),
                             n_starts=int(n_starts), split=split, prepare=prepare,
                             contract=box_contractor(region, forms, kind) if contract else None,
-                            cut_gap=float(cut_gap) if contract else 0.0)
+                            cut_gap=float(cut_gap) if contract else 0.0,
+                            split_levels=int(split_levels),
+                            relations=_relations(region) if contract and pattern else None)
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -616,6 +686,16 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
     return Bracket(kind=kind, region=region.name, lower=lower, upper=upper, witness=witness,
                    method=METHOD, boxes=run.boxes, seconds=run.seconds, status=run.status,
                    message=run.message, proof=tree)
+
+
+def _relations(region: Region) -> Callable | None:
+    """The region's relational conjuncts ``e_k >= 0`` as one float evaluator (None: none)."""
+    rels = [r for r in relations(region.constraint) if r[2] == math.inf]  # no equalities
+    if not rels:
+        return None
+    F = _compile.point_function(region.symbols, [e for e, _, _ in rels])
+    lower = np.array([a for _, a, _ in rels])
+    return lambda P: F(P) - lower
 
 
 def _contraction_fields(run: _Run) -> dict:
@@ -673,6 +753,20 @@ _DOC_PARAMS = """
         sound side at least that level, so the final gap still meets ``gap``. ``0`` (default):
         the cut is the witness itself; ``0.5`` spends half the gap on the cut and removes more
         of each box (about a third fewer boxes on bench_contractors' two-robot ``sup J``).
+    split_levels : int, keyword-only
+        Multisection: when fewer than ``batch`` boxes are popped, bisect each child again
+        (widest scaled side) up to ``split_levels - 1`` more times before any enclosure, so
+        that about ``2 batch`` boxes are enclosed per vectorized step and a step covers several
+        tree levels (the intermediate boxes are inner nodes of the tree, never enclosed). ``1``
+        (default): plain bisection. Pays where a step's cost is numpy's per-call overhead (a
+        few open boxes: easy queries near their optimum).
+    pattern : bool, keyword-only
+        With ``contract=True``: the compass witness search also restores trial points onto the
+        region's boundary (Newton steps on its relational conjuncts) and tries pattern moves
+        (the last successful move again, scaled 1, 2, 4), and first runs from the best few
+        feasible samples before the first batch (:mod:`.compass`). Sups on curved boundaries and
+        ridges (robots on the workspace circle, robots together) reach their witness in a few
+        milliseconds instead of trailing the bound.
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 
@@ -688,13 +782,15 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
+              split_levels: int = 1, pattern: bool = False,
               options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("sup", f, region, **options.keywords())
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
-                  contract=contract, cut_gap=cut_gap)
+                  contract=contract, cut_gap=cut_gap, split_levels=split_levels,
+                  pattern=pattern)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
@@ -702,13 +798,15 @@ def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
+              split_levels: int = 1, pattern: bool = False,
               options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("inf", f, region, **options.keywords())
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
-                  contract=contract, cut_gap=cut_gap)
+                  contract=contract, cut_gap=cut_gap, split_levels=split_levels,
+                  pattern=pattern)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"

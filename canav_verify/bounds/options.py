@@ -43,6 +43,10 @@ class SearchOptions:
         Narrow boxes by HC4-revise constraint propagation (:mod:`.contractor`).
     cut_gap : float
         With ``contract``: the share of the gap the objective cut may spend (``0`` to ``0.5``).
+    split_levels : int
+        Multisection: up to this many bisections of a popped box per step (``1``: plain).
+    pattern : bool
+        With ``contract``: boundary restoration and pattern moves in the compass witness search.
     """
 
     budget_s: float = 60.0
@@ -59,6 +63,8 @@ class SearchOptions:
     centered: bool = False
     contract: bool = False
     cut_gap: float = 0.0
+    split_levels: int = 1
+    pattern: bool = False
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""
