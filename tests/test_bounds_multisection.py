@@ -56,3 +56,23 @@ def test_split_levels_is_validated_and_travels_in_the_options():
             bound_sup(X, reg, split_levels=bad)
     b = bound_sup(X, reg, options=SearchOptions(gap=1e-3, split_levels=3))
     assert b.lower <= 1.0 <= b.upper
+
+
+def test_the_fast_configuration_is_sound_and_replays():
+    """bench_contractors' recommended configuration (contraction in one round, raised cut,
+    absolute split, pattern witness search, multisection) on sup x + 2 y - z over the ball:
+    the bracket holds sqrt(6), its witness side is within the gap, and the tree replays."""
+    reg, f = _ball(), X + 2 * Y - Z
+    b = bound_sup(f, reg, gap=1e-3, contract=True, contract_rounds=1, cut_gap=0.5,
+                  split="absolute", n_starts=0, pattern=True, batch=1024, split_levels=6,
+                  budget_s=30)
+    exact = mpmath.sqrt(6)
+    assert b.status == "converged" and b.lower <= exact <= b.upper
+    assert b.relative_gap <= 1e-3
+    assert replay(b.proof, f, reg, b.upper).ok
+
+
+def test_contract_rounds_is_validated():
+    for bad in (0, 17, True, 1.5):
+        with pytest.raises(ArgumentError, match="contract_rounds"):
+            bound_sup(X, _ball(), contract=True, contract_rounds=bad)

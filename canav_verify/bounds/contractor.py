@@ -345,14 +345,15 @@ _ROUNDS = 2  # forward-backward rounds per contraction step of the engine
 _MIN_GAIN = 0.01  # ... and fewer when no side shrank by more than 1 %
 
 
-def box_contractor(region, forms=(), kind: str = "sup"):
+def box_contractor(region, forms=(), kind: str = "sup", *, rounds: int = _ROUNDS):
     """The engine's contraction step for ``region`` and an objective ``forms`` (may be empty).
 
     Returns ``contract(lo, hi, inc, inside) -> (lo, hi, empty)``: the region's relational
     conjuncts (:func:`relations`) on the boxes not already certainly inside, and the objective
     cut on every form, ``f >= inc`` for a sup and ``f <= -inc`` for an inf (``inc`` is the
-    incumbent of ``g = f`` or ``g = -f``; ``-inf``: no cut). Compiled contractors are cached by
-    the expressions (SymPy hashes) and the dimensions.
+    incumbent of ``g = f`` or ``g = -f``; ``-inf``: no cut), in at most ``rounds``
+    forward-backward rounds. Compiled contractors are cached by the expressions (SymPy hashes)
+    and the dimensions.
     """
     rels = relations(region.constraint)
     exprs = tuple(e for e, _, _ in rels) + tuple(forms)
@@ -372,6 +373,6 @@ def box_contractor(region, forms=(), kind: str = "sup"):
         ranges = [(np.where(free, -_INF, a), np.where(free, _INF, b)) for a, b in bounds]
         cut = (inc, _INF) if kind == "sup" else (-_INF, -inc)
         ranges += [cut] * n_forms
-        return C(lo, hi, ranges, rounds=_ROUNDS, min_gain=_MIN_GAIN)
+        return C(lo, hi, ranges, rounds=rounds, min_gain=_MIN_GAIN)
 
     return contract

@@ -67,7 +67,6 @@ _COMPASS_STEPS = 24  # ... in at most this many steps (bounds.compass)
 _PATTERN = (1.0, 2.0, 4.0)  # with pattern=True: scalings of the last move tried (bounds.compass)
 _N_PATTERN_STARTS = 4  # ... and the best feasible samples searched before the first batch
 _PATTERN_STEPS = 20  # ... in at most this many steps
-_PATTERN_LOOP_STEPS = 4  # ... and in the witness attempts of the loop (from boxes near the top)
 _MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
 
@@ -537,15 +536,15 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 u = cand_rng.random((_N_SAMPLES_IN_BOX, *clo[top].shape))
                 P = np.concatenate([P, (clo[top] + u * (chi[top] - clo[top])).reshape(-1, d)])
             feas = region.feasible(P)
-            if contract is not None and not stop_at_witness:  # compass search from the best
-                # of them and the incumbent
+            if contract is not None and not stop_at_witness and not pattern:  # compass search
+                # from the best of them and the incumbent (with pattern=True only before the
+                # first batch: measured, the later searches cost more than they gain)
                 S = P[feas]
                 S = S[np.argsort(-np.nan_to_num(search.float_g(S), nan=-np.inf),
                                  kind="stable")[:_N_COMPASS]]
                 if inc_point is not None:
                     S = np.concatenate([S, inc_point[None, :]])
-                Q = improve(S, 0.25 * (chi[top[0]] - clo[top[0]]),
-                            _PATTERN_LOOP_STEPS if pattern else _COMPASS_STEPS)
+                Q = improve(S, 0.25 * (chi[top[0]] - clo[top[0]]), _COMPASS_STEPS)
                 P, feas = np.concatenate([P, Q]), np.concatenate([feas, region.feasible(Q)])
             improved = False
             if feas.any():
@@ -613,7 +612,7 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
            max_open, n_samples, n_starts, split, centered=False, contract=False,
-           cut_gap=0.0, split_levels=1, pattern=False) -> Bracket:
+           cut_gap=0.0, split_levels=1, pattern=False, contract_rounds=2) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -632,6 +631,10 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
         raise ArgumentError(f"split_levels: must be an integer in [1, 8], got {split_levels!r}")
     if not isinstance(pattern, bool):
         raise ArgumentError(f"pattern: must be True or False, got {pattern!r}")
+    if isinstance(contract_rounds, bool) or not isinstance(contract_rounds, int | np.integer) \
+            or not 1 <= contract_rounds <= 16:
+        raise ArgumentError(f"contract_rounds: must be an integer in [1, 16], got "
+                            f"{contract_rounds!r}")
     if split == "smear" and not centered:
         raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
@@ -665,7 +668,9 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             seed=int(seed), progress=rep, batch=int(batch),
                             max_open=int(max_open), n_samples=int(n_samples),
                             n_starts=int(n_starts), split=split, prepare=prepare,
-                            contract=box_contractor(region, forms, kind) if contract else None,
+                            contract=box_contractor(region, forms, kind,
+                                                    rounds=int(contract_rounds))
+                            if contract else None,
                             cut_gap=float(cut_gap) if contract else 0.0,
                             split_levels=int(split_levels),
                             relations=_relations(region) if contract and pattern else None)
@@ -763,10 +768,15 @@ _DOC_PARAMS = """
     pattern : bool, keyword-only
         With ``contract=True``: the compass witness search also restores trial points onto the
         region's boundary (Newton steps on its relational conjuncts) and tries pattern moves
-        (the last successful move again, scaled 1, 2, 4), and first runs from the best few
-        feasible samples before the first batch (:mod:`.compass`). Sups on curved boundaries and
+        (the last successful move again, scaled 1, 2, 4); it runs once, from the best few
+        feasible samples and the witness before the first batch (:mod:`.compass`), and later
+        witness attempts only try points of the best boxes. Sups on curved boundaries and
         ridges (robots on the workspace circle, robots together) reach their witness in a few
         milliseconds instead of trailing the bound.
+    contract_rounds : int, keyword-only
+        With ``contract=True``: forward-backward rounds per contraction (default 2; fewer when
+        a round shrinks no side by 1 %). ``1`` is cheaper per box and, with multisection,
+        measured faster overall on bench_contractors' two-robot ``sup J``.
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 
@@ -782,7 +792,7 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
-              split_levels: int = 1, pattern: bool = False,
+              split_levels: int = 1, pattern: bool = False, contract_rounds: int = 2,
               options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("sup", f, region, **options.keywords())
@@ -790,7 +800,7 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
                   contract=contract, cut_gap=cut_gap, split_levels=split_levels,
-                  pattern=pattern)
+                  pattern=pattern, contract_rounds=contract_rounds)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
@@ -798,7 +808,7 @@ def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               progress: Callable | None = None, batch: int = 1024, max_open: int = 1_000_000,
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
-              split_levels: int = 1, pattern: bool = False,
+              split_levels: int = 1, pattern: bool = False, contract_rounds: int = 2,
               options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("inf", f, region, **options.keywords())
@@ -806,7 +816,7 @@ def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
                   contract=contract, cut_gap=cut_gap, split_levels=split_levels,
-                  pattern=pattern)
+                  pattern=pattern, contract_rounds=contract_rounds)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"

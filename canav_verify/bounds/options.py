@@ -47,6 +47,8 @@ class SearchOptions:
         Multisection: up to this many bisections of a popped box per step (``1``: plain).
     pattern : bool
         With ``contract``: boundary restoration and pattern moves in the compass witness search.
+    contract_rounds : int
+        With ``contract``: forward-backward rounds per contraction.
     """
 
     budget_s: float = 60.0
@@ -65,6 +67,7 @@ class SearchOptions:
     cut_gap: float = 0.0
     split_levels: int = 1
     pattern: bool = False
+    contract_rounds: int = 2
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""

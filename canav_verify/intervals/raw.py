@@ -161,11 +161,10 @@ _EMPTY = (_INF, -_INF)
 def _branches(xl, xh, rl, rh):
     """``x`` narrowed to ``{t : |t| in [rl, rh]}``, ``0 <= rl``: the hull of the branches
     ``[rl, rh]`` and ``[-rh, -rl]`` that meet ``x`` (empty where neither does)."""
-    pl, ph = np.maximum(xl, rl), np.minimum(xh, rh)
-    nl, nh = np.maximum(xl, -rh), np.minimum(xh, -rl)
-    has_p, has_n = pl <= ph, nl <= nh
-    lo = np.where(has_n, nl, np.where(has_p, pl, _INF))
-    hi = np.where(has_p, ph, np.where(has_n, nh, -_INF))
+    # x starting above -rl misses the negative branch (lo from the positive one), x ending
+    # below rl misses the positive one; a branch x misses entirely leaves lo > hi
+    lo = np.where(xl > -rl, np.maximum(xl, rl), np.maximum(xl, -rh))
+    hi = np.where(xh < rl, np.minimum(xh, -rl), np.minimum(xh, rh))
     return lo, hi
 
 
@@ -179,6 +178,8 @@ def sqr_inv(zl, zh, xl, xh):
     else:  # |x| in [0, rh]: the two branches meet at 0, their union is [-rh, rh]
         lo, hi = np.maximum(xl, -rh), np.minimum(xh, rh)
     neg_z = zh < 0.0
+    if not neg_z.any():
+        return lo, hi
     return np.where(neg_z, _INF, lo), np.where(neg_z, -_INF, hi)
 
 
@@ -215,6 +216,8 @@ def narrow(ol, oh, cl, ch, empty):
     old ends, so the arithmetic that follows stays well defined.
     """
     nl, nh = np.fmax(ol, cl), np.fmin(oh, ch)
+    if (nl <= nh).all():  # the common case: no NaN end, nothing emptied (one test for both)
+        return nl, nh
     # (brackets, round 5) the one-ulp step of a negative NaN (inf - inf, inf / inf) is a
     # signalling NaN, which fmax/fmin do not ignore: such an end means "no information" too
     nan_l, nan_h = np.isnan(nl), np.isnan(nh)
