@@ -66,7 +66,8 @@ _N_COMPASS = 4  # with contraction: the best feasible candidates improved by com
 _COMPASS_STEPS = 24  # ... in at most this many steps (bounds.compass)
 _PATTERN = (1.0, 2.0, 4.0)  # with pattern=True: scalings of the last move tried (bounds.compass)
 _N_PATTERN_STARTS = 4  # ... and the best feasible samples searched before the first batch
-_PATTERN_STEPS = 20  # ... in at most this many steps
+_PATTERN_STEPS = 20  # ... in at most this many steps; in the loop, only when the bound is
+_NEAR = 8.0  # within this many target gaps of the witness
 _MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
 
@@ -240,6 +241,13 @@ def _preferred_dim(smear, width, scale, ids, inside) -> np.ndarray:
         j[singular] = np.argmax(w, axis=1)
     j[~(smear.max(axis=1) > 0.0)] = -1
     return j
+
+
+def _near(U: float, L: float, gap: float, atol: float) -> bool:
+    """``U - L`` within ``_NEAR`` times the target gap."""
+    if not (math.isfinite(U) and math.isfinite(L)):
+        return False
+    return U - L <= _NEAR * max(gap * max(abs(L), abs(U), _TINY), atol)
 
 
 def _converged(U: float, L: float, gap: float, atol: float = 0.0) -> bool:
@@ -536,9 +544,11 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 u = cand_rng.random((_N_SAMPLES_IN_BOX, *clo[top].shape))
                 P = np.concatenate([P, (clo[top] + u * (chi[top] - clo[top])).reshape(-1, d)])
             feas = region.feasible(P)
-            if contract is not None and not stop_at_witness and not pattern:  # compass search
-                # from the best of them and the incumbent (with pattern=True only before the
-                # first batch: measured, the later searches cost more than they gain)
+            if contract is not None and not stop_at_witness and (
+                    not pattern or _near(U, inc, gap, atol)):  # compass search from the best
+                # of them and the incumbent (with pattern=True only once the bound is within
+                # _NEAR target gaps of the witness: measured, earlier searches cost more than
+                # they gain, and then the witness is what the gap waits for)
                 S = P[feas]
                 S = S[np.argsort(-np.nan_to_num(search.float_g(S), nan=-np.inf),
                                  kind="stable")[:_N_COMPASS]]
@@ -768,9 +778,9 @@ _DOC_PARAMS = """
     pattern : bool, keyword-only
         With ``contract=True``: the compass witness search also restores trial points onto the
         region's boundary (Newton steps on its relational conjuncts) and tries pattern moves
-        (the last successful move again, scaled 1, 2, 4); it runs once, from the best few
-        feasible samples and the witness before the first batch (:mod:`.compass`), and later
-        witness attempts only try points of the best boxes. Sups on curved boundaries and
+        (the last successful move again, scaled 1, 2, 4); it runs from the best few feasible
+        samples and the witness before the first batch (:mod:`.compass`), and in the later
+        witness attempts only once the bound is within 8 target gaps of the witness. Sups on curved boundaries and
         ridges (robots on the workspace circle, robots together) reach their witness in a few
         milliseconds instead of trailing the bound.
     contract_rounds : int, keyword-only
