@@ -193,10 +193,14 @@ def interval_evaluator(symbols: Sequence[sp.Symbol], exprs: Sequence[sp.Expr]) -
 def enclosure_evaluator(symbols: Sequence[sp.Symbol], forms) -> Callable:
     """``E(lo, hi) -> (lo_f, hi_f)``, shape ``(n,)``: the intersection of the forms' enclosures.
 
+    At a point (a box of zero width) where the forms' enclosures are disjoint (a singular
+    point, where the forms follow different conventions) the result is the whole line.
+
     Raises
     ------
     CanavError
-        When two forms have disjoint enclosures on a box (they cannot be equal).
+        When two forms have disjoint enclosures on a box of positive width (they cannot be
+        equal).
     """
     forms = tuple(forms)
     E = interval_evaluator(symbols, forms)
@@ -210,9 +214,17 @@ def enclosure_evaluator(symbols: Sequence[sp.Symbol], forms) -> Callable:
     def inter(lo, hi):
         LO, HI = E(lo, hi)
         a, b = LO.max(axis=1), HI.min(axis=1)
-        if np.any(a > b):
-            raise CanavError("the objective's forms have disjoint enclosures on a box: "
-                             "they are not equal")
+        bad = a > b
+        if np.any(bad):
+            # at a point of a singular set (a robot on the target: the unit vector of a zero
+            # vector) the forms may follow different conventions: the objective has no value
+            # there, so the point gets the whole line (never a witness). On a box of positive
+            # width the forms share the values off the singular set: disjoint is an error.
+            point = np.all(np.asarray(lo) == np.asarray(hi), axis=1)
+            if np.any(bad & ~point):
+                raise CanavError("the objective's forms have disjoint enclosures on a box: "
+                                 "they are not equal")
+            a, b = np.where(bad, -np.inf, a), np.where(bad, np.inf, b)
         return a, b
 
     inter.source = E.source
