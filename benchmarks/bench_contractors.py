@@ -15,9 +15,11 @@ overhead of a query settled at the root box. The symbolic model is the one of be
    decision query, as dReal's check of the negation);
 2. two robots: ``sup J`` over the workspace discs ``||q_i|| <= R`` and the target disc
    ``||x - (1, 0)|| <= 0.5``, relative gap 1e-3 (exact: 784.5, at ``q_0 = q_1 = (-10, 0)``,
-   ``x = (1.5, 0)``); then with the tools of round 5 added one by one (``TOOLS``: the raised
-   objective cut, the absolute split, the compass witness instead of the SLSQP polish, smaller
-   batches), with the CPU cost per box;
+   ``x = (1.5, 0)``); then with the tools of rounds 5 and 6 added one by one (``TOOLS``: the
+   raised objective cut, the absolute split, the compass witness instead of the SLSQP polish,
+   smaller batches; round 6: the pattern witness search along the region's boundary,
+   multisection, one contraction round), with the CPU cost per box, the recommended
+   configuration and whether issue 21's target (0.05 s after compilation) is met in the run;
 3. the same at gap 1.5e-5;
 4. bench A of bench_bounds (6-D ``inf ||grad_q J||``, pair active, ``J >= delta``, gap 1e-3),
    target-relative frame with the rotation fixed and centred enclosures, as bench_bounds' best
@@ -50,12 +52,20 @@ from canav_verify.symbolic.spec import ModelSpec  # noqa: E402
 
 DREAL_S = {1: 0.0067, 2: 0.0025, 3: 0.006, 4: None}  # issue 21's figures (4: no answer in 300 s)
 ENGINE_BEFORE_S = {1: 0.29, 2: 1.11, 3: 11.7, 4: 5.9}  # issue 21's engine figures
-# the tools of round 5 for Q2/Q3, each added to the previous ones (contraction on)
+# the tools of rounds 5 and 6 for Q2/Q3, each added to the previous ones (contraction on)
+_R5 = {"cut_gap": 0.5, "split": "absolute", "n_starts": 0, "batch": 256}
 TOOLS = (("objective cut raised (cut_gap=0.5)", {"cut_gap": 0.5}),
          ("absolute split (all sides metres)", {"cut_gap": 0.5, "split": "absolute"}),
          ("no SLSQP polish (compass witness)", {"cut_gap": 0.5, "split": "absolute",
                                                 "n_starts": 0}),
-         ("batch 256", {"cut_gap": 0.5, "split": "absolute", "n_starts": 0, "batch": 256}))
+         ("batch 256 (round 5's best)", _R5),
+         ("pattern witness search (round 6)", {**_R5, "pattern": True}),
+         ("multisection 6 levels, batch 1024", {**_R5, "pattern": True, "batch": 1024,
+                                                "split_levels": 6}),
+         ("one contraction round", {**_R5, "pattern": True, "batch": 1024,
+                                    "split_levels": 6, "contract_rounds": 1}))
+RECOMMENDED = TOOLS[-1]  # the configuration this benchmark recommends for Q2/Q3
+TARGET_S = 0.05  # issue 21: Q2 in at most 0.05 s after compilation (20x dReal's 0.0025 s)
 
 
 def model(n):
@@ -175,13 +185,14 @@ def main(argv=None):
                                                           **kw), args.repeat)
             print(f"     + {name:34s}: {describe(b)}  {s}  ({1e6 * s.cpu / max(b.boxes, 1):.1f}"
                   f" us/box cpu; {s.cpu / DREAL_S[k]:.0f}x dReal cpu)")
-            if args.replay and k == 2 and kw is TOOLS[-1][1]:
+            if k == 2 and (name, kw) == RECOMMENDED:
+                met = "MET" if s.cpu <= TARGET_S and b.status == "converged" else "NOT met"
+                print(f"       recommended: {kw}\n       target {TARGET_S} s (20x dReal's "
+                      f"quoted {DREAL_S[2]} s) {met} in this run: cpu {s.cpu:.4f} s, wall "
+                      f"{float(s):.4f} s ({s.cpu / DREAL_S[2]:.0f}x dReal cpu)")
+            if args.replay and k == 2 and kw in (_R5, RECOMMENDED[1]):
                 rr = replay(b.proof, J, reg2, b.upper)
                 print(f"       replay of this tree: ok={rr.ok} in {rr.seconds:.2f} s")
-        if args.replay and k == 2:
-            b = out[True][1]
-            rr = replay(b.proof, J, reg2, b.upper)
-            print(f"     replay of the contracted tree: ok={rr.ok} in {rr.seconds:.2f} s")
 
     if 4 not in skip:
         region, forms, red, red_forms = query4()
@@ -194,6 +205,14 @@ def main(argv=None):
             out[c] = (s, b)
         row(4, "bench A: 6-D inf ||grad_q J||, gap 1e-3 (rotation fixed, centred)",
             describe(out[True][1]), describe(out[False][1]), out[True][0], out[False][0])
+        # round 6's tools that apply here (multisection does not: it cuts the widest side
+        # where bench A needs the smear rule, measured 3.4 M boxes without converging)
+        kw = {"pattern": True, "contract_rounds": 1}
+        s, b = timed(lambda: bound_inf(red_forms, red, gap=1e-3, budget_s=args.budget,
+                                       max_boxes=10**9, max_open=4_000_000, centered=True,
+                                       split="smear", contract=True, **kw),
+                     max(1, args.repeat - 2))
+        print(f"     + {kw}: {describe(b)}  {s}")
 
 
 if __name__ == "__main__":

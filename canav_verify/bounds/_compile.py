@@ -89,9 +89,12 @@ def point_function(symbols: Sequence[sp.Symbol], exprs: Sequence[sp.Expr]) -> Ca
         n = P.shape[0]
         with np.errstate(all="ignore"):
             vals = fn(*P.T)
-            out = np.stack([np.broadcast_to(np.asarray(v, dtype=np.float64), (n,))
-                            for v in vals], axis=1)
-        out = np.where(np.isfinite(out), out, np.nan)
+            out = np.empty((n, len(vals)))
+            for k, v in enumerate(vals):
+                out[:, k] = v  # broadcasts a constant
+        bad = ~np.isfinite(out)
+        if bad.any():
+            out[bad] = np.nan
         return out
 
     return F

@@ -63,8 +63,10 @@ def _gradients(relations, Z, free):
     return np.where(np.isfinite(G), G, 0.0)
 
 
-def _restore(relations, P, N, lo, hi):
-    """Move the rows of ``P`` that violate a conjunct back along its gradient rows ``N``."""
+def _restore(relations, P, G, k, lo, hi):
+    """Move the rows of ``P`` that violate a conjunct back along its gradient at their start
+    (rows ``k s .. k s + k - 1`` of ``P`` are the trial points of start ``s``, ``G[s]`` its
+    gradients)."""
     P = P.copy()
     rows = np.arange(P.shape[0])
     for _ in range(_ROUNDS):
@@ -74,7 +76,7 @@ def _restore(relations, P, N, lo, hi):
         if not hit.any():
             break
         rows, E, bad = rows[hit], E[hit], bad[hit]
-        n = N[rows]
+        n = G[rows // k]
         nn = np.einsum("ikj,ikj->ik", n, n)
         t = np.where(bad & (nn > 0) & np.isfinite(E), (_TARGET - E) / np.where(nn > 0, nn, 1.0),
                      0.0)
@@ -130,8 +132,7 @@ def compass_search(value, margin, lo, hi, starts, step, *, iters: int = 48,
                 moves = np.concatenate([moves, pat[None, :, None] * last[idx, None, :]], axis=1)
             P = np.clip(X[idx, None, :] + moves, lo, hi).reshape(-1, d)
             if relations is not None and free.size:
-                N = np.repeat(_gradients(relations, X[idx], free), k, axis=0)
-                P = _restore(relations, P, N, lo, hi)
+                P = _restore(relations, P, _gradients(relations, X[idx], free), k, lo, hi)
             v = value(P)
             ok = np.isfinite(v) & (v > np.repeat(fx[idx], k))  # the margin only where it helps
             at = np.flatnonzero(ok)

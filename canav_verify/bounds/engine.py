@@ -66,7 +66,7 @@ _N_COMPASS = 4  # with contraction: the best feasible candidates improved by com
 _COMPASS_STEPS = 24  # ... in at most this many steps (bounds.compass)
 _PATTERN = (1.0, 2.0, 4.0)  # with pattern=True: scalings of the last move tried (bounds.compass)
 _N_PATTERN_STARTS = 4  # ... and the best feasible samples searched before the first batch
-_PATTERN_STEPS = 20  # ... in at most this many steps; in the loop, only when the bound is
+_PATTERN_STEPS = 28  # ... in at most this many steps; in the loop, only when the bound is
 _NEAR = 8.0  # within this many target gaps of the witness
 _MIN_GAIN = 0.01  # a contraction is kept (and recorded) when a side shrinks by >= 1 % of it
 
