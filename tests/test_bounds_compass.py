@@ -117,7 +117,8 @@ def test_restoration_puts_violating_points_just_inside_the_boundary():
     assert np.allclose(N[:, 0, :], -2 * base, atol=1e-5)
     P = base + np.array([[0.05, -0.02], [-0.03, 0.02], [0.01, -0.04]])
     assert np.all(rel(P)[:, 0] < 0)
-    R = _restore(rel, P, N, 1, lo, hi)
+    R, E = _restore(rel, P, N, 1, lo, hi)
+    assert np.allclose(E, rel(R))
     assert np.all(rel(R)[:, 0] >= 0)
     assert np.all(rel(R)[:, 0] <= 0.05 * np.abs(rel(P)[:, 0]))
 

@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 from canav_verify.bounds import witness
-from canav_verify.bounds.contractor import Contractor, relations
+from canav_verify.bounds.contractor import Contractor, box_contractor, relations
 from canav_verify.bounds.engine import bound_sup, prove_empty
 from canav_verify.bounds.proof import BOUNDED, ProofTree
 from canav_verify.bounds.region import Region
@@ -239,3 +239,29 @@ def test_witness_polish_waits_for_the_contractor(monkeypatch):
     _, reg = _one_robot_region()
     b = bound_sup(X + 2 * Y, reg, gap=1e-6, contract=True, budget_s=30)
     assert b.lower <= 9 * mpmath.sqrt(5) <= b.upper and len(calls) >= 1
+
+
+def test_fused_truth_of_the_contractor_is_sound_at_50_digits():
+    """``contract(..., truth=True)`` classifies boxes from its first forward pass: a box it
+    calls inside has every sampled point satisfying the constraint (at 50 digits), a box it
+    calls outside has none; it agrees with Region.classify on most boxes; a constraint with a
+    disjunction is not fused."""
+    reg = Region(SYMS, ([-3.0] * 3, [3.0] * 3),
+                 sp.And(X**2 + Y**2 <= 4, sp.Abs(Z - X) >= sp.Rational(1, 2), X * Y < 1),
+                 name="fused")
+    contract = box_contractor(reg)
+    assert contract.classifies
+    assert not box_contractor(Region(SYMS, ([-1.0] * 3, [1.0] * 3),
+                                     sp.Or(X >= 0, Y >= 0))).classifies
+    rng = np.random.default_rng(7)
+    lo = rng.uniform(-3, 2.5, size=(300, 3))
+    hi = np.minimum(lo + rng.uniform(0.01, 1.5, size=(300, 3)), 3.0)
+    _, _, _, yes, no = contract(lo, hi, -np.inf, np.zeros(300, bool), truth=True)
+    c_yes, c_no = reg.classify(lo, hi)
+    assert yes.any() and no.any() and not (yes & no).any()
+    assert np.mean((yes == c_yes) & (no == c_no)) > 0.9
+    holds = _checker_50_digits(relations(reg.constraint))
+    for k in np.flatnonzero(yes | no):
+        for p in rng.uniform(lo[k], hi[k], size=(12, 3)):
+            ok = holds(p) and float(p[0] * p[1]) != 1.0  # x y < 1 is strict
+            assert ok if yes[k] else not ok, (k, p)

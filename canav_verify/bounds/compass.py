@@ -66,22 +66,18 @@ def _gradients(relations, Z, free):
 def _restore(relations, P, G, k, lo, hi):
     """Move the rows of ``P`` that violate a conjunct back along its gradient at their start
     (rows ``k s .. k s + k - 1`` of ``P`` are the trial points of start ``s``, ``G[s]`` its
-    gradients)."""
-    P = P.copy()
-    rows = np.arange(P.shape[0])
-    for _ in range(_ROUNDS):
-        E = relations(P[rows])
+    gradients). Returns the moved points and the conjuncts' values there."""
+    N = np.repeat(G, k, axis=0)  # (rows, K, d): whole arrays, fewer numpy calls than subsets
+    nn = np.einsum("ikj,ikj->ik", N, N)
+    inv = np.where(nn > 0, 1.0 / np.where(nn > 0, nn, 1.0), 0.0)
+    for r in range(_ROUNDS + 1):
+        E = relations(P)
         bad = ~(E >= _TARGET)
-        hit = bad.any(axis=1)
-        if not hit.any():
+        if r == _ROUNDS or not bad.any():
             break
-        rows, E, bad = rows[hit], E[hit], bad[hit]
-        n = G[rows // k]
-        nn = np.einsum("ikj,ikj->ik", n, n)
-        t = np.where(bad & (nn > 0) & np.isfinite(E), (_TARGET - E) / np.where(nn > 0, nn, 1.0),
-                     0.0)
-        P[rows] = np.clip(P[rows] + np.einsum("ik,ikj->ij", t, n), lo, hi)
-    return P
+        t = np.where(bad & np.isfinite(E), (_TARGET - E) * inv, 0.0)
+        P = np.clip(P + np.einsum("ik,ikj->ij", t, N), lo, hi)
+    return P, E
 
 
 def compass_search(value, margin, lo, hi, starts, step, *, iters: int = 48,
@@ -92,8 +88,9 @@ def compass_search(value, margin, lo, hi, starts, step, *, iters: int = 48,
     ----------
     value : callable
         ``value(P) -> (n,)`` float objective to maximise (NaN: not a candidate).
-    margin : callable
-        ``margin(P) -> (n,)`` float margin of the constraint (``> 0`` where it holds).
+    margin : callable or None
+        ``margin(P) -> (n,)`` float margin of the constraint (``> 0`` where it holds); None
+        when ``relations`` are the whole constraint (their minimum is then the margin).
     lo, hi : numpy.ndarray
         The root box (points are clipped to it).
     starts, step : numpy.ndarray
@@ -131,13 +128,18 @@ def compass_search(value, margin, lo, hi, starts, step, *, iters: int = 48,
             if pat.size:
                 moves = np.concatenate([moves, pat[None, :, None] * last[idx, None, :]], axis=1)
             P = np.clip(X[idx, None, :] + moves, lo, hi).reshape(-1, d)
+            E = None
             if relations is not None and free.size:
-                P = _restore(relations, P, _gradients(relations, X[idx], free), k, lo, hi)
+                P, E = _restore(relations, P, _gradients(relations, X[idx], free), k, lo, hi)
             v = value(P)
             ok = np.isfinite(v) & (v > np.repeat(fx[idx], k))  # the margin only where it helps
-            at = np.flatnonzero(ok)
-            if at.size:
-                ok[at] = margin(P[at]) > _MIN_MARGIN
+            if margin is None and E is not None:  # the conjuncts are the whole constraint
+                with np.errstate(invalid="ignore"):
+                    ok &= E.min(axis=1) > _MIN_MARGIN
+            else:
+                at = np.flatnonzero(ok)
+                if at.size:
+                    ok[at] = margin(P[at]) > _MIN_MARGIN
             v = np.where(ok, v, -np.inf).reshape(idx.size, k)
             j = np.argmax(v, axis=1)
             best = v[np.arange(idx.size), j]

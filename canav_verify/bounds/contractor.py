@@ -220,7 +220,7 @@ def _generate(nodes, roots, d: int):
 
     ``L``, ``H``: the box's end columns; ``A``, ``B``: the ranges of the roots; ``empty`` is
     updated in place. Returns the narrowed end columns (the box's own where a dimension does
-    not occur).
+    not occur) and the forward enclosures of the roots (before their narrowing).
     """
     ns = {"raw": raw, "np": np, "_recip": _recip, "_recip_inv": _recip_inv,
           "_unit_x": _unit_x, "_unit_y": _unit_y, "_opaque": _opaque, "_make": _make}
@@ -249,6 +249,7 @@ def _generate(nodes, roots, d: int):
             lines.append(f"l{k}, h{k} = _opaque(_fn{k}, box, n)")
         else:
             lines.append(f"l{k}, h{k} = {_FORWARD[op]}({args})")
+    lines.append(f"R = [{', '.join(f'(l{r}, h{r})' for r in roots)}]")  # before narrowing
     for i, r in enumerate(roots):
         lines.append(f"l{r}, h{r} = raw.narrow(l{r}, h{r}, A[{i}], B[{i}], empty)")
     live = set(roots)
@@ -272,7 +273,7 @@ def _generate(nodes, roots, d: int):
             lines.append(f"l{c}, h{c} = raw.narrow(l{c}, h{c}, c{i}l, c{i}h, empty)")
     outs = [f"(l{var_of[j]}, h{var_of[j]})" if j in var_of else f"(L[{j}], H[{j}])"
             for j in range(d)]
-    lines.append(f"return [{', '.join(outs)}]")
+    lines.append(f"return [{', '.join(outs)}], R")
     src = "def _pass(L, H, A, B, empty, n):\n" + "".join(f"    {s}\n" for s in lines)
     return src, ns
 
@@ -296,7 +297,8 @@ class Contractor:
         self.source, ns = _generate(self.nodes, self.roots, len(self.dag.symbols))
         self._pass = _codegen.compile_function(self.source, "_pass", ns, tag="contractor")
 
-    def __call__(self, lo, hi, ranges, *, rounds: int = 3, min_gain: float = 0.0):
+    def __call__(self, lo, hi, ranges, *, rounds: int = 3, min_gain: float = 0.0,
+                 roots: bool = False):
         """Contract the boxes ``[lo, hi]`` (shape ``(n, d)``).
 
         Parameters
@@ -310,6 +312,9 @@ class Contractor:
         min_gain : float, keyword-only
             Stop early when no side of any live box shrank by more than this fraction of its
             width in the last round.
+        roots : bool, keyword-only
+            Also return the forward enclosures of the expressions on the given boxes (the
+            first round's, before any narrowing): a list of ``(lo, hi)`` arrays.
 
         Returns
         -------
@@ -317,6 +322,7 @@ class Contractor:
             The contracted boxes (rows of emptied boxes are left as they were).
         empty : numpy.ndarray of bool
             Boxes proved to hold no point satisfying the constraints.
+        enclosures : list, only with ``roots=True``
         """
         L = np.array(lo, dtype=np.float64).T.copy()  # one contiguous row per dimension
         H = np.array(hi, dtype=np.float64).T.copy()
@@ -324,9 +330,12 @@ class Contractor:
         A = [np.broadcast_to(np.asarray(a, np.float64), (n,)) for a, _ in ranges]
         B = [np.broadcast_to(np.asarray(b, np.float64), (n,)) for _, b in ranges]
         empty = np.zeros(n, dtype=bool)
+        first = None
         with np.errstate(all="ignore"):
             for _ in range(rounds):
-                cols = self._pass(L, H, A, B, empty, n)
+                cols, R = self._pass(L, H, A, B, empty, n)
+                if first is None:
+                    first = [(np.broadcast_to(a, (n,)), np.broadcast_to(b, (n,))) for a, b in R]
                 new_L = np.array([np.where(empty, L[j], c[0]) for j, c in enumerate(cols)])
                 new_H = np.array([np.where(empty, H[j], c[1]) for j, c in enumerate(cols)])
                 w = H - L
@@ -336,6 +345,8 @@ class Contractor:
                 live = ~empty
                 if not live.any() or not (gain[:, live] > min_gain).any():
                     break
+        if roots:
+            return L.T.copy(), H.T.copy(), empty, first
         return L.T.copy(), H.T.copy(), empty
 
 
@@ -354,8 +365,18 @@ def box_contractor(region, forms=(), kind: str = "sup", *, rounds: int = _ROUNDS
     incumbent of ``g = f`` or ``g = -f``; ``-inf``: no cut), in at most ``rounds``
     forward-backward rounds. Compiled contractors are cached by the expressions (SymPy hashes)
     and the dimensions.
+
+    When the conjuncts are the whole constraint (inequalities only, no ``Or``/``Not``/``Eq``),
+    ``contract.classifies`` is True and ``contract(lo, hi, inc, inside, truth=True)`` returns
+    ``(lo, hi, empty, yes, no)`` with the constraint's interval truth on the given boxes from
+    the first forward pass (``yes``: every conjunct certainly holds, strictly; ``no``: one
+    certainly fails), as :meth:`Region.classify` would; a box with ``no`` is also ``empty``
+    unless it was given as inside.
     """
     rels = relations(region.constraint)
+    c = to_nnf(sp.sympify(region.constraint), simplify=False)
+    parts = c.args if isinstance(c, sp.And) else (c,)
+    whole = bool(rels) and len(rels) == len(parts) and all(b == _INF for _, _, b in rels)
     exprs = tuple(e for e, _, _ in rels) + tuple(forms)
     key = (tuple(region.symbols), exprs)
     C = _CACHE.get(key)
@@ -365,14 +386,24 @@ def box_contractor(region, forms=(), kind: str = "sup", *, rounds: int = _ROUNDS
         C = _CACHE[key] = Contractor(region.symbols, exprs)
     bounds = [(a, b) for _, a, b in rels]
     n_forms = len(tuple(forms))
+    m = len(rels)
 
-    def contract(lo, hi, inc, inside):
+    def contract(lo, hi, inc, inside, truth=False):
         if not rels and (n_forms == 0 or inc == -_INF):
             return lo, hi, np.zeros(len(lo), dtype=bool)
         free = np.asarray(inside, dtype=bool)
         ranges = [(np.where(free, -_INF, a), np.where(free, _INF, b)) for a, b in bounds]
         cut = (inc, _INF) if kind == "sup" else (-_INF, -inc)
         ranges += [cut] * n_forms
-        return C(lo, hi, ranges, rounds=rounds, min_gain=_MIN_GAIN)
+        if not (truth and whole):
+            return C(lo, hi, ranges, rounds=rounds, min_gain=_MIN_GAIN)
+        nlo, nhi, empty, R = C(lo, hi, ranges, rounds=rounds, min_gain=_MIN_GAIN, roots=True)
+        yes = np.ones(len(lo), dtype=bool)
+        no = np.zeros(len(lo), dtype=bool)
+        for (el, eh), (a, _) in zip(R[:m], bounds, strict=True):  # every b is +inf
+            yes &= el > a
+            no |= eh < a
+        return nlo, nhi, empty, yes, no & ~yes
 
+    contract.classifies = whole
     return contract

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
+from sympy.logic.boolalg import to_nnf
 
 from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import Bracket
@@ -265,7 +266,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       prepare: Callable | None = None,
                       contract: Callable | None = None, empty_code: int = BOUNDED,
                       cut_gap: float = 0.0, split_levels: int = 1,
-                      relations: Callable | None = None) -> _Run:
+                      relations: tuple = (None, False)) -> _Run:
     """Maximise ``g`` over ``region``.
 
     ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
@@ -277,8 +278,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     emptied box becomes a leaf with claim ``empty_code``. ``cut_gap > 0`` raises the cut (and the
     pruning level) above the incumbent by that share of the gap (see ``cut_level``). With
     ``contract``, the witness candidates of each attempt are also improved by a compass search
-    (:mod:`.compass`). ``relations(P) -> (n, K)``, if given (the region's conjuncts ``e_k >= 0``
-    in floats), turns on the compass search's boundary restoration and pattern moves, and a
+    (:mod:`.compass`). ``relations = (R, whole)``: ``R(P) -> (n, K)``, if not None (the region's
+    conjuncts ``e_k >= 0`` in floats; ``whole``: they are the whole constraint), turns on the compass search's boundary restoration and pattern moves, and a
     first compass search from the best feasible samples before the first batch.
     """
     t0 = time.perf_counter()
@@ -309,12 +310,13 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             deferred, w = False, witness_search(n_starts)
         if w.point is not None:
             inc, inc_point = search.sign * w.value, w.point
+    relations, whole = relations
     pattern = _PATTERN if relations is not None else ()
 
     def improve(S, step, iters):
         """Compass search from the points ``S`` (``contract`` only; bounds.compass)."""
-        return compass_search(search.float_g, region.margin, root_lo, root_hi, S,
-                              np.broadcast_to(step, S.shape), iters=iters,
+        return compass_search(search.float_g, None if whole else region.margin, root_lo,
+                              root_hi, S, np.broadcast_to(step, S.shape), iters=iters,
                               relations=relations, pattern=pattern)
 
     if relations is not None and search is not None and not stop_at_witness:
@@ -364,9 +366,27 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         floor = max(floor, lev)
         return lev
 
-    def contracted(lo, hi, ids, inside):
-        """Contract new boxes; record the significant contractions; drop the emptied boxes."""
-        nlo, nhi, empty = contract(lo, hi, cut_level(), inside)
+    fused = contract is not None and getattr(contract, "classifies", False)
+
+    def contracted(lo, hi, ids, inside, truth=False):
+        """Contract new boxes; record the significant contractions; drop the emptied boxes.
+
+        ``truth``: the boxes are not classified yet; the contractor's first forward pass
+        classifies them (``fused``: the constraint is its conjuncts), and boxes it proves
+        outside become ``OUTSIDE`` leaves without a contraction record, as after
+        ``region.classify``.
+        """
+        if truth:
+            nlo, nhi, empty, yes, no = contract(lo, hi, cut_level(), inside, truth=True)
+            no &= ~inside
+            if no.any():
+                codes.set_outside(ids[no])
+                keep = ~no
+                lo, hi, ids, inside = lo[keep], hi[keep], ids[keep], inside[keep]
+                nlo, nhi, empty, yes = nlo[keep], nhi[keep], empty[keep], yes[keep]
+            inside = inside | yes
+        else:
+            nlo, nhi, empty = contract(lo, hi, cut_level(), inside)
         w = hi - lo
         with np.errstate(invalid="ignore", divide="ignore"):
             gain = np.where(w > 0, ((nlo - lo) + (hi - nhi)) / np.where(w > 0, w, 1.0), 0.0)
@@ -511,7 +531,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             boxes += 2 * q
 
         # constraint (only where the parent was undecided: inside is inherited)
-        und = np.flatnonzero(~cin)
+        und = np.flatnonzero(~cin) if not fused else np.zeros(0, np.intp)
         keep = np.ones(cid.size, dtype=bool)
         if und.size:
             yes, no = region.classify(clo[und], chi[und])
@@ -519,8 +539,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             keep[und[no]] = False
             codes.set_outside(cid[und[no]])
         clo, chi, cid, cin = clo[keep], chi[keep], cid[keep], cin[keep]
-        if contract is not None and cid.size:
-            clo, chi, cid, cin = contracted(clo, chi, cid, cin)
+        if contract is not None and cid.size:  # (fused: the contractor classifies them)
+            clo, chi, cid, cin = contracted(clo, chi, cid, cin, truth=fused)
         if cid.size == 0:
             continue
         glo, ghi, sm = g_box(clo, chi)
@@ -683,7 +703,7 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             if contract else None,
                             cut_gap=float(cut_gap) if contract else 0.0,
                             split_levels=int(split_levels),
-                            relations=_relations(region) if contract and pattern else None)
+                            relations=_relations(region) if contract and pattern else (None, False))
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -703,14 +723,19 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                    message=run.message, proof=tree)
 
 
-def _relations(region: Region) -> Callable | None:
-    """The region's relational conjuncts ``e_k >= 0`` as one float evaluator (None: none)."""
-    rels = [r for r in relations(region.constraint) if r[2] == math.inf]  # no equalities
+def _relations(region: Region) -> tuple[Callable | None, bool]:
+    """The region's relational conjuncts ``e_k >= 0`` as one float evaluator (None: none), and
+    whether they are the whole constraint (a conjunction of inequalities only)."""
+    every = relations(region.constraint)
+    rels = [r for r in every if r[2] == math.inf]  # no equalities
     if not rels:
-        return None
+        return None, False
+    c = to_nnf(region.constraint, simplify=False)
+    parts = c.args if isinstance(c, sp.And) else (c,)
+    whole = len(rels) == len(parts)  # every conjunct an inequality, nothing else
     F = _compile.point_function(region.symbols, [e for e, _, _ in rels])
     lower = np.array([a for _, a, _ in rels])
-    return lambda P: F(P) - lower
+    return (lambda P: F(P) - lower), whole
 
 
 def _contraction_fields(run: _Run) -> dict:
