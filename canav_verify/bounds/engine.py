@@ -304,12 +304,6 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
         return search.run(seed=seed, n_samples=n_samples, n_starts=starts,
                           deadline=t0 + 0.25 * budget_s)
 
-    if search is not None and n_samples + n_starts > 0:
-        w = witness_search(0 if deferred else n_starts)
-        if w.point is None and deferred:  # no feasible sample: the full search at once
-            deferred, w = False, witness_search(n_starts)
-        if w.point is not None:
-            inc, inc_point = search.sign * w.value, w.point
     relations, whole = relations
     pattern = _PATTERN if relations is not None else ()
 
@@ -319,18 +313,27 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                               root_hi, S, np.broadcast_to(step, S.shape), iters=iters,
                               relations=relations, pattern=pattern)
 
+    S = np.zeros((0, d))
     if relations is not None and search is not None and not stop_at_witness:
-        # the best feasible samples (the witness search's own seeded samples), searched along
-        # the region's boundary before the first batch
+        # the best samples by the float margin and objective (the witness search's own seeded
+        # samples), searched along the region's boundary before the first batch
         P = np.random.default_rng(seed).uniform(root_lo, root_hi, size=(n_samples, d))
         with np.errstate(invalid="ignore"):
             P = P[region.margin(P) > 0]
         S = P[np.argsort(-np.nan_to_num(search.float_g(P), nan=-np.inf),
                          kind="stable")[:_N_PATTERN_STARTS]]
+    if search is not None and n_samples + n_starts > 0 and (n_starts > 0 or not S.size):
+        # (with the pattern search and no local polish the samples above replace it)
+        w = witness_search(0 if deferred else n_starts)
+        if w.point is None and deferred:  # no feasible sample: the full search at once
+            deferred, w = False, witness_search(n_starts)
+        if w.point is not None:
+            inc, inc_point = search.sign * w.value, w.point
+    if relations is not None and search is not None and not stop_at_witness:
         if inc_point is not None:
             S = np.concatenate([S, inc_point[None, :]])
         if S.size:
-            Q = improve(S, 0.25 * root_w, _PATTERN_STEPS)
+            Q = np.concatenate([S, improve(S, 0.25 * root_w, _PATTERN_STEPS)])
             feas = region.feasible(Q)
             if feas.any():
                 p, val = search.best(Q[feas])
