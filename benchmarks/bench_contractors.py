@@ -7,7 +7,8 @@ Run from the repository root::
 The four queries of issue 21, each with and without contraction (``contract=True``): boxes,
 seconds (median of ``--repeat`` runs after a first run that compiles the evaluators; wall clock
 and this process's CPU time, the machine being shared) and the ratio; first, Q0, the fixed
-overhead of a query settled at the root box. The symbolic model is the one of bench_bounds (R = 10, r_s = 3, d = 4, nu = 10):
+overhead of a query settled at the root box. The symbolic model is the one of bench_bounds
+(R = 10, r_s = 3, d = 4, nu = 10):
 
 1. one robot, target-relative frame ``y = q - x``, ``q`` in ``[-10, 10]^2``, ``x`` in
    ``[0.9, 1.1] x [-0.1, 0.1]``: prove ``||grad_q J||^2 >= 3.9`` on ``{J >= 1}``, i.e. that

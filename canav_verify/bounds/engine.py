@@ -61,8 +61,8 @@ _TINY = 1e-300
 _N_CANDIDATES = 16  # midpoints of the best children tried as witnesses per batch
 _POLISH_EVERY = 64  # batches between local polishes of a new incumbent
 _N_SAMPLES_IN_BOX = 8  # ... and, with contraction, seeded samples in each of those children
-_MAX_BACKOFF = 16
-_DEFER_BATCHES = 2  # with contraction: batches before the witness search's local polish  # at most this many batches between two witness-candidate attempts
+_MAX_BACKOFF = 16  # at most this many batches between two witness-candidate attempts
+_DEFER_BATCHES = 2  # with contraction: batches before the witness search's local polish
 _N_COMPASS = 4  # with contraction: the best feasible candidates improved by compass search
 _COMPASS_STEPS = 24  # ... in at most this many steps (bounds.compass)
 _PATTERN = (1.0, 2.0, 4.0)  # with pattern=True: scalings of the last move tried (bounds.compass)
@@ -278,9 +278,10 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
     emptied box becomes a leaf with claim ``empty_code``. ``cut_gap > 0`` raises the cut (and the
     pruning level) above the incumbent by that share of the gap (see ``cut_level``). With
     ``contract``, the witness candidates of each attempt are also improved by a compass search
-    (:mod:`.compass`). ``relations = (R, whole)``: ``R(P) -> (n, K)``, if not None (the region's
-    conjuncts ``e_k >= 0`` in floats; ``whole``: they are the whole constraint), turns on the compass search's boundary restoration and pattern moves, and a
-    first compass search from the best feasible samples before the first batch.
+    (:mod:`.compass`). ``relations = (R, whole)``: ``R(P) -> (n, K)``, if not None (the
+    region's conjuncts ``e_k >= 0`` in floats; ``whole``: they are the whole constraint), turns
+    on the compass search's boundary restoration and pattern moves, and a first compass search
+    from the best samples before the first batch (``split_levels``: see ``bound_sup``).
     """
     t0 = time.perf_counter()
     d = region.dim
@@ -706,7 +707,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             if contract else None,
                             cut_gap=float(cut_gap) if contract else 0.0,
                             split_levels=int(split_levels),
-                            relations=_relations(region) if contract and pattern else (None, False))
+                            relations=_relations(region) if contract and pattern
+                            else (None, False))
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -808,9 +810,9 @@ _DOC_PARAMS = """
         region's boundary (Newton steps on its relational conjuncts) and tries pattern moves
         (the last successful move again, scaled 1, 2, 4); it runs from the best few feasible
         samples and the witness before the first batch (:mod:`.compass`), and in the later
-        witness attempts only once the bound is within 8 target gaps of the witness. Sups on curved boundaries and
-        ridges (robots on the workspace circle, robots together) reach their witness in a few
-        milliseconds instead of trailing the bound.
+        witness attempts only once the bound is within 8 target gaps of the witness. Sups on
+        curved boundaries and ridges (robots on the workspace circle, robots together) reach
+        their witness in a few milliseconds instead of trailing the bound.
     contract_rounds : int, keyword-only
         With ``contract=True``: forward-backward rounds per contraction (default 2; fewer when
         a round shrinks no side by 1 %). ``1`` is cheaper per box and, with multisection,
