@@ -24,6 +24,7 @@ from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_ANGULAR,
     SADDLE_CENTRED,
+    SADDLE_CONE,
     SADDLE_RADIAL,
     UNDECIDED,
     NavigationTree,
@@ -134,10 +135,12 @@ def centred_leaf(fig3):
     kappa = p.workspace.navigation.kappa
     lo, hi, parents, dims, leaf = _box(region, np.array(NEAR_SADDLE), 0.09)
     angular, closing.ANGULAR = closing.ANGULAR, False  # the angular claim comes first
+    cone, closing.CONE = closing.CONE, False  # and the cone claim before it
     try:
         cl = close_batch(ev, lo[None], hi[None], kappa, saddle_width=4.0)
     finally:
         closing.ANGULAR = angular
+        closing.CONE = cone
     return p, region, kappa, lo, hi, parents, dims, leaf, cl
 
 
@@ -146,10 +149,14 @@ def test_radial_saddle_closes_a_box_the_natural_form_does_not(centred_leaf):
     assert int(cl.code[0]) == SADDLE_RADIAL and int(cl.mask[0]) == 0
 
 
-def test_angular_saddle_closes_the_same_box_first(fig3, centred_leaf):
-    """With the angular claim on (the default) the same box is closed by it, before (c)."""
+def test_angular_saddle_closes_the_same_box_first(fig3, centred_leaf, monkeypatch):
+    """With the angular claim on (the default) the same box is closed by it, before (c); with
+    the cone claim on too (the default), by that one (robot 1 is 2.4 m from x, inside r_s)."""
     p, region, ev = fig3
     lo, hi = centred_leaf[3], centred_leaf[4]
+    cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
+    assert int(cl.code[0]) == SADDLE_CONE and list(cl.vector[0]) == [0.0, 1.0, 0.0, 0.0]
+    monkeypatch.setattr(closing, "CONE", False)
     cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
     assert int(cl.code[0]) == SADDLE_ANGULAR
     w = cl.vector[0]
@@ -163,6 +170,7 @@ def test_centred_claim_closes_the_box_when_tried(fig3, monkeypatch):
     lo, hi, *_ = _box(region, np.array(NEAR_SADDLE), 0.09)
     monkeypatch.setattr(closing, "CENTRED_WIDTH", 1.0)
     monkeypatch.setattr(closing, "ANGULAR", False)
+    monkeypatch.setattr(closing, "CONE", False)
     monkeypatch.setattr(closing, "_radial_saddle", lambda ev, idx, r, *a: np.ones(r.size, bool))
     cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
     assert int(cl.code[0]) == SADDLE_CENTRED

@@ -34,6 +34,7 @@ from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_ANGULAR,
     SADDLE_RADIAL,
+    SADDLES,
     UNDECIDED,
     NavigationTree,
     split_point,
@@ -311,7 +312,7 @@ def test_every_angular_leaf_is_negative_at_sampled_points_at_50_digits(seed):
     tree = NavigationTree.from_dict(r.record["tree"])
     lo, hi, _ = tree.boxes()
     claims = np.asarray(tree.claims)
-    rows = np.cumsum((claims == 1) | np.isin(claims, (3, 5, 6, 7))) - 1
+    rows = np.cumsum((claims == 1) | np.isin(claims, SADDLES)) - 1
     leaves = np.flatnonzero(claims == SADDLE_ANGULAR)
     assert leaves.size > 0
     rng = np.random.default_rng(seed)

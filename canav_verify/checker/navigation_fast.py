@@ -19,13 +19,14 @@ import numpy as np
 from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import Batch, Unsupported
-from canav_verify.navigation import angular, centred, compose
+from canav_verify.navigation import angular, centred, compose, cone
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
     SADDLE,
     SADDLE_ANGULAR,
+    SADDLE_CONE,
     SADDLE_RADIAL,
     SADDLES,
     split_point,
@@ -68,6 +69,10 @@ class _Fast:
     def angular_values(self, lo, hi):
         """The angular layout (:mod:`..navigation.angular`) and its pieces."""
         return self._layout_values("angular", angular.angular_layout, lo, hi)
+
+    def cone_values(self, lo, hi):
+        """The cone layout (:mod:`..navigation.cone`) and its pieces."""
+        return self._layout_values("cone", cone.cone_layout, lo, hi)
 
     def values(self, lo, hi, which, full=False):
         box = [Batch(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
@@ -222,6 +227,36 @@ class _Fast:
         return ok & (up < 0)
 
 
+    def saddle_cone(self, lo, hi, kappa, w):
+        """``sup E_j < 0`` (mirrors ``_Checker.saddle_cone``; mask 0 by the caller)."""
+        n, N = lo.shape[0], self.ch.region.n_robots
+        out = np.zeros(n, dtype=bool)
+        T, v = self.cone_values(lo, hi)
+        if T is None:
+            return out
+        one = w == 1.0
+        rest = np.where(one, 0.0, w)
+        for j in range(N):
+            rows = one[:, j] & (one[:, :N].sum(axis=1) == 1) & np.all(rest == 0.0, axis=1)
+            if T.plans[j] is None or not rows.any():
+                continue
+            r = np.flatnonzero(rows)
+            sub = [Batch(np.broadcast_to(x.lo, (n,))[r], np.broadcast_to(x.hi, (n,))[r])
+                   for x in v]
+
+            E = cone.cone_quad(T, j, sub, kappa, _point, _top)
+            out[r] = np.broadcast_to(E.hi, (r.size,)) < 0
+        return out
+
+
+def _point(a):
+    return Batch(a, a)
+
+
+def _top(y):
+    return Batch(y.hi, y.hi)
+
+
 def _data_index(claims, tree):
     """Per leaf, the row of its recorded data (constraint, vector, mask, radial robot)."""
     def rows(sel):
@@ -253,7 +288,8 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     fast = _Fast(ch)
     io, iv, im, ir = _data_index(claims, tree)
     try:
-        for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR, SADDLE_RADIAL):
+        for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR, SADDLE_RADIAL,
+                     SADDLE_CONE):
             leaves = np.flatnonzero(claims == code)
             if not leaves.size:
                 continue
@@ -289,4 +325,6 @@ def _claim(fast, code, key, g, tree, lo, hi, kappa, idx) -> np.ndarray:
         return fast.saddle_angular(blo, bhi, kappa, u) if key == 0 else np.zeros(g.size, bool)
     if code == SADDLE_RADIAL:
         return fast.saddle_radial(blo, bhi, kappa, u) if key == 0 else np.zeros(g.size, bool)
+    if code == SADDLE_CONE:
+        return fast.saddle_cone(blo, bhi, kappa, u) if key == 0 else np.zeros(g.size, bool)
     return fast.saddle(blo, bhi, kappa, u, key)

@@ -22,7 +22,7 @@ from canav_verify.checker import navigation_fast
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.navigation import angular, centred, compose
+from canav_verify.navigation import angular, centred, compose, cone
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
@@ -32,6 +32,7 @@ from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_ANGULAR,
     SADDLE_CENTRED,
+    SADDLE_CONE,
     SADDLE_RADIAL,
     SADDLES,
     UNDECIDED,
@@ -155,6 +156,10 @@ class _Checker:
     def angular(self, A):
         """The angular layout and its arb function, or None."""
         return self._layout("angular", angular.angular_layout, A)
+
+    def cone(self, A):
+        """The cone layout and its arb function, or None."""
+        return self._layout("cone", cone.cone_layout, A)
 
     def _values(self, A, lo, hi, which, full=False):
         box = A.box(lo, hi)
@@ -315,6 +320,25 @@ class _Checker:
         lb = s_lo * s_lo if s_lo > zero else (s_hi * s_hi if s_hi < zero else zero)
         return bool(_Ball.hi(A.hi(P) - lb) < zero)
 
+    def saddle_cone(self, A, lo, hi, kappa, w, mask) -> bool:
+        """``sup E_j < 0`` (mask 0, :mod:`..navigation.cone`; the vector is the one-hot robot j
+        then zeros)."""
+        t = self.cone(A)
+        j = cone_robot(w, self.region.n_robots)
+        if t is None or mask != 0 or j is None or t[0].plans[j] is None:
+            return False
+        T, fn = t
+        v = list(fn(*A.box(lo, hi)))
+
+        def const(a):
+            return A.make(float(a), float(a))
+
+        def top(y):
+            return A.point(A.hi(y))
+
+        E = cone.cone_quad(T, j, v, kappa, const, top)
+        return bool(_Ball.hi(A.hi(E)) < arb(0))
+
     def witness(self, A, w, kappa) -> str:
         x = [float.fromhex(v) for v in w["x"]]
         qlo = [float.fromhex(v) for v in w["q_lo"]]
@@ -347,6 +371,15 @@ class _Checker:
         if not congruent_gershgorin(C, P, A.make, A.lo):
             return "witness: the Hessian of psi is not proved positive definite on the box"
         return ""
+
+
+def cone_robot(w, n_robots: int) -> int | None:
+    """Robot j of a saddle_cone vector (the one-hot j then zeros), or None when it is not one."""
+    w = [float(e) for e in w]
+    ones = [k for k in range(n_robots) if w[k] == 1.0]
+    if len(ones) != 1 or any(e != 0.0 for k, e in enumerate(w) if k != ones[0]):
+        return None
+    return ones[0]
 
 
 def _b64(s) -> bytes:
@@ -382,6 +415,8 @@ def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
             ok = ch.saddle_radial(A, lo, hi, kappa, data[0], int(data[1]))
         elif code == SADDLE_ANGULAR:
             ok = ch.saddle_angular(A, lo, hi, kappa, data[0], int(data[1]))
+        elif code == SADDLE_CONE:
+            ok = ch.saddle_cone(A, lo, hi, kappa, data[0], int(data[1]))
         else:
             return False
         if ok:

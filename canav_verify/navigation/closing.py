@@ -24,6 +24,7 @@ import numpy as np
 from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.angular import angular_quad
+from canav_verify.navigation.cone import cone_quad
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
     NO_CRITICAL,
@@ -32,6 +33,7 @@ from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_ANGULAR,
     SADDLE_CENTRED,
+    SADDLE_CONE,
     SADDLE_RADIAL,
     split_point,
 )
@@ -47,6 +49,7 @@ CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
 ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
+CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
 SLIVER = 1.0 / 64.0  # smallest side ratio that smear_dims still bisects
 
 
@@ -231,6 +234,42 @@ def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector) -> None:
         todo[t[ok]] = False
 
 
+def _top(v) -> Interval:
+    hi = np.asarray(v.hi, dtype=float)
+    return Interval(hi, hi)
+
+
+def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector) -> None:
+    """Claim saddle_cone (:mod:`.cone`) on the batch rows ``r``: per robot j with a plan, on the
+    boxes whose ``sup ||q_j - x||`` (floats: a filter) is below ``-c1/c0`` (where j's sensing
+    cone curves down along its tangent)."""
+    T = ev.cone
+    if r.size == 0 or T is None:
+        return
+    q = ev.psi.dim
+    todo = np.ones(r.size, dtype=bool)
+    v = None
+    for j, plan in enumerate(T.plans):
+        if plan is None:
+            continue
+        far = np.maximum(np.abs(blo[r, 2 * j:2 * j + 2] - bhi[r, q:q + 2]),
+                         np.abs(bhi[r, 2 * j:2 * j + 2] - blo[r, q:q + 2]))
+        t = np.flatnonzero(todo & (np.linalg.norm(far, axis=1) * plan.c0 < -plan.c1))
+        if t.size == 0:
+            continue
+        if v is None:
+            v = ev.cone_pieces(blo[r], bhi[r])
+        sub = [Interval(np.asarray(x.lo)[t], np.asarray(x.hi)[t]) for x in v]
+        with np.errstate(all="ignore"):
+            up = np.asarray(cone_quad(T, j, sub, kappa, _const, _top).hi)
+        ok = np.where(np.isnan(up), False, up < 0)
+        rows = r[t[ok]]
+        code[idx[rows]] = SADDLE_CONE
+        vector[idx[rows]] = 0.0
+        vector[idx[rows], j] = 1.0
+        todo[t[ok]] = False
+
+
 def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     """Try every claim on the boxes ``[lo, hi]`` (arrays (n, 2N+2)).
 
@@ -330,6 +369,8 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             radial[idx[good]] = sgn * (j + 1)
             cone &= ~good
     width = (bhi - blo).max(axis=1)
+    if CONE:
+        _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector)
     if ANGULAR:
         _angular_saddle(ev, idx, np.flatnonzero((code[idx] == OPEN) & (width <= saddle_width)),
                         blo, bhi, C, kappa, code, vector)

@@ -15,7 +15,7 @@ import numpy as np
 from canav_verify.bounds._compile import point_function
 from canav_verify.intervals.arith import Interval
 from canav_verify.intervals.printer import interval_lambdify
-from canav_verify.navigation import angular, centred, compose
+from canav_verify.navigation import angular, centred, compose, cone
 
 __all__ = ["ClaimEvaluators", "dot_lower", "quad_upper"]
 
@@ -55,6 +55,15 @@ class ClaimEvaluators:
     def angular(self) -> angular.AngularLayout | None:
         """The pieces of the angular saddle claim (:mod:`.angular`), or None."""
         return angular.angular_layout(self.region.model)
+
+    @cached_property
+    def cone(self) -> cone.ConeLayout | None:
+        """The pieces of the cone saddle claim (:mod:`.cone`), or None."""
+        return cone.cone_layout(self.region.model)
+
+    @cached_property
+    def _cone(self):
+        return interval_lambdify(self.syms, list(self.cone.exprs), name="nav_cone")
 
     @cached_property
     def _angular(self):
@@ -101,6 +110,11 @@ class ClaimEvaluators:
         """Interval enclosures of the angular pieces (``angular`` must not be None)."""
         n = lo.shape[0]
         return [_clean(iv, n) for iv in self._angular(*_args(lo, hi))]
+
+    def cone_pieces(self, lo, hi) -> list:
+        """Interval enclosures of the cone pieces (``cone`` must not be None)."""
+        n = lo.shape[0]
+        return [_clean(iv, n) for iv in self._cone(*_args(lo, hi))]
 
     def angular_pieces_at(self, P) -> list:
         """Float angular pieces at points (n, 2N+2)."""

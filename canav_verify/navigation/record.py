@@ -31,6 +31,9 @@ stays independent of it. Leaf claims (``claims``, one ``uint8`` per leaf):
 * ``SADDLE_ANGULAR`` (7): ``W W psi < 0`` on the box, ``W = sum_j w_j V_j`` the field turning
   robot j about x with weight ``w_j`` (:mod:`.angular`); the vector holds ``w`` then zeros
   (mask 0).
+* ``SADDLE_CONE`` (8): ``E_j < 0`` on the box, E_j equal to ``t^T (kappa J^2 hess psi) t`` at
+  every critical point, ``t = A e_j`` robot j's unit tangent about x (:mod:`.cone`); the vector
+  holds the one-hot robot j then zeros (mask 0).
 """
 
 from __future__ import annotations
@@ -43,15 +46,16 @@ import numpy as np
 from canav_verify.errors import ArgumentError
 
 __all__ = ["CLAIM_NAMES", "SADDLES", "FORMAT", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
-           "SADDLE_ANGULAR", "SADDLE_CENTRED", "SADDLE_RADIAL", "UNDECIDED", "NavigationTree",
-           "split_point"]
+           "SADDLE_ANGULAR", "SADDLE_CENTRED", "SADDLE_CONE", "SADDLE_RADIAL", "UNDECIDED",
+           "NavigationTree", "split_point"]
 
 FORMAT = "canav-navigation/1"
 OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED, SADDLE_RADIAL = range(7)
 SADDLE_ANGULAR = 7  # orbit5: the angular saddle claim (navigation/angular.py)
+SADDLE_CONE = 8  # cone6: the cone-point saddle claim (navigation/cone.py)
 CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
-               "saddle_radial", "saddle_angular")
-SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR)
+               "saddle_radial", "saddle_angular", "saddle_cone")
+SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR, SADDLE_CONE)
 SPLIT_RULE = ("split k cuts box split_parent[k] along split_dim[k] at lo + (hi - lo) / 2 "
               "(IEEE double); children 2k+1 (lower half) and 2k+2 (upper half); root id 0")
 
