@@ -43,7 +43,7 @@ import sympy as sp
 
 from canav_verify.symbolic.functions import UnitX, UnitY
 
-__all__ = ["ConeLayout", "ConePlan", "cone_layout", "cone_quad"]
+__all__ = ["ConeLayout", "ConePlan", "cone_layout", "cone_quad", "sensing_coefficients"]
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,26 @@ def _exact(c) -> float | None:
     return float(c)
 
 
+def sensing_coefficients(model, j: int) -> tuple | None:
+    """``(c0, c1)`` with robot j's sensing term ``f`` having ``f'(r) / r = c0 + c1 / r`` (exact
+    doubles, ``c1 < 0``), or None when robot j has no such single sensing term."""
+    qj = model.robot(j)
+    own = (qj[0] - model.x[0], qj[1] - model.x[1])
+    sense = [t for t in model._radials if t.x_sign == -1 and tuple(t.a) == own
+             and len(t.blocks) == 1]
+    if len(sense) != 1:
+        return None
+    r = sp.Symbol("r", positive=True)
+    f1 = sp.expand(sense[0].f1.subs(sp.sqrt(sense[0].n2), r))
+    c0, c1 = sp.diff(f1, r), f1.subs(r, 0)
+    if sp.expand(f1 - c0 * r - c1) != 0 or not (c0.is_number and c1.is_number):
+        return None
+    c0, c1 = _exact(c0), _exact(c1)
+    if c0 is None or c1 is None or not c1 < 0:
+        return None
+    return c0, c1
+
+
 def _plan(model, j: int, put) -> ConePlan | None:
     r = sp.Symbol("r", positive=True)
     qj = model.robot(j)
@@ -101,17 +121,11 @@ def _plan(model, j: int, put) -> ConePlan | None:
             pairs.append(t)
         else:
             return None
-    if len(sense) != 1 or len(pairs) > 1:
+    coef = sensing_coefficients(model, j)
+    if len(sense) != 1 or len(pairs) > 1 or coef is None:
         return None
-    n = sp.sqrt(sense[0].n2)
-    f1 = sp.expand(sense[0].f1.subs(n, r))
-    c0, c1 = sp.diff(f1, r), f1.subs(r, 0)
-    if sp.expand(f1 - c0 * r - c1) != 0 or not (c0.is_number and c1.is_number):
-        return None
-    c0, c1 = _exact(c0), _exact(c1)
-    if c0 is None or c1 is None or not c1 < 0:
-        return None
-    rho = put(n)
+    c0, c1 = coef
+    rho = put(sp.sqrt(sense[0].n2))
     e = (put(UnitX(*own)), put(UnitY(*own)))
     shells, star = [], None
     a_pair = None
