@@ -297,3 +297,23 @@ def test_every_critical_point_in_a_cone_leaf_is_a_saddle(two_ev, psi_fns, cone_c
 
 def test_saddle_codes_include_the_cone_claim():
     assert SADDLE_CONE in SADDLES
+
+
+def test_a_cone_leaf_at_the_pair_shell_is_recorded_with_mask_0(two, two_ev):
+    """Robot 1 just off the robot-robot shell (beta'_01 small on the box: the shell mask has its
+    bit): the claim closes the box without scaling, so its leaf records mask 0 and re-checks."""
+    from canav_verify.navigation import closing
+
+    ev = two_ev
+    x = np.array([3.0, 0.0]) + 1e-3
+    z = np.array([*x, *(x + [2.04, 0.0]), *x])
+    record, lo, hi = _record_around(ev, z, 0.1)
+    GLO, GHI = ev.constraints(lo[None], hi[None])
+    mask = closing._masks(GLO, GHI, ev.region.n_pairs)
+    assert mask[0] & 1 and GLO[0, 0] > 0  # pair (0, 1) is small here, the box in the region
+    code = np.full(1, closing.OPEN, dtype=np.uint8)
+    vector = np.zeros((1, 4))
+    one = np.zeros(1, dtype=np.int64)
+    closing._cone_saddle(ev, one, one, lo[None], hi[None], KAPPA, code, vector, mask)
+    assert int(code[0]) == SADDLE_CONE and int(mask[0]) == 0 and list(vector[0]) == [1, 0, 0, 0]
+    assert recheck_navigation(record, two) == []

@@ -210,7 +210,7 @@ def angular_weights(ev, C, kappa) -> np.ndarray:
     return W
 
 
-def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector) -> None:
+def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector, mask) -> None:
     """Claim saddle_angular (:mod:`.angular`) on the batch rows ``r``: the weights of the
     smallest angular curvature at the centre, then the rigid orbit ``w = 1``."""
     if r.size == 0 or ev.angular is None:
@@ -231,6 +231,7 @@ def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector) -> None:
         code[idx[rows]] = SADDLE_ANGULAR
         vector[idx[rows], :N] = W[t[ok]]
         vector[idx[rows], N:] = 0.0
+        mask[idx[rows]] = 0  # the claim scales no shell (its record's mask is 0)
         todo[t[ok]] = False
 
 
@@ -239,7 +240,7 @@ def _top(v) -> Interval:
     return Interval(hi, hi)
 
 
-def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector) -> None:
+def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector, mask) -> None:
     """Claim saddle_cone (:mod:`.cone`) on the batch rows ``r``: per robot j with a plan, on the
     boxes whose ``sup ||q_j - x||`` (floats: a filter) is below ``-c1/c0`` (where j's sensing
     cone curves down along its tangent)."""
@@ -267,6 +268,7 @@ def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector) -> None:
         code[idx[rows]] = SADDLE_CONE
         vector[idx[rows]] = 0.0
         vector[idx[rows], j] = 1.0
+        mask[idx[rows]] = 0  # the claim scales no shell (its record's mask is 0)
         todo[t[ok]] = False
 
 
@@ -370,10 +372,11 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             cone &= ~good
     width = (bhi - blo).max(axis=1)
     if CONE:
-        _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector)
+        _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector,
+                     mask)
     if ANGULAR:
         _angular_saddle(ev, idx, np.flatnonzero((code[idx] == OPEN) & (width <= saddle_width)),
-                        blo, bhi, C, kappa, code, vector)
+                        blo, bhi, C, kappa, code, vector, mask)
     try_c = (code[idx] == OPEN) & (width <= saddle_width)
     if try_c.any():
         with np.errstate(all="ignore"):
