@@ -317,3 +317,34 @@ def test_a_cone_leaf_at_the_pair_shell_is_recorded_with_mask_0(two, two_ev):
     closing._cone_saddle(ev, one, one, lo[None], hi[None], KAPPA, code, vector, mask)
     assert int(code[0]) == SADDLE_CONE and int(mask[0]) == 0 and list(vector[0]) == [1, 0, 0, 0]
     assert recheck_navigation(record, two) == []
+
+
+@pytest.mark.slow
+def test_a_prover_run_on_a_small_world_rechecks_and_uses_the_claim(two, psi_fns):
+    """A prover run on the two-robot world: the record re-checks, the claim closes leaves, and at
+    critical points Newton finds in those leaves the tangential curvature is negative."""
+    from canav_verify.navigation.prover import prove_navigation
+
+    psi, _ = psi_fns
+    r = prove_navigation(two, kappa=KAPPA, delta=DELTA, budget_s=60, max_boxes=2_000_000)
+    assert recheck_navigation(r.record, two) == []
+    tree = NavigationTree.from_dict(r.record["tree"])
+    lo, hi, _ = tree.boxes()
+    claims = np.asarray(tree.claims)
+    rows = np.cumsum((claims == 1) | np.isin(claims, SADDLES)) - 1
+    leaves = np.flatnonzero(claims == SADDLE_CONE)
+    assert leaves.size > 0
+    ev = ClaimEvaluators(navigation_region(two, delta=DELTA))
+    rng = np.random.default_rng(5)
+    pick = rng.choice(leaves, size=min(200, leaves.size), replace=False)
+    s = rng.uniform(lo[pick], hi[pick])
+    Q = _newton(ev, s[:, :4], s[:, 4:], KAPPA)
+    Z = np.hstack([Q, s[:, 4:]])
+    V = ev.pieces_at(Z)
+    sel, inv = ev.point_selectors(np.zeros(len(Z), dtype=np.int64))
+    F = np.stack(compose.field(ev.layout, V, KAPPA, sel, inv), 1)
+    inside = np.all((Z >= lo[pick]) & (Z <= hi[pick]), 1) & (np.linalg.norm(F, axis=1) < 1e-8)
+    for i in np.flatnonzero(inside):
+        j = int(np.argmax(tree.vectors[rows[pick[i]]]))
+        with mpmath.workdps(50):
+            assert _tangential_curvature(psi, [_mp(v) for v in Z[i]], j) < 0

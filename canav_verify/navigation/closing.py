@@ -50,7 +50,12 @@ CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a
 OPEN = 255
 ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
 CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
-SLIVER = 1.0 / 64.0  # smallest side ratio that smear_dims still bisects
+# smallest side ratio that smear_dims still bisects: 1/2 (cone6; 1/64 before). On paper-fig3 the
+# field smear at the centre left one robot's side 16x wider than the others where that robot sits
+# on its sensing ring (hess J ~ 2 e e^T there), and the pair term's enclosure over that side then
+# swamped every claim: 20 such boxes of the 200 s frontier took 365,754 boxes to close at 1/64,
+# 51,218 at 1/2; 1,500 sampled ones 681,884 -> 239,692
+SLIVER = 0.5
 
 
 @dataclass(frozen=True)
@@ -264,6 +269,8 @@ def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector, mask) -> None:
         with np.errstate(all="ignore"):
             up = np.asarray(cone_quad(T, j, sub, kappa, _const, _top).hi)
         ok = np.where(np.isnan(up), False, up < 0)
+        for b, *_ in plan.shells:  # sup beta'_k > 0: the bound -h/sup beta'_k is finite
+            ok &= np.asarray(sub[b].hi) > 0
         rows = r[t[ok]]
         code[idx[rows]] = SADDLE_CONE
         vector[idx[rows]] = 0.0
