@@ -5,14 +5,15 @@ For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F 
 :mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
 the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
 boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes within CONE_REACH widths of
-J's cone point ``q_j = x``; (c') ``W W psi < 0`` with ``W`` turning robot j about x with weight
-``w_j`` (:mod:`.angular`; ``w`` the eigenvector of the smallest angular curvature at the centre,
+J's cone point ``q_j = x``; (c'') ``E_j < 0``, equal at critical points to the curvature along
+robot j's unit tangent about x (:mod:`.cone`), on boxes where robot j may be inside r_s; (c')
+``W W psi < 0`` with ``W`` turning robot j about x with weight ``w_j`` (:mod:`.angular`; ``w`` the eigenvector of the smallest angular curvature at the centre,
 then the rigid orbit ``w = 1``); (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta``
 the eigenvector of the smallest eigenvalue at the centre: the natural enclosure, then (mask 0) the
 per-term form ``sup P - kappa inf (grad J . eta)^2`` and the centred form (:mod:`.centred`).
 The mask S holds the pairs whose ``beta'_ij`` may be small on the box: ``inf beta'_ij <= TAU
-sup beta'_ij``. Open boxes are bisected along the side of largest field smear
-(:func:`smear_dims`).
+sup beta'_ij``. Open boxes are bisected along the side of largest field smear, or the widest side
+when that one is under SLIVER of it (:func:`smear_dims`).
 """
 
 from __future__ import annotations
