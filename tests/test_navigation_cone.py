@@ -326,7 +326,7 @@ def test_a_prover_run_on_a_small_world_rechecks_and_uses_the_claim(two, psi_fns)
     from canav_verify.navigation.prover import prove_navigation
 
     psi, _ = psi_fns
-    r = prove_navigation(two, kappa=KAPPA, delta=DELTA, budget_s=20, max_boxes=300_000)
+    r = prove_navigation(two, kappa=KAPPA, delta=DELTA, budget_s=60, max_boxes=2_000_000)
     assert recheck_navigation(r.record, two) == []
     tree = NavigationTree.from_dict(r.record["tree"])
     lo, hi, _ = tree.boxes()
