@@ -5,14 +5,15 @@ For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F 
 :mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
 the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
 boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes within CONE_REACH widths of
-J's cone point ``q_j = x``; (c') ``W W psi < 0`` with ``W`` turning robot j about x with weight
-``w_j`` (:mod:`.angular`; ``w`` the eigenvector of the smallest angular curvature at the centre,
+J's cone point ``q_j = x``; (c'') ``E_j < 0``, equal at critical points to the curvature along
+robot j's unit tangent about x (:mod:`.cone`), on boxes where robot j may be inside r_s; (c')
+``W W psi < 0`` with ``W`` turning robot j about x with weight ``w_j`` (:mod:`.angular`; ``w`` the eigenvector of the smallest angular curvature at the centre,
 then the rigid orbit ``w = 1``); (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta``
 the eigenvector of the smallest eigenvalue at the centre: the natural enclosure, then (mask 0) the
 per-term form ``sup P - kappa inf (grad J . eta)^2`` and the centred form (:mod:`.centred`).
 The mask S holds the pairs whose ``beta'_ij`` may be small on the box: ``inf beta'_ij <= TAU
-sup beta'_ij``. Open boxes are bisected along the side of largest field smear
-(:func:`smear_dims`).
+sup beta'_ij``. Open boxes are bisected along the side of largest field smear, or the widest side
+when that one is under SLIVER of it (:func:`smear_dims`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.angular import angular_quad
+from canav_verify.navigation.cone import cone_quad
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
     NO_CRITICAL,
@@ -32,6 +34,7 @@ from canav_verify.navigation.record import (
     SADDLE,
     SADDLE_ANGULAR,
     SADDLE_CENTRED,
+    SADDLE_CONE,
     SADDLE_RADIAL,
     split_point,
 )
@@ -47,7 +50,13 @@ CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
 ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
-SLIVER = 1.0 / 64.0  # smallest side ratio that smear_dims still bisects
+CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
+# smallest side ratio that smear_dims still bisects: 1/2 (cone6; 1/64 before). On paper-fig3 the
+# field smear at the centre left one robot's side 16x wider than the others where that robot sits
+# on its sensing ring (hess J ~ 2 e e^T there), and the pair term's enclosure over that side then
+# swamped every claim: 20 such boxes of the 200 s frontier took 365,754 boxes to close at 1/64,
+# 51,218 at 1/2; 1,500 sampled ones 681,884 -> 239,692
+SLIVER = 0.5
 
 
 @dataclass(frozen=True)
@@ -207,7 +216,7 @@ def angular_weights(ev, C, kappa) -> np.ndarray:
     return W
 
 
-def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector) -> None:
+def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector, mask) -> None:
     """Claim saddle_angular (:mod:`.angular`) on the batch rows ``r``: the weights of the
     smallest angular curvature at the centre, then the rigid orbit ``w = 1``."""
     if r.size == 0 or ev.angular is None:
@@ -228,6 +237,46 @@ def _angular_saddle(ev, idx, r, blo, bhi, C, kappa, code, vector) -> None:
         code[idx[rows]] = SADDLE_ANGULAR
         vector[idx[rows], :N] = W[t[ok]]
         vector[idx[rows], N:] = 0.0
+        mask[idx[rows]] = 0  # the claim scales no shell (its record's mask is 0)
+        todo[t[ok]] = False
+
+
+def _top(v) -> Interval:
+    hi = np.asarray(v.hi, dtype=float)
+    return Interval(hi, hi)
+
+
+def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector, mask) -> None:
+    """Claim saddle_cone (:mod:`.cone`) on the batch rows ``r``: per robot j with a plan, on the
+    boxes whose ``sup ||q_j - x||`` (floats: a filter) is below ``-c1/c0`` (where j's sensing
+    cone curves down along its tangent)."""
+    T = ev.cone
+    if r.size == 0 or T is None:
+        return
+    q = ev.psi.dim
+    todo = np.ones(r.size, dtype=bool)
+    v = None
+    for j, plan in enumerate(T.plans):
+        if plan is None:
+            continue
+        far = np.maximum(np.abs(blo[r, 2 * j:2 * j + 2] - bhi[r, q:q + 2]),
+                         np.abs(bhi[r, 2 * j:2 * j + 2] - blo[r, q:q + 2]))
+        t = np.flatnonzero(todo & (np.linalg.norm(far, axis=1) * plan.c0 < -plan.c1))
+        if t.size == 0:
+            continue
+        if v is None:
+            v = ev.cone_pieces(blo[r], bhi[r])
+        sub = [Interval(np.asarray(x.lo)[t], np.asarray(x.hi)[t]) for x in v]
+        with np.errstate(all="ignore"):
+            up = np.asarray(cone_quad(T, j, sub, kappa, _const, _top).hi)
+        ok = np.where(np.isnan(up), False, up < 0)
+        for b, *_ in plan.shells:  # sup beta'_k > 0: the bound -h/sup beta'_k is finite
+            ok &= np.asarray(sub[b].hi) > 0
+        rows = r[t[ok]]
+        code[idx[rows]] = SADDLE_CONE
+        vector[idx[rows]] = 0.0
+        vector[idx[rows], j] = 1.0
+        mask[idx[rows]] = 0  # the claim scales no shell (its record's mask is 0)
         todo[t[ok]] = False
 
 
@@ -330,9 +379,12 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             radial[idx[good]] = sgn * (j + 1)
             cone &= ~good
     width = (bhi - blo).max(axis=1)
+    if CONE:
+        _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector,
+                     mask)
     if ANGULAR:
         _angular_saddle(ev, idx, np.flatnonzero((code[idx] == OPEN) & (width <= saddle_width)),
-                        blo, bhi, C, kappa, code, vector)
+                        blo, bhi, C, kappa, code, vector, mask)
     try_c = (code[idx] == OPEN) & (width <= saddle_width)
     if try_c.any():
         with np.errstate(all="ignore"):
