@@ -39,7 +39,7 @@ from canav_verify.checker.navigation_replay import _Checker, _leaf_ok, recheck_n
 from canav_verify.checker.rebuilt_regions import CheckRegion, quantity_region
 from canav_verify.checker.tree_reader import read_tree
 from canav_verify.navigation.nf_region import navigation_region
-from canav_verify.navigation.record import SADDLE_RADIAL, SADDLES, NavigationTree
+from canav_verify.navigation.record import SADDLE_RADIAL, SADDLES, NavigationTree, pack_field
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.functions import UnitX
 from canav_verify.workspace import Workspace
@@ -241,8 +241,8 @@ def test_both_paths_reject_a_tampered_nf_record():
     rec, prepared, _, _ = _nav("ref-one-robot-certified")
     assert recheck_navigation(rec, prepared) == []
     bad = copy.deepcopy(rec)
-    v = np.frombuffer(base64.b64decode(bad["tree"]["vectors"]), "<f8")
-    bad["tree"]["vectors"] = base64.b64encode((-v).astype("<f8").tobytes()).decode()
+    v = NavigationTree.from_dict(bad["tree"]).vectors
+    bad["tree"] = pack_field(bad["tree"], "vectors", -v)  # in the record's own format
     for arith in ("auto", "arb"):
         problems = recheck_navigation(bad, prepared, max_failures=1, arith=arith)
         assert any("does not re-prove" in p for p in problems)

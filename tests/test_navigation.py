@@ -28,7 +28,13 @@ from canav_verify.navigation.conditions import navigation_conditions
 from canav_verify.navigation.kappa import find_kappa
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
-from canav_verify.navigation.record import NO_CRITICAL, OUTSIDE, SADDLE, NavigationTree
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    OUTSIDE,
+    SADDLE,
+    NavigationTree,
+    pack_field,
+)
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.symbolic.functions import expand_units
@@ -225,10 +231,6 @@ def _vec_index(tree, leaf):
     return int(np.count_nonzero((c == NO_CRITICAL) | (c == SADDLE)))
 
 
-_DTYPES = {"split_parent": "<i4", "split_dim": "u1", "claims": "u1", "constraint": "u1",
-           "vectors": "<f8", "masks": "<u4", "radial": "i1"}
-
-
 def _edited(record, **fields):
     """The record with some tree arrays edited in its JSON (no validation on the way)."""
     rec = copy.deepcopy(record)
@@ -238,7 +240,7 @@ def _edited(record, **fields):
             rec["tree"]["root"]["lo"] = [float(v).hex() for v in fn(np.array(t.root_lo))]
             continue
         a = fn(np.array(getattr(t, k)))
-        rec["tree"][k] = base64.b64encode(a.astype(_DTYPES[k]).tobytes()).decode()
+        rec["tree"] = pack_field(rec["tree"], k, a)  # in the record's own format
     return rec
 
 

@@ -1,24 +1,23 @@
 """The NF search's frontier (canav_verify.navigation.search): order, width floor, cap, budgets.
 
-Known answers: the claims and splits depend on the box alone, so breadth-first and depth-first
-orders give the same leaves with the same claims (only the numbering differs); the leaves of any
-record tile the root box; a budget too small to decide anything is inconclusive, with the whole
-root box undecided.
+Known answers: the claims and splits depend on the box alone, so an independent depth-first
+search that keeps every box finds the leaves the record rebuilds, and the record (numbered
+breadth first) does not depend on the batch size or the number of workers; the leaves of any
+record tile the root box; only the width floor or a budget leaves a box undecided; a budget too
+small to decide anything is inconclusive, with the whole root box undecided.
 """
 
 from __future__ import annotations
-
-import base64
 
 import numpy as np
 import pytest
 
 from canav_verify.checker.navigation_replay import recheck_navigation
-from canav_verify.navigation import search
+from canav_verify.navigation import closing, search
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
-from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED
+from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED, NavigationTree
 from canav_verify.pipeline import prepare
 from canav_verify.workspace import loads_workspace
 
@@ -74,17 +73,56 @@ def _tiles_root(tree, region):
     return float(np.prod((hi - lo) / w, axis=1).sum())
 
 
-def test_breadth_and_depth_first_give_the_same_leaves(one, monkeypatch):
+def _reference_leaves(ev, kappa, batch=32):
+    """An independent search: depth first, every open box stored with its corners, no record;
+    the leaves as ``(lo, hi, claim)``."""
+    rlo, rhi = (np.asarray(r, dtype=float) for r in ev.region.root)
+    stack, leaves = [(rlo, rhi)], []
+    sw = 0.05 * float(np.max(rhi - rlo))
+    while stack:
+        part, stack = stack[-batch:], stack[:-batch]
+        lo = np.array([b[0] for b in part])
+        hi = np.array([b[1] for b in part])
+        cl = closing.close_batch(ev, lo, hi, kappa, saddle_width=sw)
+        op = cl.code == closing.OPEN
+        leaves += [(tuple(a), tuple(b), int(c)) for a, b, c in
+                   zip(lo[~op], hi[~op], cl.code[~op], strict=True)]
+        j = closing.smear_dims(ev, lo[op], hi[op], kappa)
+        for a, b, d in zip(lo[op], hi[op], j, strict=True):
+            m = a[d] + (b[d] - a[d]) / 2.0
+            b1, a2 = b.copy(), a.copy()
+            b1[d], a2[d] = m, m
+            stack += [(a, b1), (a2, b)]
+    return sorted(leaves)
+
+
+def test_the_record_holds_the_leaves_of_an_independent_depth_first_search(one):
+    """Known answer: the claims and splits depend on the box alone, so a depth-first search
+    that keeps every box finds the same leaves as the record's rebuilt boxes."""
     _, ev, region, kappa, _ = one
-    monkeypatch.setattr(search, "BATCH", 64)
-    wide = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
-    monkeypatch.setattr(search, "WIDE_OPEN", 0)  # always the deepest boxes first
-    deep = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
-    assert not wide.exhausted and not deep.exhausted
-    assert wide.boxes == deep.boxes
-    assert not np.array_equal(wide.tree.split_parent, deep.tree.split_parent)
-    assert _leaf_set(wide.tree) == _leaf_set(deep.tree)
-    assert _tiles_root(wide.tree, region) == pytest.approx(1.0, rel=1e-12)
+    out = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
+    assert not out.exhausted and out.undecided == 0.0 and out.stopped == ""
+    assert _leaf_set(out.tree) == _reference_leaves(ev, kappa)
+    assert _tiles_root(out.tree, region) == pytest.approx(1.0, rel=1e-12)
+    # breadth first: the splits cut boxes in increasing id (one bit per box in the record)
+    assert np.all(np.diff(out.tree.split_parent) > 0)
+    assert "split_nodes" in out.tree.to_dict()
+
+
+@pytest.mark.parametrize("batch", [50, 999])
+def test_the_record_does_not_depend_on_the_batch_size(one, monkeypatch, batch):
+    """A small batch (few boxes examined at once) gives the same record, byte for byte, as the
+    default batch, and gives up nothing."""
+    _, ev, _, kappa, _ = one
+    ref = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0)
+    monkeypatch.setattr(search, "BATCH", batch)
+    seen = []
+    out = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0,
+                            progress=lambda done, n_open: seen.append(n_open))
+    assert not out.exhausted and out.floored == 0 and out.tree.counts()["undecided"] == 0
+    assert out.boxes == ref.boxes
+    assert out.tree.to_dict() == ref.tree.to_dict()
+    assert seen[-1] == 0 and len(seen) >= ref.boxes // batch
 
 
 def test_width_floor_gives_up_small_boxes_and_covers_the_rest(one):
@@ -92,27 +130,33 @@ def test_width_floor_gives_up_small_boxes_and_covers_the_rest(one):
     floor = 2.0 ** -3
     out = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0, floor=floor)
     w = region.root[1] - region.root[0]
-    assert out.exhausted and out.floored > 0
-    assert out.tree.counts()["undecided"] == out.floored == out.undecided_lo.shape[0]
+    assert out.exhausted and out.floored > 0 and out.stopped == ""
+    assert out.tree.counts()["undecided"] == out.floored
+    assert 0 < out.undecided_lo.shape[0] <= min(out.floored, search.MAX_LISTED)
     vol = np.prod((out.undecided_hi - out.undecided_lo) / w, axis=1)
     assert np.all(vol <= floor ** region.dim * (1 + 1e-9))
     assert _tiles_root(out.tree, region) == pytest.approx(1.0, rel=1e-12)
     # the undecided volume fraction after each batch never grows, and ends at the floor's boxes
     v = np.array([t[2] for t in out.trace])
     assert np.all(np.diff(v) <= 1e-12)
-    und = np.prod((out.undecided_hi - out.undecided_lo) / w, axis=1).sum()
+    lo, hi, _ = out.tree.boxes()
+    und = np.prod((hi - lo) / w, axis=1)[out.tree.claims == UNDECIDED].sum()
     assert v[-1] == pytest.approx(und, rel=1e-9)
+    assert out.undecided == pytest.approx(und, rel=1e-9)
 
 
-def test_frontier_cap_bounds_the_open_boxes(one, monkeypatch):
+def test_a_box_budget_leaves_the_open_boxes_undecided_and_says_so(one):
     _, ev, region, kappa, _ = one
-    monkeypatch.setattr(search, "MAX_OPEN", 300)
-    monkeypatch.setattr(search, "BATCH", 64)
-    seen = []
-    out = search.run_search(ev, kappa, max_boxes=10**7, budget_s=600.0,
-                            progress=lambda done, n_open: seen.append(n_open))
-    assert max(seen) <= 300
-    assert out.exhausted and out.tree.counts()["undecided"] == out.undecided_lo.shape[0] > 0
+    out = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0)
+    assert out.exhausted and out.stopped == "boxes" and out.floored == 0
+    lo, hi, _ = out.tree.boxes()
+    w = region.root[1] - region.root[0]
+    vols = np.prod((hi - lo) / w, axis=1)
+    und = out.tree.claims == UNDECIDED
+    assert out.undecided == pytest.approx(vols[und].sum(), rel=1e-9)
+    # the listed boxes are the largest undecided ones
+    listed = np.prod((out.undecided_hi - out.undecided_lo) / w, axis=1)
+    assert listed.min() >= np.sort(vols[und])[::-1][listed.size - 1] * (1 - 1e-12)
     assert _tiles_root(out.tree, region) == pytest.approx(1.0, rel=1e-12)
 
 
@@ -134,8 +178,8 @@ def test_a_budget_too_small_is_inconclusive_with_the_whole_box(one, budget):
     assert set(r.counts) == set(CLAIM_NAMES)
     assert sum(r.counts.values()) == r.counts["undecided"] >= 1
     assert "undecided" in r.message
-    claims = np.frombuffer(base64.b64decode(r.record["tree"]["claims"]), dtype="u1")
-    assert int(UNDECIDED) in claims
+    assert ("box budget" if "max_boxes" in budget else "time budget") in r.message
+    assert int(UNDECIDED) in NavigationTree.from_dict(r.record["tree"]).claims
 
 
 class _Done:

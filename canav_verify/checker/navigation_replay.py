@@ -455,7 +455,7 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         return [f"verdict: must be holds, fails or inconclusive, got {verdict!r}"]
     try:
         tree = NavigationTree.from_dict(record["tree"])
-        lo, hi, _ = tree.boxes()
+        tree.leaf_ids()  # the split record is a tree (checked once, before any batch)
     except (ArgumentError, KeyError, TypeError) as err:
         return [f"tree: {err}"]
     if tree.dim != region.dim:
@@ -466,22 +466,38 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
     n_und = int(np.count_nonzero(tree.claims == UNDECIDED))
     if verdict == "holds" and n_und:
         problems.append(f"tree: a 'holds' record has {n_und} undecided leaves")
-    fast = (navigation_fast.prove_leaves(ch, tree, lo, hi, kappa) if arith == "auto"
-            else np.zeros(len(tree.claims), dtype=bool))
-    iv = im = ir = io = 0
     failed = []
     n_failed = 0
-    for i, code in enumerate(tree.claims):
+    for batch in tree.leaf_batches():  # the leaf boxes a batch at a time (bounded memory)
+        n_failed = _recheck_batch(ch, batch, kappa, arith, failed, n_failed, max_failures)
+        if max_failures is not None and n_failed >= max_failures:
+            problems.append("(stopped at the first failures)")
+            break
+    problems += failed
+    if n_failed > len(failed):
+        problems.append(f"... {n_failed} leaves in all do not re-prove")
+    return problems
+
+
+def _recheck_batch(ch, batch, kappa, arith, failed, n_failed, max_failures=None) -> int:
+    """Re-prove the leaves of one :class:`LeafBatch` (the fast pass first when ``arith`` is
+    ``"auto"``, arb for the others); appends up to MAX_LISTED failures, returns the count
+    (stopping at ``max_failures``)."""
+    lo, hi = batch.lo, batch.hi
+    fast = (navigation_fast.prove_leaves(ch, batch, lo, hi, kappa) if arith == "auto"
+            else np.zeros(len(batch.claims), dtype=bool))
+    iv = im = ir = io = 0
+    for i, code in enumerate(batch.claims):
         code = int(code)
         if code == OUTSIDE:
-            data = tree.constraint[io]
+            data = batch.constraint[io]
             io += 1
         elif code == NO_CRITICAL or code in SADDLES:
-            data = (tree.vectors[iv], tree.masks[im])
+            data = (batch.vectors[iv], batch.masks[im])
             iv += 1
             im += 1
         elif code == RADIAL:
-            data = (tree.radial[ir], tree.masks[im])
+            data = (batch.radial[ir], batch.masks[im])
             ir += 1
             im += 1
         else:
@@ -491,12 +507,8 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         if not _leaf_ok(ch, lo[i], hi[i], kappa, code, data):
             n_failed += 1
             if len(failed) < MAX_LISTED:
-                failed.append(f"leaf {i}: claim {code} does not re-prove on box "
+                failed.append(f"leaf {batch.first + i}: claim {code} does not re-prove on box "
                               f"{lo[i].tolist()} .. {hi[i].tolist()}")
             if max_failures is not None and n_failed >= max_failures:
-                problems.append("(stopped at the first failures)")
                 break
-    problems += failed
-    if n_failed > len(failed):
-        problems.append(f"... {n_failed} leaves in all do not re-prove")
-    return problems
+    return n_failed

@@ -33,6 +33,7 @@ from canav_verify.navigation.record import (
     SADDLE_ANGULAR,
     SADDLE_CENTRED,
     SADDLE_RADIAL,
+    record_vectors,
     split_point,
 )
 
@@ -90,7 +91,7 @@ def _normalise(V) -> tuple[np.ndarray, np.ndarray]:
     good = np.isfinite(n) & (n > 0)
     U = np.zeros_like(V)
     U[good] = V[good] / n[good, None]
-    return U, good
+    return record_vectors(U), good  # frontier6: claims are proved with the recorded vector
 
 
 def smear_dims(ev, lo, hi, kappa) -> np.ndarray:
@@ -203,7 +204,7 @@ def angular_weights(ev, C, kappa) -> np.ndarray:
     W = np.zeros((n, N))
     fin = np.all(np.isfinite(Th), axis=(1, 2))
     if fin.any():
-        W[fin] = np.linalg.eigh(Th[fin])[1][:, :, 0]
+        W[fin] = record_vectors(np.linalg.eigh(Th[fin])[1][:, :, 0])
     return W
 
 
@@ -345,7 +346,7 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         neg = np.zeros(idx.size, dtype=bool)
         if fin.any():
             w, vecs = np.linalg.eigh(M[fin])
-            E[fin] = vecs[:, :, 0]
+            E[fin] = record_vectors(vecs[:, :, 0])
             neg[fin] = w[:, 0] < 0
         if neg.any():
             r = np.flatnonzero(neg)

@@ -28,6 +28,8 @@ __all__ = ["NavigationResult", "check_gain", "prove_navigation"]
 
 RECORD_FORMAT = "canav-navigation-record/1"
 VERDICTS = ("holds", "fails", "inconclusive")
+_STOPPED = {"boxes": "box budget", "seconds": "time budget", "ids": "record's int32 box ids",
+            "": "budget"}
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,8 @@ class NavigationResult:
         Critical points found numerically (file frame), with their Morse index.
     message : str
     floored : int
-        Undecided boxes given up at the search's width floor (:mod:`.search`).
+        Undecided boxes given up at the search's width floor (:mod:`.search`); the others were
+        left open when a budget ran out (the message says which).
     trace : tuple of (int, float, float)
         ``(boxes examined, seconds of search, undecided volume fraction)`` after every batch.
     """
@@ -193,16 +196,19 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
         und_vol, und = 0.0, ()
     else:
         verdict, status = "inconclusive", "budget"
-        w = out.undecided_hi - out.undecided_lo
-        vols = np.prod(w, axis=1)
-        und_vol = float(vols.sum())
+        und_vol = out.undecided * vol
+        vols = np.prod(out.undecided_hi - out.undecided_lo, axis=1)
         order = np.argsort(-vols, kind="stable")[:20]
         und = tuple(_file_box(prepared, out.undecided_lo[i], out.undecided_hi[i])
                     for i in order)
-        floor = (f", {out.floored} of them given up at the width floor"
-                 if out.floored else "")
-        msg = (f"budget exhausted with {counts['undecided']} undecided boxes{floor} "
-               f"({und_vol / vol:.3g} of the root box's volume)")
+        why = []
+        if out.floored:
+            why.append(f"{out.floored} given up at the width floor")
+        n_open = counts["undecided"] - out.floored
+        if n_open:
+            why.append(f"{n_open} left open when the {_STOPPED[out.stopped]} ran out")
+        msg = (f"{counts['undecided']} undecided boxes ({', '.join(why)}; "
+               f"{und_vol / vol:.3g} of the root box's volume)")
     record = {**base, "verdict": verdict, "tree": out.tree.to_dict(), "witness": None}
     return NavigationResult(verdict, status, kappa, delta, counts, out.boxes, seconds, record,
                             None, und_vol, vol, und, crit_out, msg, out.floored, out.trace)

@@ -1,33 +1,33 @@
-"""The NF branch and bound: a bounded frontier of boxes over ``(q, x)``, closed in batches.
+"""The NF branch and bound: breadth first over ``(q, x)``, closed in batches, no box stored.
 
 Each box is closed by a claim (:mod:`.closing`) or bisected at its split point along the side of
 largest smear of the field (:func:`.closing.smear_dims`; the side is recorded). Which boxes are
 examined first changes neither the claims nor the splits (both depend on the box alone), only
-the numbering of the record and what is left open when the budget runs out:
+the numbering of the record and what is left open when the budget runs out.
 
-* the open boxes are kept by depth and the shallowest (largest) come first, so the undecided
-  volume falls as fast as it can (breadth first); beyond :data:`MAX_OPEN` open boxes the
-  deepest are given up (UNDECIDED leaves), which bounds the memory. Above :data:`WIDE_OPEN`
-  (by default the cap itself) the deepest come first instead (depth first: the frontier then
-  grows by at most ``2 * BATCH`` boxes per level, so a deep finite tree completes in bounded
-  memory, but a region no claim closes takes all the budget: on a two-robot world depth
-  first above 65,536 open boxes left 1.35% of the root undecided after 1.4 M boxes, breadth
-  first 0.02% after 1.5 M);
-* a box still open at depth ``dim * log2(1 / floor)`` (its volume ``floor^dim`` of the root's,
-  as if every side were ``floor`` times the root's) is given up instead of split, so a region
-  no claim closes (e.g. J's collinear critical family) does not take the whole budget;
-  ``floor = 0`` never gives up.
+The boxes are examined breadth first, in increasing id: the largest first, so the undecided
+volume falls as fast as it can, and the splits come out in the record's breadth-first numbering
+(:mod:`.record`: one bit per box). The boxes a batch splits get consecutive split numbers, so
+their children are one range of ids: the open boxes are a queue of id ranges, and a batch's
+boxes are rebuilt from the split record when it is examined (:func:`.record.rebuild_boxes`).
+The memory is thus the record's alone (5 bytes per split; per leaf its claim and its claim's
+data, a vector in a byte per component, :func:`.record.record_vectors`), and no box is given up
+because too many are open (main gave up the deepest beyond 2^22 open boxes, 12 M of them on a
+15-minute paper-fig3 run). A box is left UNDECIDED only
 
-The run ends when no box is left, or when ``max_boxes`` boxes were examined or ``budget_s``
-seconds passed: the boxes still open are then UNDECIDED leaves. The record is stored as it
-grows in compact arrays (5 bytes per split; per leaf its id, its claim and only the data its
-claim needs), which dominate the memory of a long run.
+* at the width floor: open at depth ``dim * log2(1 / floor)`` (its volume ``floor^dim`` of the
+  root's, as if every side were ``floor`` times the root's), so that a region no claim closes
+  (e.g. J's collinear critical family) does not take the whole budget; ``floor = 0`` never
+  gives up;
+* when the budget stops the search (``max_boxes`` boxes examined, ``budget_s`` seconds, or the
+  record's int32 box ids): the boxes still open (``SearchOutcome.stopped`` says which budget).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,25 +42,25 @@ from canav_verify.navigation.record import (
     SADDLES,
     UNDECIDED,
     NavigationTree,
+    rebuild_boxes,
     split_point,
 )
 
 __all__ = ["FLOOR", "SearchOutcome", "run_search"]
 
 BATCH = 16384
-MAX_OPEN = 1 << 22  # cap of the frontier (about 0.45 GB for two robots, 0.6 GB for three)
-WIDE_OPEN = MAX_OPEN  # above this many open boxes the deepest are examined first
 # default width floor (fraction of the root's sides, as a volume): on paper-fig3 the claims
 # close J's collinear family at half-widths of 0.01-0.08 m, 2^-12 to 2^-9 of the root's 81.7 m
 # robot sides, so 2^-14 gives up only well below that (never reached in a 4-minute run)
 FLOOR = 2.0 ** -14
 ID_LIMIT = 2**31 - 1  # the record's box ids are int32: the search stops before them
 MIN_SHARE = 1024  # smallest batch share worth sending to another process
+MAX_LISTED = 20  # undecided boxes kept with their corners (the largest)
 
 
 @dataclass(frozen=True)
 class SearchOutcome:
-    """The tree, the number of boxes examined, whether it ran out of budget, the open boxes.
+    """The tree, the number of boxes examined, whether some box is undecided, and why.
 
     Attributes
     ----------
@@ -68,14 +68,19 @@ class SearchOutcome:
     boxes : int
         Boxes examined.
     exhausted : bool
-        Some box is UNDECIDED (budget, width floor or frontier cap).
+        Some box is UNDECIDED (width floor or budget).
     undecided_lo, undecided_hi : ndarray (n, dim)
-        The UNDECIDED boxes.
+        Up to :data:`MAX_LISTED` of the largest UNDECIDED boxes.
     floored : int
         Boxes given up at the width floor.
     trace : tuple of (int, float, float)
         ``(boxes examined, seconds, undecided volume fraction)`` after every batch (the
         fraction counts open and given-up boxes, relative to the root box).
+    undecided : float
+        Volume fraction (of the root box) of the UNDECIDED leaves.
+    stopped : str
+        What stopped the search before every box was examined: ``"boxes"``, ``"seconds"`` or
+        ``"ids"`` (the int32 box ids); ``""`` when every box was examined.
     """
 
     tree: NavigationTree
@@ -85,98 +90,63 @@ class SearchOutcome:
     undecided_hi: np.ndarray
     floored: int = 0
     trace: tuple = ()
+    undecided: float = 0.0
+    stopped: str = ""
 
 
-class _Frontier:
-    """Open boxes bucketed by depth; chunks of ``(lo, hi, ids)`` arrays, last in first out."""
+class _Array:
+    """A growable 1-D array (capacity doubled when full)."""
 
-    def __init__(self, root_w):
-        self.root_w = root_w
-        self.buckets: dict[int, list] = {}
-        self.size = 0
-        self.volume = 0.0  # fraction of the root box
+    def __init__(self, dtype):
+        self.a = np.empty(1 << 12, dtype=dtype)
+        self.n = 0
 
-    def push(self, depth: int, lo, hi, ids, vol: float) -> None:
-        if ids.size:
-            self.buckets.setdefault(depth, []).append((lo, hi, ids, vol))
-            self.size += ids.size
-            self.volume += vol
+    def extend(self, v) -> None:
+        m = self.n + v.size
+        if m > self.a.size:
+            grown = np.empty(max(m, 2 * self.a.size), dtype=self.a.dtype)
+            grown[:self.n] = self.a[:self.n]
+            self.a = grown
+        self.a[self.n:m] = v
+        self.n = m
 
-    def pop(self, n: int, deepest: bool):
-        """Up to ``n`` boxes of one depth (the smallest depth, or the largest)."""
-        d = max(self.buckets) if deepest else min(self.buckets)
-        chunks = self.buckets[d]
-        parts, size = [], 0
-        while chunks and size < n:
-            lo, hi, ids, vol = chunks.pop()
-            if size + ids.size > n:
-                k = n - size
-                part = float(_volumes(lo[:k], hi[:k], self.root_w).sum())
-                chunks.append((lo[k:], hi[k:], ids[k:], vol - part))
-                lo, hi, ids, vol = lo[:k].copy(), hi[:k].copy(), ids[:k].copy(), part
-            parts.append((lo, hi, ids, vol))
-            size += ids.size
-        if not chunks:
-            del self.buckets[d]
-        self.size -= size
-        vol = sum(p[3] for p in parts)
-        self.volume -= vol
-        lo, hi, ids = (np.concatenate([p[k] for p in parts]) for k in range(3))
-        return d, lo, hi, ids
-
-    def drain(self):
-        """Every open chunk ``(depth, lo, hi, ids, volume)``, shallowest first (deterministic)."""
-        out = [(d, *c) for d in sorted(self.buckets) for c in self.buckets[d]]
-        self.buckets, self.size, self.volume = {}, 0, 0.0
-        return out
+    def view(self) -> np.ndarray:
+        return self.a[:self.n]
 
 
 class _Leaves:
-    """The leaves in order of creation: id and claim, plus each claim's own data only."""
+    """The leaves in increasing id (the order of the search): claim, plus its own data only."""
 
     def __init__(self, q: int):
         self.q = q
-        self.ids, self.codes, self.con, self.vec, self.mask, self.rad = [], [], [], [], [], []
+        self.codes, self.con, self.vec, self.mask, self.rad = [], [], [], [], []
 
-    def add(self, ids, codes, con=None, vec=None, mask=None, rad=None) -> None:
-        n = ids.size
-        if n == 0:
+    def add(self, codes, con=None, vec=None, mask=None, rad=None) -> None:
+        if codes.size == 0:
             return
-        self.ids.append(ids.astype(np.int64, copy=False))
         self.codes.append(codes.astype(np.uint8, copy=False))
+        if con is None:
+            return
         has_vec = _has_vec(codes)
-        has_mask = has_vec | (codes == RADIAL)
-        if con is not None:
-            self.con.append(con[codes == OUTSIDE].astype(np.uint8))
-            self.vec.append(vec[has_vec])
-            self.mask.append(mask[has_mask].astype(np.uint32))
-            self.rad.append(rad[codes == RADIAL].astype(np.int8))
+        v = vec[has_vec]
+        small = v.astype(np.int8)
+        # integer vectors (record_vectors) are kept in a byte per component
+        self.vec.append(small if np.array_equal(small, v) else v)
+        self.con.append(con[codes == OUTSIDE].astype(np.uint8))
+        self.mask.append(mask[has_vec | (codes == RADIAL)].astype(np.uint32))
+        self.rad.append(rad[codes == RADIAL].astype(np.int8))
 
-    def nbytes(self) -> int:
-        return sum(a.nbytes for lst in (self.ids, self.codes, self.con, self.vec, self.mask,
-                                         self.rad) for a in lst)
-
-    def sorted(self):
-        """``(codes, constraint, vectors, masks, radial)`` in increasing leaf id."""
-        ids = np.concatenate(self.ids)
-        self.ids = []  # each list is freed once concatenated (the peak of a long run)
-        codes = np.concatenate(self.codes)
-        self.codes = []
-        order = np.argsort(ids, kind="stable")
-        del ids
-        out = [codes[order]]
-        for sel, name, shape, dt in (
-                (codes == OUTSIDE, "con", (0,), np.uint8),
-                (_has_vec(codes), "vec", (0, self.q), np.float64),
-                (_has_vec(codes) | (codes == RADIAL), "mask", (0,), np.uint32),
-                (codes == RADIAL, "rad", (0,), np.int8)):
+    def arrays(self):
+        """``(codes, constraint, vectors, masks, radial)``, each list freed once joined."""
+        out = []
+        for name, shape, dt in (("codes", (0,), np.uint8), ("con", (0,), np.uint8),
+                                ("vec", (0, self.q), np.float64), ("mask", (0,), np.uint32),
+                                ("rad", (0,), np.int8)):
             lst = getattr(self, name)
-            sub = np.concatenate(lst) if lst else np.zeros(shape, dtype=dt)
+            out.append(np.concatenate(lst).astype(dt, copy=False) if lst
+                       else np.zeros(shape, dtype=dt))
             setattr(self, name, [])
             del lst
-            rank = np.cumsum(sel) - 1
-            out.append(sub[rank[order[sel[order]]]])
-            del sub, rank
         return tuple(out)
 
 
@@ -210,30 +180,45 @@ def _examine_in_worker(args) -> tuple:
 
 
 class _Growth:
-    """The branch and bound's state: frontier, splits and leaves (numbered from the root, 0)."""
+    """The branch and bound's state: open id ranges, splits and leaves (root id 0)."""
 
-    def __init__(self, ev, kappa, floor: float, root_w, pool=None, workers: int = 1):
-        self.ev, self.kappa, self.root_w = ev, kappa, root_w
+    def __init__(self, ev, kappa, floor: float, root, pool=None, workers: int = 1):
+        self.ev, self.kappa = ev, kappa
+        self.rlo, self.rhi = (np.asarray(r, dtype=np.float64) for r in root)
+        self.root_w = self.rhi - self.rlo
         self.pool, self.workers = pool, workers
-        self.saddle_width = 0.05 * float(np.max(root_w))
+        self.saddle_width = 0.05 * float(np.max(self.root_w))
         dim = ev.region.dim
         self.max_depth = int(np.ceil(dim * np.log2(1.0 / floor))) if floor > 0 else np.inf
-        self.front = _Frontier(root_w)
-        self.parents, self.dims = [], []
-        self.n_splits = 0
+        # open boxes: [first id, end id, depth, volume fraction], in increasing id
+        self.queue = deque([[0, 1, 0, 1.0]])
+        self.n_open, self.open_vol = 1, 1.0
+        self.parents, self.dims = _Array(np.int32), _Array(np.uint8)
         self.leaves = _Leaves(ev.psi.dim)
-        self.und_lo, self.und_hi = [], []
+        self.listed_lo, self.listed_hi = [], []  # floored boxes kept with their corners
         self.given_up = 0.0
         self.floored = self.boxes = 0
         self.trace = []
-        self.exhausted = False
+        self.stopped = ""
 
-    def _give_up(self, lo, hi, ids) -> None:
-        self.leaves.add(ids, np.full(ids.size, UNDECIDED, dtype=np.uint8))
-        self.und_lo.append(lo)
-        self.und_hi.append(hi)
-        self.given_up += float(_volumes(lo, hi, self.root_w).sum())
-        self.exhausted = True
+    def _boxes(self, ids):
+        return rebuild_boxes(self.rlo, self.rhi, self.parents.view(), self.dims.view(), ids)
+
+    def _pop(self, n: int):
+        """Up to ``n`` open boxes of the first range (one depth): ``(depth, ids, lo, hi)``."""
+        first = self.queue[0]
+        a, b, depth, vol = first
+        m = min(b - a, n)
+        ids = np.arange(a, a + m, dtype=np.int64)
+        lo, hi = self._boxes(ids)
+        if m == b - a:
+            self.queue.popleft()
+        else:
+            vol = float(_volumes(lo, hi, self.root_w).sum())
+            first[0], first[3] = a + m, first[3] - vol
+        self.n_open -= m
+        self.open_vol -= vol
+        return depth, ids, lo, hi
 
     def _examine(self, lo, hi) -> tuple:
         """:func:`_examine`, its rows shared out to the pool (this process takes the first
@@ -251,62 +236,84 @@ class _Growth:
         return tuple(np.concatenate([p[k] for p in parts]) for k in range(6))
 
     def grow(self, max_boxes: int, deadline: float, t0: float, progress=None) -> None:
-        """Examine batches until the frontier is empty or a budget is spent."""
-        front = self.front
-        while front.size:
-            if (self.boxes >= max_boxes or time.perf_counter() > deadline
-                    or 2 * (self.n_splits + BATCH) + 2 > ID_LIMIT):
-                self.exhausted = True
+        """Examine batches until no box is open or a budget is spent."""
+        while self.queue:
+            if self.boxes >= max_boxes:
+                self.stopped = "boxes"
+            elif time.perf_counter() > deadline:
+                self.stopped = "seconds"
+            elif 2 * (self.parents.n + BATCH) + 2 > ID_LIMIT:
+                self.stopped = "ids"
+            if self.stopped:
                 break
-            depth, lo, hi, ids = front.pop(BATCH, deepest=front.size > WIDE_OPEN)
-            self.boxes += lo.shape[0]
+            depth, ids, lo, hi = self._pop(BATCH)
+            self.boxes += ids.size
             code, con, vec, mask, rad, j = self._examine(lo, hi)
-            done = code != OPEN
-            self.leaves.add(ids[done], code[done], con[done], vec[done], mask[done], rad[done])
-            op = ~done
-            if depth >= self.max_depth and op.any():
+            op = code == OPEN
+            if depth >= self.max_depth and op.any():  # the width floor: give up
+                code = code.copy()
+                code[op] = UNDECIDED
                 self.floored += int(op.sum())
-                self._give_up(lo[op], hi[op], ids[op])
-            elif op.any():
-                plo, phi, pid = lo[op], hi[op], ids[op]
-                k = self.n_splits + np.arange(pid.size, dtype=np.int64)
-                self.n_splits += pid.size
-                self.parents.append(pid.astype(np.int32))
-                self.dims.append(j.astype(np.uint8))
-                r = np.arange(pid.size)
+                self.given_up += float(_volumes(lo[op], hi[op], self.root_w).sum())
+                self._list(lo[op], hi[op])
+                op[:] = False
+            leaf = ~op
+            self.leaves.add(code[leaf], con[leaf], vec[leaf], mask[leaf], rad[leaf])
+            if op.any():
+                k0 = self.parents.n
+                self.parents.extend(ids[op].astype(np.int32))
+                self.dims.extend(j.astype(np.uint8))
+                # the children 2k+1, 2k+2 of the new splits k0 .. k1 - 1: one range of ids
+                plo, phi = lo[op], hi[op]
+                r = np.arange(plo.shape[0])
                 mid = split_point(plo[r, j], phi[r, j])
                 ahi, blo = phi.copy(), plo.copy()
                 ahi[r, j] = mid
                 blo[r, j] = mid
-                clo, chi = np.concatenate([plo, blo]), np.concatenate([ahi, phi])
-                front.push(depth + 1, clo, chi, np.concatenate([2 * k + 1, 2 * k + 2]),
-                           float(_volumes(clo, chi, self.root_w).sum()))
-            while front.size > MAX_OPEN:  # the cap: give up the deepest boxes
-                self._give_up(*front.pop(front.size - MAX_OPEN, deepest=True)[1:])
+                vol = float(_volumes(plo, ahi, self.root_w).sum()
+                            + _volumes(blo, phi, self.root_w).sum())
+                self.queue.append([2 * k0 + 1, 2 * self.parents.n + 1, depth + 1, vol])
+                self.n_open += 2 * r.size
+                self.open_vol += vol
             self.trace.append((self.boxes, time.perf_counter() - t0,
-                               front.volume + self.given_up))
+                               self.open_vol + self.given_up))
             if progress is not None:
-                progress(self.boxes, front.size)
+                progress(self.boxes, self.n_open)
+
+    def _list(self, lo, hi) -> None:
+        room = MAX_LISTED - sum(a.shape[0] for a in self.listed_lo)
+        if room > 0:
+            self.listed_lo.append(lo[:room])
+            self.listed_hi.append(hi[:room])
 
     def close_out(self) -> None:
-        """The boxes still open become UNDECIDED leaves."""
-        for _, lo, hi, ids, _ in self.front.drain():
-            self._give_up(lo, hi, ids)
+        """The boxes still open become UNDECIDED leaves (the first, the largest, listed)."""
+        if not self.queue:
+            return
+        first = np.arange(self.queue[0][0], min(self.queue[0][1],
+                                                self.queue[0][0] + MAX_LISTED))
+        lo, hi = self._boxes(first)
+        self.listed_lo.insert(0, lo)
+        self.listed_hi.insert(0, hi)
+        self.leaves.add(np.full(self.n_open, UNDECIDED, dtype=np.uint8))
+        self.given_up += self.open_vol
+        self.queue.clear()
+        self.n_open, self.open_vol = 0, 0.0
 
     def outcome(self, region) -> SearchOutcome:
-        codes, con, vec, msk, rad = self.leaves.sorted()
+        codes, con, vec, msk, rad = self.leaves.arrays()
         self.leaves = None
-        rlo, rhi = region.root
-        p = np.concatenate(self.parents) if self.parents else np.zeros(0, np.int32)
         tree = NavigationTree(
-            dim=region.dim, root_lo=rlo, root_hi=rhi, split_parent=p,
-            split_dim=np.concatenate(self.dims) if self.dims else np.zeros(0, np.uint8),
-            claims=codes, constraint=con, vectors=vec, masks=msk, radial=rad)
+            dim=region.dim, root_lo=self.rlo, root_hi=self.rhi,
+            split_parent=self.parents.view(), split_dim=self.dims.view(), claims=codes,
+            constraint=con, vectors=vec, masks=msk, radial=rad)
         d = region.dim
-        return SearchOutcome(tree, self.boxes, self.exhausted,
-                             np.concatenate(self.und_lo) if self.und_lo else np.zeros((0, d)),
-                             np.concatenate(self.und_hi) if self.und_hi else np.zeros((0, d)),
-                             self.floored, tuple(self.trace))
+        lo = np.concatenate(self.listed_lo)[:MAX_LISTED] if self.listed_lo else np.zeros((0, d))
+        hi = np.concatenate(self.listed_hi)[:MAX_LISTED] if self.listed_hi else np.zeros((0, d))
+        exhausted = bool(self.stopped) or self.floored > 0
+        return SearchOutcome(tree, self.boxes, exhausted, lo, hi, self.floored,
+                             tuple(self.trace), self.given_up if exhausted else 0.0,
+                             self.stopped)
 
 
 def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
@@ -332,16 +339,13 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
         the main module).
     """
     region = ev.region
-    rlo, rhi = region.root
     t0 = time.perf_counter()
     pool = None
     if workers > 1:
         pool = mp.get_context("spawn").Pool(workers - 1, _init_worker,
                                             (region.prepared, region.delta))
     try:
-        g = _Growth(ev, kappa, floor, rhi - rlo, pool, workers)
-        g.front.push(0, rlo[None, :].copy(), rhi[None, :].copy(), np.zeros(1, dtype=np.int64),
-                     1.0)
+        g = _Growth(ev, kappa, floor, region.root, pool, workers)
         g.grow(max_boxes, t0 + budget_s, t0, progress)
     finally:
         if pool is not None:
