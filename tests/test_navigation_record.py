@@ -141,6 +141,10 @@ def test_format_2_round_trip_and_rebuilt_boxes(monotone):
     lo, hi, ids = _recursive_boxes(t)
     blo, bhi, bids = back.boxes()
     assert np.array_equal(ids, bids) and np.array_equal(lo, blo) and np.array_equal(hi, bhi)
+    sel = back.claims == OUTSIDE
+    slo, shi, sids = back.boxes(sel)
+    assert np.array_equal(sids, ids[sel]) and np.array_equal(slo, lo[sel])
+    assert np.array_equal(shi, hi[sel])
     # a batch at a time: the same boxes and the same rows of data
     parts = list(back.leaf_batches(size=17))
     assert np.array_equal(np.concatenate([p.lo for p in parts]), lo)

@@ -1,6 +1,7 @@
 """The first certified team: ref-two-robots-certified through the navigation route (slow:
-its NF proof examines about 8.2 M boxes, a few minutes on 2 cores, and its record is about
-180 MB of JSON, which is why no certificate of it is committed)."""
+its NF proof examines about 8.2 M boxes, a few minutes on 2 cores). Its record in format 2 is
+about 7 MB of JSON (180 MB in format 1): the certificate stays under the 20 MB that lets it be
+committed."""
 
 import json
 import subprocess
@@ -20,6 +21,7 @@ def test_ref_two_robots_certified_is_certified_through_nf_and_re_checks(tmp_path
     r = _canav("certify", "ref-two-robots-certified", "--out", str(out), "--no-report")
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.startswith("navigation function certified")
+    assert (out / "certificate.json").stat().st_size < 20e6
     cert = json.loads((out / "certificate.json").read_text())
     nav = cert["conditions"]["navigation"]
     assert cert["verdict"] == "holds" and cert["route"] == "navigation"

@@ -42,14 +42,12 @@ BUDGET_OVERRIDES = {
     # these budgets certify takes ~7 min and the check ~1.5 min on 2 busy cores (NF closes no
     # box of its 5,000: inconclusive, as for the packet-dropping team of paper-fig3)
     "paper-fig4": {"max_boxes": 2_000, "navigation_max_boxes": 5_000},
+    # the certified team (frontier6): NF needs about 8.2 M boxes; format 2 keeps its record at
+    # about 7 MB of JSON (180 MB in format 1, when it was skipped)
+    "ref-two-robots-certified": {"navigation_max_boxes": 20_000_000},
 }
 
-SKIPPED: dict[str, str] = {
-    "ref-two-robots-certified": (
-        "its navigation-function proof has about 8.2 M leaves (about 170 MB of JSON): too large "
-        "to commit; `canav certify ref-two-robots-certified` decides it in a few minutes and a "
-        "slow test certifies and re-checks it"),
-}
+SKIPPED: dict[str, str] = {}
 """Bundled scenarios without a committed certificate, with the reason."""
 
 

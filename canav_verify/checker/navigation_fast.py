@@ -241,7 +241,8 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     ----------
     ch : navigation_replay._Checker
         The re-check's pieces (layout, parts, region) for this deployment.
-    tree : NavigationTree
+    tree : NavigationTree or LeafBatch
+        The leaves (their claims and data).
     lo, hi : numpy.ndarray
         The leaf boxes.
     kappa : float
@@ -250,7 +251,8 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     out = np.zeros(claims.size, dtype=bool)
     if not fpu_mode.available() or not claims.size:
         return out
-    fast = _Fast(ch)
+    fast = ch.__dict__.get("fast_pass") or _Fast(ch)
+    ch.fast_pass = fast  # one per checker: its layouts are compiled once for all batches
     io, iv, im, ir = _data_index(claims, tree)
     try:
         for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR, SADDLE_RADIAL):

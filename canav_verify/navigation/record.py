@@ -357,8 +357,9 @@ class NavigationTree:
                             self.radial[rows[3]:end[3]])
             rows = end
 
-    def boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(lo, hi, ids)`` of every leaf (increasing id), after checking the split record
+    def boxes(self, select=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(lo, hi, ids)`` of every leaf, or of the leaves where ``select`` (a boolean per
+        leaf) is true, in increasing id, after checking the split record
         (:meth:`leaf_batches` holds one batch of boxes at a time instead).
 
         Raises
@@ -366,11 +367,15 @@ class NavigationTree:
         ArgumentError
             When the record is not a binary tree over the root box.
         """
-        parts = list(self.leaf_batches())
-        if not parts:  # pragma: no cover - a tree has at least its root
-            return np.zeros((0, self.dim)), np.zeros((0, self.dim)), np.zeros(0, np.int64)
-        return (np.concatenate([p.lo for p in parts]), np.concatenate([p.hi for p in parts]),
-                np.concatenate([p.ids for p in parts]))
+        ids = self.leaf_ids()
+        if select is not None:
+            ids = ids[np.asarray(select, dtype=bool).reshape(-1)]
+        parts = [rebuild_boxes(self.root_lo, self.root_hi, self.split_parent, self.split_dim,
+                               ids[a:a + LEAF_BATCH]) for a in range(0, ids.size, LEAF_BATCH)]
+        if not parts:
+            return np.zeros((0, self.dim)), np.zeros((0, self.dim)), ids
+        return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
+                ids)
 
     def to_dict(self) -> dict:
         """Compact, deterministic JSON form (format 2, see the module docstring)."""
