@@ -1,7 +1,7 @@
 """Independent re-check of a navigation record in arb arithmetic (python-flint).
 
 Rebuilds the region from the workspace (not from the record), the leaf boxes from the split
-record, and re-proves every closed leaf's claim and the failure witness with evaluators that
+record (a batch of leaves at a time, :meth:`NavigationTree.leaf_batches`), and re-proves every closed leaf's claim and the failure witness with evaluators that
 :mod:`canav_verify.checker.arb_code` generates from the same SymPy pieces: arb balls first,
 then intervals with exact arb end points (:mod:`canav_verify.checker.arb_endpoints`) where balls
 are too wide. A batched first pass in directed rounding (:mod:`.navigation_fast`) proves most

@@ -129,7 +129,8 @@ class _Leaves:
             return
         has_vec = _has_vec(codes)
         v = vec[has_vec]
-        small = v.astype(np.int8)
+        with np.errstate(invalid="ignore"):
+            small = v.astype(np.int8)
         # integer vectors (record_vectors) are kept in a byte per component
         self.vec.append(small if np.array_equal(small, v) else v)
         self.con.append(con[codes == OUTSIDE].astype(np.uint8))
