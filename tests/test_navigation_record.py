@@ -209,6 +209,8 @@ def test_the_search_proves_each_claim_with_the_recorded_vector(proved):
     v = t.vectors
     assert v.shape[0] > 100
     assert np.all(v == np.rint(v)) and np.abs(v).max() == 127
+    assert np.array_equal(record_vectors(v[np.abs(v).max(axis=1) == 127]),
+                          v[np.abs(v).max(axis=1) == 127])  # already on the grid
     assert np.all(np.abs(v).max(axis=1) > 0)
     assert recheck_navigation(r.record, p, arith="arb") == []
 
