@@ -257,8 +257,9 @@ def test_malformed_format_2_records_are_rejected(proved):
     bad = copy.deepcopy(d)
     bad["vectors"] = "not base64!"
     assert recheck_navigation({**r.record, "tree": bad}, p)[0].startswith("tree:")
-    bad = dict(d, n_splits=d["n_splits"] + 1)
-    assert recheck_navigation({**r.record, "tree": bad}, p)[0].startswith("tree:")
+    for n in (d["n_splits"] + 1, d["n_splits"] - 1, 2**31 - 2):  # not the bits recorded
+        bad = dict(d, n_splits=n)
+        assert recheck_navigation({**r.record, "tree": bad}, p)[0].startswith("tree:")
 
 
 def test_rebuild_boxes_of_any_ids():

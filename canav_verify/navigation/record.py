@@ -68,7 +68,7 @@ SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR)
 SPLIT_RULE = ("split k cuts box split_parent[k] along split_dim[k] at lo + (hi - lo) / 2 "
               "(IEEE double); children 2k+1 (lower half) and 2k+2 (upper half); root id 0")
 VECTOR_GRID = 127.0  # record_vectors: the largest component of a recorded vector
-LEAF_BATCH = 1 << 17  # leaves per batch of rebuilt boxes (about 13 MB of boxes for 8-D)
+LEAF_BATCH = 1 << 17  # leaves per batch of rebuilt boxes (17 MB of corners for 8-D boxes)
 # per-leaf arrays: (name, dtype in format 1 and 2)
 _LEAF_FIELDS = (("claims", "u1"), ("constraint", "u1"), ("masks", "<u4"), ("radial", "i1"))
 
@@ -433,9 +433,11 @@ def _read_format2(data, n: int, dim: int) -> dict:
         raise ArgumentError(f"encoding: expected 'zlib+base64', got {data.get('encoding')!r}")
     if "split_nodes" in data:
         bits = _unpack(data["split_nodes"], "u1", (2 * n + 8) // 8, "split_nodes")
+        if bits.size != (2 * n + 8) // 8:  # before unpacking: n is only declared
+            raise ArgumentError(f"split_nodes: {bits.size} bytes for the {n} splits declared")
         split = np.unpackbits(bits, count=2 * n + 1, bitorder="little").astype(bool)
         parent = np.flatnonzero(split)
-        if parent.size != n or bits.size != (2 * n + 8) // 8:
+        if parent.size != n:
             raise ArgumentError(f"n_splits: {n} declared, {parent.size} split boxes recorded")
     else:
         parent = _unpack(data["split_parent"], "<i4", n, "split_parent")
