@@ -12,13 +12,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from canav_verify.checker.navigation_replay import recheck_navigation
+from canav_verify.checker.navigation_replay import _Checker, _leaf_ok, recheck_navigation
 from canav_verify.navigation import closing, search
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
-from canav_verify.navigation.record import CLAIM_NAMES, UNDECIDED, NavigationTree
+from canav_verify.navigation.record import (
+    CLAIM_NAMES,
+    SADDLE_ANGULAR,
+    UNDECIDED,
+    NavigationTree,
+)
 from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import loads_workspace
 
 WORLD = """
@@ -240,3 +246,27 @@ def test_two_workers_give_the_same_record(one, monkeypatch):
     assert r.verdict == "holds" and r.boxes == single.boxes
     assert r.record["tree"] == single.tree.to_dict()
     assert recheck_navigation(r.record, p) == []
+
+
+def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves():
+    """Regression (paper-fig3, a 120 s run's record failed its re-check): the angular claim is
+    tried on boxes whose shell mask is not 0, and was recorded with that mask, which the re-check
+    refuses for this claim; it uses no mask, so the record holds 0 and the leaf re-proves."""
+    ws = load_scenario("paper-fig3")
+    region = navigation_region(prepare(ws), delta=ws.certification.delta)
+    ev = ClaimEvaluators(region)
+    lo = np.array([[16.59591688709858, 0.0, 17.872525878413853, 8.936262939206927, 20.0,
+                    -2.0000000000230007]])
+    hi = np.array([[17.872525878413853, 2.5532179826305503, 20.425743861044403,
+                    10.212871930522201, 21.000000000011504, -1.0000000000115004]])
+    kappa = ws.navigation.kappa
+    rlo, rhi = region.root
+    cl = closing.close_batch(ev, lo, hi, kappa, saddle_width=0.05 * float(np.max(rhi - rlo)))
+    assert cl.code[0] == SADDLE_ANGULAR and cl.mask[0] != 0
+    leaves = search._Leaves(ev.psi.dim)
+    leaves.add(cl.code, cl.constraint, cl.vector, cl.mask, cl.radial)
+    _, _, vec, masks, _ = leaves.arrays()
+    assert masks.tolist() == [0]
+    ch = _Checker(region)
+    assert _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], masks[0]))
+    assert not _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], cl.mask[0]))

@@ -53,7 +53,7 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["CLAIM_NAMES", "FORMAT", "FORMATS", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
+__all__ = ["CLAIM_NAMES", "FORMAT", "FORMATS", "MASKLESS", "NO_CRITICAL", "OUTSIDE", "RADIAL", "SADDLE",
            "SADDLES", "SADDLE_ANGULAR", "SADDLE_CENTRED", "SADDLE_RADIAL", "UNDECIDED",
            "LeafBatch", "NavigationTree", "pack_field", "rebuild_boxes", "record_vectors",
            "split_point"]
@@ -65,6 +65,7 @@ SADDLE_ANGULAR = 7  # orbit5: the angular saddle claim (navigation/angular.py)
 CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
                "saddle_radial", "saddle_angular")
 SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR)
+MASKLESS = (SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR)  # their recorded mask is 0
 SPLIT_RULE = ("split k cuts box split_parent[k] along split_dim[k] at lo + (hi - lo) / 2 "
               "(IEEE double); children 2k+1 (lower half) and 2k+2 (upper half); root id 0")
 VECTOR_GRID = 127.0  # record_vectors: the largest component of a recorded vector

@@ -36,6 +36,7 @@ from canav_verify.navigation.closing import OPEN, close_batch, smear_dims
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
+    MASKLESS,
     NO_CRITICAL,
     OUTSIDE,
     RADIAL,
@@ -134,6 +135,9 @@ class _Leaves:
         # integer vectors (record_vectors) are kept in a byte per component
         self.vec.append(small if np.array_equal(small, v) else v)
         self.con.append(con[codes == OUTSIDE].astype(np.uint8))
+        # a claim that uses no shell mask is recorded with mask 0 (the angular claim is tried
+        # on boxes of any mask, and the re-check refuses it with another)
+        mask = np.where(np.isin(codes, MASKLESS), 0, mask)
         self.mask.append(mask[has_vec | (codes == RADIAL)].astype(np.uint32))
         self.rad.append(rad[codes == RADIAL].astype(np.int8))
 
