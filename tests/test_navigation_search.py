@@ -79,7 +79,7 @@ def _tiles_root(tree, region):
     return float(np.prod((hi - lo) / w, axis=1).sum())
 
 
-def _reference_leaves(ev, kappa, batch=32):
+def _reference_leaves(ev, kappa, batch=512):
     """An independent search: depth first, every open box stored with its corners, no record;
     the leaves as ``(lo, hi, claim)``."""
     rlo, rhi = (np.asarray(r, dtype=float) for r in ev.region.root)
