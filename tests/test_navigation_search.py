@@ -251,7 +251,8 @@ def test_two_workers_give_the_same_record(one, monkeypatch):
 def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves():
     """Regression (paper-fig3, a 120 s run's record failed its re-check): the angular claim is
     tried on boxes whose shell mask is not 0, and was recorded with that mask, which the re-check
-    refuses for this claim; it uses no mask, so the record holds 0 and the leaf re-proves."""
+    refuses for this claim; it uses no mask, so the record holds 0 and the leaf re-proves (both
+    the claim's closing, cone6, and the recording, frontier6, now give it mask 0)."""
     ws = load_scenario("paper-fig3")
     region = navigation_region(prepare(ws), delta=ws.certification.delta)
     ev = ClaimEvaluators(region)
@@ -262,7 +263,7 @@ def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves():
     kappa = ws.navigation.kappa
     rlo, rhi = region.root
     cl = closing.close_batch(ev, lo, hi, kappa, saddle_width=0.05 * float(np.max(rhi - rlo)))
-    assert cl.code[0] == SADDLE_ANGULAR and cl.mask[0] != 0
+    assert cl.code[0] == SADDLE_ANGULAR
     leaves = search._Leaves(ev.psi.dim)
     leaves.add(cl.code, cl.constraint, cl.vector, cl.mask, cl.radial)
     _, _, vec, masks, _ = leaves.arrays()
