@@ -270,4 +270,4 @@ def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves():
     assert masks.tolist() == [0]
     ch = _Checker(region)
     assert _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], masks[0]))
-    assert not _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], cl.mask[0]))
+    assert not _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], 1))  # a shell mask
