@@ -245,7 +245,8 @@ def _how(res) -> str:
     """How a replay re-proved its leaves (fast directed rounding, arb, refined, contractions)."""
     text = f"{res.n_fast} by directed rounding, the rest in arb, {res.n_refined} refined"
     if res.n_contractions:
-        text += f"; {res.n_contractions} contractions"
+        text += (f"; {res.n_contractions} contractions ({res.n_hc4_directed} by the directed "
+                 f"HC4, {res.n_hc4_arb} by the arb HC4)")
     return text
 
 

@@ -7,21 +7,34 @@ removed part, so the replay cuts ``B - B'`` into at most two slabs per dimension
 whose union with ``B'`` is ``B``) and re-proves every slab like a leaf of
 :mod:`.leaf_replay`: ``OUTSIDE`` for an emptiness tree, ``BOUNDED`` (certainly outside the region,
 or the objective within the claim) otherwise. The fast directed-rounding pass decides most
-slabs at once; the rest go to arb leaf by leaf with the same refinement; a record whose slabs
-still do not re-prove gets the checker's arb HC4 (:mod:`.contract`) before it fails. No backward
-(inverse) operation is trusted on the fast path: only forward enclosures of the slabs.
+slabs at once. A record with a slab it cannot decide goes to the checker's vectorised HC4 in
+directed rounding (:mod:`.directed_hc4`, all such records at once): its own contraction of ``B``
+under the region's conjuncts and the cut at the claim (``f >= U`` for a sup, ``f <= L`` for an
+inf, none for an emptiness tree) must come out empty or inside ``B'``; failing that, each slab
+(bisected up to :data:`SLAB_DEPTH` times) must contract to empty. The records it does not
+re-prove go to arb leaf by leaf with the same refinement, and a record whose slabs still do not
+re-prove gets the checker's scalar arb HC4 (:mod:`.contract`) before it fails.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
+import sympy as sp
 
+from canav_verify.checker import fpu_mode
 from canav_verify.checker.contract import check_contractions
+from canav_verify.checker.directed_hc4 import DirectedHC4, conjuncts, contract_boxes
 from canav_verify.checker.tree_reader import BOUNDED, OUTSIDE
+from canav_verify.errors import CanavError
 
-__all__ = ["replay", "slabs"]
+__all__ = ["SLAB_DEPTH", "directed_records", "replay", "slabs"]
+
+SLAB_DEPTH = 3
+"""Bisection levels of a slab the directed HC4 could not empty at once."""
 
 _CHUNK = 16
 """Records handed to the arb HC4 at once: the first chunk with a record that does not re-prove
@@ -75,6 +88,70 @@ class _Records:
         return tuple(a.copy() for a in self.rows)
 
 
+def _problem(tree, forms, region, claim):
+    """The directed HC4 and its ranges: the region's conjuncts and the cut at the claim."""
+    cons = conjuncts(region.constraint)
+    exprs = [e for e, _, _ in cons]
+    ranges = [(a, b) for _, a, b in cons]
+    if tree.kind != "empty":
+        for f in forms:
+            exprs.append(sp.sympify(f))
+            ranges.append((claim, math.inf) if tree.kind == "sup" else (-math.inf, claim))
+    return DirectedHC4(region.symbols, exprs), ranges
+
+
+def directed_records(tree, forms, region, claim, r) -> np.ndarray:
+    """Which of the records ``r`` the directed HC4 re-proves (a boolean array over ``r``).
+
+    Each box as created, ``B``, is contracted under the region's conjuncts and the cut at the
+    claim: a result that is empty, or inside the recorded ``B'`` (a record that kept a box),
+    proves that every point of ``B`` that matters lies in ``B'``. For the others every slab of
+    ``B - B'`` (``B`` itself for an emptied record) is contracted, bisected up to
+    :data:`SLAB_DEPTH` levels, and must come out empty.
+    """
+    r = np.asarray(r, dtype=np.int64)
+    ok = np.zeros(r.size, dtype=bool)
+    if tree.kind != "empty" and claim == (math.inf if tree.kind == "sup" else -math.inf):
+        return ~ok  # a trivial claim
+    if not r.size or (tree.kind != "empty" and math.isnan(claim)):
+        return ok
+    _, pre_lo, pre_hi, lo, hi = (a[r] for a in tree.contractions)
+    try:
+        hc4, ranges = _problem(tree, forms, region, claim)
+    except (CanavError, NotImplementedError):
+        return ok  # a node the checker's DAG cannot take: arb decides
+    gone = np.isnan(lo).all(axis=1)
+    first = contract_boxes(hc4, ranges, pre_lo, pre_hi, np.where(gone[:, None], pre_lo, lo),
+                           np.where(gone[:, None], pre_hi, hi))
+    ok = first.empty | (first.inside & ~gone)
+    rest = np.flatnonzero(~ok)
+    if not rest.size:
+        return ok
+    rec, p_lo, p_hi = slabs(pre_lo[rest], pre_hi[rest], lo[rest], hi[rest])
+    rec = rest[rec]
+    root = np.asarray(tree.root_hi, float) - np.asarray(tree.root_lo, float)
+    scale = np.where(root > 0, root, 1.0)
+    for depth in range(SLAB_DEPTH + 1):
+        keep = ~contract_boxes(hc4, ranges, p_lo, p_hi).empty
+        rec, p_lo, p_hi = rec[keep], p_lo[keep], p_hi[keep]
+        if not rec.size or depth == SLAB_DEPTH:
+            break
+        j = np.argmax((p_hi - p_lo) / scale, axis=1)
+        rows = np.arange(rec.size)
+        a, b = p_lo[rows, j], p_hi[rows, j]
+        m = a + (b - a) / 2.0
+        split = (a < m) & (m < b)
+        lo2, hi1 = p_lo.copy(), p_hi.copy()
+        hi1[rows, j] = np.where(split, m, b)
+        lo2[rows, j] = np.where(split, m, a)
+        rec = np.concatenate([rec, rec[split]])
+        p_lo = np.concatenate([p_lo, lo2[split]])
+        p_hi = np.concatenate([hi1, p_hi[split]])
+    ok[rest] = True
+    ok[np.unique(rec)] = False
+    return ok
+
+
 def replay(leaves, tree, forms, region, claim, arith, refine_depth, prec, counts) -> str:
     """Re-prove every contraction record of ``tree``; the first failure named, or ``""``."""
     ids, pre_lo, pre_hi, lo, hi = tree.contractions
@@ -83,6 +160,13 @@ def replay(leaves, tree, forms, region, claim, arith, refine_depth, prec, counts
     codes = np.full(rec.size, code, dtype=np.int64)
     fast = leaves.fast(s_lo, s_hi, codes) if arith == "auto" else np.zeros(rec.size, bool)
     counts["fast"] += int(fast.sum())
+    if arith == "auto" and fpu_mode.available():
+        t = time.perf_counter()
+        todo = np.unique(rec[~fast])
+        done = todo[directed_records(tree, forms, region, claim, todo)]
+        fast |= np.isin(rec, done)
+        counts["hc4_directed"] += int(done.size)
+        counts["hc4_directed_s"] += time.perf_counter() - t
     open_ = np.zeros(ids.size, dtype=bool)
     pending: list[int] = []
 
@@ -91,8 +175,11 @@ def replay(leaves, tree, forms, region, claim, arith, refine_depth, prec, counts
         r = np.asarray(r, dtype=np.int64)
         sub = _Records(tree.kind, np.asarray(tree.root_lo), np.asarray(tree.root_hi),
                        (ids[r], pre_lo[r], pre_hi[r], lo[r], hi[r]))
+        t = time.perf_counter()
         res = check_contractions(sub, None if tree.kind == "empty" else forms,
                                  region.constraint, region.symbols, claim, prec=prec)
+        counts["hc4_arb"] += int(r.size)
+        counts["hc4_arb_s"] += time.perf_counter() - t
         return "" if res.ok else f"contraction: {res.message}"
 
     for n in np.flatnonzero(~fast):

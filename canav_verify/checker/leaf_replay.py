@@ -21,7 +21,8 @@ replay stops at the first leaf that still does not re-prove (fail fast), naming 
 Contraction records (issue 21): the leaves are the contracted boxes; the part each contraction
 removed is cut into slabs (:mod:`.contraction_replay`) and every slab is re-proved like a leaf
 (``OUTSIDE`` for an emptiness tree, else ``BOUNDED``: outside the region or within the claim),
-fast path first, then arb with the same refinement, then the checker's arb HC4
+fast path first, then the checker's vectorised HC4 in directed rounding on the records
+(:mod:`.directed_hc4`), then arb with the same refinement, then the checker's arb HC4
 (:mod:`.contract`) on the record.
 """
 
@@ -51,7 +52,9 @@ _SMOOTH = (sp.Max, sp.Min, sp.Abs, sp.exp, sp.log, UnitX, UnitY)
 @dataclass(frozen=True)
 class Replay:
     """Outcome of :func:`replay_tree`: ok, leaves, refined leaves, the first failure, the leaves
-    (and contraction slabs) the fast path decided, the contraction records re-proved."""
+    (and contraction slabs) the fast path decided, the contraction records re-proved, and of
+    those the ones the directed HC4 (:mod:`.directed_hc4`) and the arb HC4 (:mod:`.contract`)
+    re-proved, with the seconds each took."""
 
     ok: bool
     n_leaves: int
@@ -60,6 +63,10 @@ class Replay:
     message: str = ""
     n_fast: int = 0
     n_contractions: int = 0
+    n_hc4_directed: int = 0
+    n_hc4_arb: int = 0
+    seconds_hc4_directed: float = 0.0
+    seconds_hc4_arb: float = 0.0
 
 
 def _ball(lo: float, hi: float):
@@ -255,11 +262,13 @@ def replay_tree(tree, forms, region, claim: float, *, prec: int = 64,
     if arith not in ("auto", "arb"):
         raise ValueError(f"arith: must be 'auto' or 'arb', got {arith!r}")
     n_leaves = tree.n_leaves
-    counts = {"fast": 0, "refined": 0, "contractions": 0}
+    counts = {"fast": 0, "refined": 0, "contractions": 0, "hc4_directed": 0, "hc4_arb": 0,
+              "hc4_directed_s": 0.0, "hc4_arb_s": 0.0}
 
     def done(ok, msg=""):
         return Replay(ok, n_leaves, counts["refined"], time.perf_counter() - t0, msg,
-                      counts["fast"], counts["contractions"])
+                      counts["fast"], counts["contractions"], counts["hc4_directed"],
+                      counts["hc4_arb"], counts["hc4_directed_s"], counts["hc4_arb_s"])
 
     if tree.symbols != region.names:
         return done(False, f"tree dimensions {tree.symbols} are not the region's {region.names}")
