@@ -1,36 +1,47 @@
-"""Benchmark: ``certify`` end to end with the default budgets, bracket by bracket (issue 16).
+"""Benchmark: ``certify`` end to end, bracket by bracket, with HC4 contraction on and off (issues
+16, 21).
 
-Per quantity: relative gap, boxes, seconds, status (which budget bound), the sound side's
-source (the interval branch and bound on the original expression, centred forms, a proved
-exact form; "HC4 contraction" when contraction was on) and the contraction records its tree
-keeps (0: contraction off or unused). Per scenario: certify seconds (wall and CPU), how many
-finite brackets meet the gap target, and ``canav check`` of that certificate in a fresh process
-(as ``bench_check`` times it) with the ratio check/certify (wall). Targets: every finite bracket
-within the gap target (1e-3) or saying why not; paper-fig3 certify <= 120 s; check/certify <= 1;
-peak memory <= 2 GB.
+Per quantity and per setting (``on``: certify's run list, :data:`ENGINE_OPTIONS`; ``off``: the
+same runs without ``contracted``): relative gap, boxes, seconds, status (which budget bound),
+the contraction records its tree keeps, and from ``canav check`` of that certificate (in a fresh
+process, as ``bench_check`` times it) the seconds of its sound side and how its records were
+re-proved: by the checker's directed-rounding HC4 (records, seconds) or its scalar arb HC4. Per
+scenario: certify seconds (wall and CPU), how many finite brackets meet the gap target, check
+seconds and the ratio check/certify (wall). Targets: every finite bracket within the gap target
+(1e-3) or saying why not; paper-fig3 certify <= 120 s; check/certify <= 1; peak memory <= 2 GB.
 
-    python benchmarks/bench_certify.py [--no-check] [SCENARIO ...]
+    python benchmarks/bench_certify.py [--no-check] [--bundled] [--only on|off] [SCENARIO ...]
+
+``--bundled``: the committed certificates' budgets (:mod:`canav_verify.certificates.bundled`)
+instead of each scenario's own; ``--only``: one setting.
 """
 
 from __future__ import annotations
 
+import argparse
 import base64
 import json
 import math
+import re
 import resource
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from canav_verify.bounds.bracket import float_from_json
+from canav_verify.certificates.bundled import BUDGET_OVERRIDES, BUNDLED_BUDGET
 from canav_verify.certificates.certify import certify
+from canav_verify.certificates.quantities import ENGINE_OPTIONS
 from canav_verify.scenarios import load_scenario
 
 DEFAULT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty",
            "ref-two-robots-one-obstacle", "ref-three-robots", "paper-fig3",
            "paper-fig4"]  # eq 51 (issue 17): ~7 min at the default budgets
+_HC4 = re.compile(r"(\d+) contractions \((\d+) by the directed HC4 in ([\d.]+) s, (\d+) by "
+                  r"the arb HC4 in ([\d.]+) s\)")
 
 
 def _gap(b) -> float:
@@ -47,7 +58,7 @@ def _n_contractions(proof) -> int:
     return 0 if not rec else len(base64.b64decode(rec["ids"])) // 4  # int32 ids
 
 
-def _check_seconds(cert_json: str):
+def _check(cert_json: str):
     """``check`` of a certificate in a fresh process (``bench_check``'s worker)."""
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as fh:
         fh.write(cert_json)
@@ -55,47 +66,91 @@ def _check_seconds(cert_json: str):
     out = subprocess.run([sys.executable, str(bench_check), "--worker", "check", fh.name],
                          capture_output=True, text=True, check=True).stdout
     Path(fh.name).unlink()
-    r = json.loads(out.strip().splitlines()[-1])
-    return r["seconds"], r["ok"], r.get("failed", [])
+    return json.loads(out.strip().splitlines()[-1])
 
 
-def main(names, check: bool = True) -> None:
+@contextmanager
+def _contraction(on: bool):
+    """certify's run list as it is (``on``) or with every ``contracted`` flag dropped."""
+    saved = dict(ENGINE_OPTIONS)
+    if not on:
+        for name, runs in saved.items():
+            kinds = ["+".join(f for f in r.split("+") if f != "contracted") or "original"
+                     for r in runs]
+            ENGINE_OPTIONS[name] = tuple(dict.fromkeys(kinds))
+    try:
+        yield
+    finally:
+        ENGINE_OPTIONS.clear()
+        ENGINE_OPTIONS.update(saved)
+
+
+def _run(name: str, on: bool, bundled: bool, check: bool) -> dict:
+    ws = load_scenario(name)
+    budget = {**BUNDLED_BUDGET, **BUDGET_OVERRIDES.get(name, {})} if bundled else {}
+    with _contraction(on):
+        t0, c0 = time.perf_counter(), time.process_time()
+        cert = certify(ws, **budget)
+        t, c = time.perf_counter() - t0, time.process_time() - c0
+    data = json.loads(cert.to_json())
+    return {"t": t, "cpu": c, "data": data, "warnings": cert.warnings, "verdict": cert.verdict,
+            "check": _check(cert.to_json()) if check else None}
+
+
+def _cells(r, q):
+    b = r["data"]["quantities"][q]
+    item = (r["check"] or {}).get("items", {}).get(f"{q}:sound-side")
+    m = _HC4.search(item[1]) if item else None
+    hc4 = f"{m[2]}/{float(m[3]):.2f}/{m[4]}/{float(m[5]):.2f}" if m else "-"
+    chk = f"{item[0]:.2f}" if item else "-"
+    return (f"{_gap(b):9.2e} {b['boxes']:8d} {b['seconds']:7.2f} {b['status']:10s} "
+            f"{_n_contractions(r['data']['proof'].get(q)):7d} {chk:>6s} {hc4:>18s}")
+
+
+def main(names, *, check: bool = True, bundled: bool = False, only=None) -> None:
+    settings = [s for s in ("on", "off") if only in (None, s)]
     rows = []
     for name in names:
-        ws = load_scenario(name)
-        t0, c0 = time.perf_counter(), time.process_time()
-        cert = certify(ws)
-        t_cert, c_cert = time.perf_counter() - t0, time.process_time() - c0
-        data = json.loads(cert.to_json())
-        target = data["provenance"]["budgets"]["gap"]
-        print(f"\n{name}: verdict {cert.verdict}, certify {t_cert:.1f} s wall, {c_cert:.1f} s CPU")
-        for w in cert.warnings:
-            print(f"  {w}")
-        print(f"  {'quantity':30s} {'rel. gap':>9s} {'boxes':>8s} {'seconds':>8s} "
-              f"{'status':11s} {'contr.':>7s} sound-side source")
-        met = finite = 0
-        for q, b in data["quantities"].items():
-            g = _gap(b)
-            finite += math.isfinite(g) and b["status"] != "skipped"
-            met += g <= target and b["status"] != "skipped"
-            nc = _n_contractions(data["proof"].get(q))
-            print(f"  {q:30s} {g:9.2e} {b['boxes']:8d} {b['seconds']:8.2f} {b['status']:11s} "
-                  f"{nc:7d} {b.get('source', '')}")
-        chk = _check_seconds(cert.to_json()) if check else None
-        if chk is not None:
-            print(f"  check {chk[0]:.1f} s ({'ok' if chk[1] else 'FAILED ' + str(chk[2][:3])}),"
-                  f" check/certify {chk[0] / t_cert:.2f}", flush=True)
-        rows.append((name, t_cert, c_cert, met, finite, chk))
+        res = {s: _run(name, s == "on", bundled, check) for s in settings}
+        first = res[settings[0]]
+        target = first["data"]["provenance"]["budgets"]["gap"]
+        print(f"\n{name} (max_boxes {first['data']['provenance']['budgets']['max_boxes']}): "
+              + "; ".join(f"contraction {s}: {r['verdict']}, certify {r['t']:.1f} s wall, "
+                          f"{r['cpu']:.1f} s CPU" for s, r in res.items()))
+        for s, r in res.items():
+            for w in r["warnings"]:
+                print(f"  [{s}] {w}")
+        head = (f"{'gap':>9s} {'boxes':>8s} {'s':>7s} {'status':10s} {'records':>7s} "
+                f"{'chk s':>6s} {'dir n/s/arb n/s':>18s}")
+        print(f"  {'quantity':28s} " + " | ".join(f"[{s}] {head}" for s in res))
+        for q in first["data"]["quantities"]:
+            print(f"  {q:28s} " + " | ".join(f"[{s}] {_cells(r, q)}" for s, r in res.items()))
+        for s, r in res.items():
+            qs = r["data"]["quantities"].values()
+            met = sum(_gap(b) <= target and b["status"] != "skipped" for b in qs)
+            finite = sum(math.isfinite(_gap(b)) and b["status"] != "skipped" for b in qs)
+            rows.append((name, s, r["t"], r["cpu"], met, finite, r["check"]))
+            if r["check"] is not None:
+                ck = r["check"]
+                print(f"  [{s}] check {ck['seconds']:.1f} s "
+                      f"({'ok' if ck['ok'] else 'FAILED ' + str(ck['failed'][:3])}), "
+                      f"check/certify {ck['seconds'] / r['t']:.2f}", flush=True)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print("\n== key figures ==")
-    for name, t_cert, c_cert, met, finite, chk in rows:
-        ratio = "" if chk is None else (f"; check {chk[0]:.1f} s {'ok' if chk[1] else 'FAILED'},"
-                                        f" check/certify {chk[0] / t_cert:.2f}")
-        print(f"certify {name}: {t_cert:.1f} s wall ({c_cert:.1f} s CPU); {met} of {finite} "
-              f"finite brackets within the gap target{ratio}")
+    for name, s, t, c, met, finite, ck in rows:
+        ratio = "" if ck is None else (f"; check {ck['seconds']:.1f} s "
+                                       f"{'ok' if ck['ok'] else 'FAILED'}, check/certify "
+                                       f"{ck['seconds'] / t:.2f}")
+        print(f"certify {name} [contraction {s}]: {t:.1f} s wall ({c:.1f} s CPU); {met} of "
+              f"{finite} finite brackets within the gap target{ratio}")
     print(f"peak memory {peak_mb:.0f} MB (target <= 2048 MB)")
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if a != "--no-check"]
-    main(args or DEFAULT, check="--no-check" not in sys.argv[1:])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("names", nargs="*")
+    ap.add_argument("--no-check", action="store_true")
+    ap.add_argument("--bundled", action="store_true", help="the committed certificates' budgets")
+    ap.add_argument("--only", choices=("on", "off"), default=None)
+    a = ap.parse_args()
+    main(a.names or DEFAULT, check=not a.no_check, bundled=a.bundled, only=a.only)

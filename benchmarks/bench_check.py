@@ -35,7 +35,8 @@ MARK = "== key figures =="
 
 def _worker(args) -> None:
     """In a fresh process: time one certify (``certify WS_JSON OUT``) or one check
-    (``check CERT_JSON``), print ``{"seconds": ..., "ok": ...}``."""
+    (``check CERT_JSON``), print ``{"seconds": ..., "ok": ...}`` (a check also gives each
+    sound side's seconds and message: ``"items": {name: [seconds, message]}``)."""
     what, path = args[0], args[1]
     data = json.loads(Path(path).read_text())
     if what == "certify":
@@ -49,7 +50,9 @@ def _worker(args) -> None:
     t = time.perf_counter()
     rep = check_certificate(data)
     dt = time.perf_counter() - t
-    print(json.dumps({"seconds": dt, "ok": rep.ok, "failed": [i.name for i in rep.failures]}))
+    items = {i.name: [i.seconds, i.message] for i in rep.items if i.name.endswith(":sound-side")}
+    print(json.dumps({"seconds": dt, "ok": rep.ok, "failed": [i.name for i in rep.failures],
+                      "items": items}))
 
 
 def _spawn(args, arith: str = "auto") -> dict:

@@ -322,13 +322,16 @@ def _runs(run, forms, spec, options):
     return runs, kinds
 
 
-MAX_CONTRACTIONS = 50_000
-"""A contracted run is kept when it converged with at most this many contraction records (it
-is given at most this many boxes, and a box has at most one record); otherwise the quantity is
-bounded again without contraction, at the full box budget. The checker re-proves a record
-whose removed slabs its vectorised pass cannot decide by a scalar arb HC4 (ms per record):
-paper-fig3's sup_J, converged at 1e-3 with 155,596 records, took over 400 s to check against
-certify's 61 s; its sup_A_norm2, 41,957 records (14,557 after coarsening), 0.9 s."""
+MAX_CONTRACTIONS = 1_000_000
+"""A contracted run is kept when its tree has at most this many contraction records (it is
+given at most this many boxes, and a box has at most one record), converged or stopped by the
+quantity's own box budget; otherwise the quantity is bounded again without contraction, at
+the full box budget. The checker decides
+most removed slabs by forward enclosures and re-proves the other records in batches by its own
+HC4 in directed rounding (:mod:`canav_verify.checker.directed_hc4`): paper-fig3's sup_J,
+converged at 9.1e-4 with 30,255 records (27,220 after coarsening), replays in 0.9 s, 21,384
+records through that HC4 in 0.6 s (the scalar arb HC4 took ~8 ms a record with its slab
+refinement: 60 s for 9,928 records of a 20k-box run)."""
 
 
 def _n_records(b) -> int:
@@ -336,8 +339,10 @@ def _n_records(b) -> int:
 
 
 def _replayable(b) -> bool:
-    """A contracted bracket the checker re-proves in about certify's time (see above)."""
-    return b.status in ("converged", "empty-region") and _n_records(b) <= MAX_CONTRACTIONS
+    """A contracted bracket the checker re-proves in about certify's time (see above), whose
+    run the record cap did not stop short of the box budget."""
+    capped = b.boxes >= MAX_CONTRACTIONS and b.status not in ("converged", "empty-region")
+    return not capped and _n_records(b) <= MAX_CONTRACTIONS
 
 
 def _best_of(runs, kinds):

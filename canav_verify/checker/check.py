@@ -246,7 +246,8 @@ def _how(res) -> str:
     text = f"{res.n_fast} by directed rounding, the rest in arb, {res.n_refined} refined"
     if res.n_contractions:
         text += (f"; {res.n_contractions} contractions ({res.n_hc4_directed} by the directed "
-                 f"HC4, {res.n_hc4_arb} by the arb HC4)")
+                 f"HC4 in {res.seconds_hc4_directed:.2f} s, {res.n_hc4_arb} by the arb HC4 in "
+                 f"{res.seconds_hc4_arb:.2f} s)")
     return text
 
 

@@ -10,8 +10,9 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``.
 
 Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
-constraint are evaluated for all leaves at once in the checker's vectorised directed-rounding
-intervals (:mod:`.directed`, the same generated code); only the leaves this cannot decide go on.
+constraint, then the mean-value forms, are evaluated for all leaves at once in the checker's
+vectorised directed-rounding intervals (:mod:`.directed`, the same generated code); only the
+leaves this cannot decide go on.
 Each test then runs in arb balls and in intervals with exact arb end points (:mod:`.arb_code`),
 leaf by leaf. A leaf that does not re-prove at once is bisected by the replay up to
 ``refine_depth`` levels (the pieces cover the leaf, so this cannot make a false claim pass); the
@@ -39,7 +40,7 @@ from flint import arb, ctx
 from canav_verify.checker import contraction_replay, fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
-from canav_verify.checker.directed import Unsupported, from_floats
+from canav_verify.checker.directed import Unsupported, const, from_floats
 from canav_verify.checker.tree_reader import OUTSIDE
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -216,7 +217,42 @@ class _Leaves:
                                  else (v.lo >= self.claim))
         if self.T is not None and not ok.all():
             ok |= np.broadcast_to(self.T.directed(*X)[0].no, ok.shape)
+        todo = bounded & ~ok
+        if not self.trivial and todo.any():
+            try:
+                ok[todo] = self._mean_value_fast(lo[todo], hi[todo])
+            except Unsupported:
+                pass  # an operation outside the fast arithmetic: arb decides these
         return ok & ~np.isnan(lo).any(axis=1) & ~np.isnan(hi).any(axis=1)
+
+    def _mean_value_fast(self, lo, hi) -> np.ndarray:
+        """The mean-value test of :meth:`_mean_value` for a batch of boxes, in directed
+        rounding: ``u(c) + sum du/dz_k(X) (X_k - c_k)`` against the claim (its square under a
+        square root, rounded to the weaker side)."""
+        if self.mv is None:
+            self.mv = [p for f in self.forms + self.relaxed for p in self._mean_value_parts(f)]
+        ok = np.zeros(len(lo), dtype=bool)
+        if not self.mv:
+            return ok
+        mid = np.minimum(np.maximum(lo + (hi - lo) / 2.0, lo), hi)
+        X = [from_floats(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
+        C = [from_floats(mid[:, k], mid[:, k]) for k in range(lo.shape[1])]
+        c = self.claim
+        for outer, live, box, point in self.mv:
+            vals = box.directed(*X)
+            u = point.directed(*C)[0]
+            for n, k in enumerate(live):
+                u = u + vals[1 + n] * (X[k] - C[k])
+            if outer == "sqrt":
+                if self.kind == "inf" and c <= 0:
+                    return np.ones(len(lo), dtype=bool)  # a square root is >= 0
+                if self.kind == "sup" and c < 0:
+                    continue
+                t = (const(c) * const(c))  # c^2 enclosed; compare with the weaker end
+                ok |= (u.lo >= t.hi) if self.kind == "inf" else (u.hi <= t.lo)
+            else:
+                ok |= (u.hi <= c) if self.kind == "sup" else (u.lo >= c)
+        return ok
 
     def F_of(self, arith, args):
         vals = list(getattr(self.F, arith)(*args))
