@@ -292,9 +292,12 @@ def _runs(run, forms, spec, options):
             flags = [f for f in flags if f != "contracted"] or ["original"]
             kind = "+".join(flags)
         contract = "contracted" in flags
+        # "smear" (with "centered"): bisect where the gradient enclosure says the objective
+        # varies most, never along a dimension it does not depend on (x for sup_beta)
+        split = "smear" if "smear" in flags else options.split
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run(forms, spec.region, options=options.replace(
-                centered="centered" in flags, contract=contract, max_boxes=min(
+                centered="centered" in flags, contract=contract, split=split, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
@@ -305,7 +308,8 @@ def _runs(run, forms, spec, options):
                    f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
             flags = [f for f in flags if f != "contracted"] or ["original"]
             tried = b.seconds
-            b = run(forms, spec.region, options=options.replace(centered="centered" in flags))
+            b = run(forms, spec.region, options=options.replace(centered="centered" in flags,
+                                                                split=split))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
             kind = "+".join(flags)
         runs.append(b)
@@ -378,6 +382,8 @@ def _source(spec, forms, b) -> str:
     run = b.method.partition("(")[2].partition(";")[0].rstrip(")").split("+")
     text = ("centred forms: mean-value enclosure and Lagrangian relaxation" if "centered" in run
             else "original: interval branch and bound")
+    if "smear" in run:
+        text += "; split by smear (gradient enclosure)"
     if "contracted" in run:
         text += "; HC4 contraction (region constraints and objective cut, recorded)"
     return text

@@ -22,35 +22,39 @@ __all__ = ["ENGINE_BOXES", "ENGINE_OPTIONS", "QuantitySpec", "e_region", "eps_s_
 
 ENGINE_OPTIONS = {
     # measured (issues 16, 21; 200,000 boxes, gap 1e-3), relative gaps without -> with HC4
-    # contraction. A contracted run is kept only when it converges within
-    # certify.MAX_CONTRACTIONS records: else the checker's replay of its records costs more
-    # than certify (paper-fig3 sup_J: 1.0e-3 at 220k boxes but 155,596 records, > 400 s).
+    # contraction; the checker re-proves the records in batches (checker.directed_hc4) and
+    # centred leaves by the mean-value form in directed rounding, each in about a second.
     # paper-fig3 1.9e-2 -> 7.8e-4 (49k boxes); paper-fig2 8.2e-4 -> 4.2e-4 (115 boxes)
     "sup_A_norm2": ("contracted",),
-    # paper-fig2 9.5e-5 (200k boxes) -> 3.5e-4 in 323 boxes; paper-fig3: rerun without
+    # paper-fig2 9.5e-5 (200k boxes) -> 3.5e-4 in 323 boxes; paper-fig3 4.9e-1 (20k boxes) ->
+    # 9.1e-4 converged in 40k boxes (30,255 records, replay 0.9 s)
     "sup_J": ("contracted",),
     # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes; the checker's replay 2.2 s)
     "sup_ratio_eq32": ("contracted",),
     # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes; replay 6.6 s)
     "inf_beta_grad_J": ("contracted",),
-    # paper-fig2 sup_beta 3.1e-2 -> 9.9e-4 in 31k boxes, sup_moving_target_R0 1.7e-2 -> 8.3e-4
-    # in 40k boxes (issue 16). Centred and contracted: 9.7e-4 in 27k and 9.0e-4 in 9k boxes,
-    # but the checker's replay of those trees took 16 s and 20 s (centred leaves in arb)
-    "sup_beta": ("centered",),
-    "sup_moving_target_R0": ("centered",),
-    # ref-one-robot-certified 3.0e-3 -> 9.0e-4, but paper-fig2 1.2e-2 -> 2.1e-2: run both.
-    # Centred and contracted: paper-fig2 7.6e-4 in 8k boxes, replay 6.7 s: left out
-    "sup_beta_grad_x_J_norm_x": ("original", "centered"),
+    # beta' depends on q only: the smear split never cuts x. paper-fig2 centred 9.9e-4 in 31k
+    # boxes -> 5.1e-4 in 613; paper-fig3 centred 0.49, contracted 0.38, centred+contracted 0.24
+    # (absolute split) -> 3.9e-2 (smear, replay 4.3 s)
+    "sup_beta": ("centered+contracted+smear",),
+    # paper-fig2 8.9e-3 (200k boxes) -> 8.1e-4 in 3.5k; paper-fig3 7.7e-2 -> 8.1e-3 (contracted
+    # with the absolute split: 4.8e-2; replay 5.3 s)
+    "sup_grad_beta_over_beta": ("centered+contracted+smear",),
+    # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes) -> 9.0e-4 centred+contracted (23k)
+    "sup_moving_target_R0": ("centered+contracted",),
+    # paper-fig2 (original, centered) 2.3e-3 in 2 x 200k boxes -> 9.9e-4 in 6.4k; paper-fig3
+    # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
+    "sup_beta_grad_x_J_norm_x": ("centered+contracted",),
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
 ``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
-Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker), and
-``"+contracted"`` (``"contracted"``, ``"centered+contracted"``) narrows every new box by HC4 on
-the region's constraints and the objective cut (``contract=True``; the tree records each
-contraction, which the checker re-proves slab by slab). A contracted run that does not converge
-within ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction (its
-proof would cost the checker far more than certify). With two runs the tighter sound side and
-the better witness side are kept."""
+Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker), ``"smear"``
+(with ``"centered"``) splits each box where the gradient enclosure says the objective varies
+most, never along a dimension it does not depend on, and ``"+contracted"`` narrows every new
+box by HC4 on the region's constraints and the objective cut (``contract=True``; the tree
+records each contraction, which the checker re-proves). A contracted run with more than
+``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. With
+two runs the tighter sound side and the better witness side are kept."""
 
 ENGINE_BOXES: dict = {}
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
