@@ -140,6 +140,32 @@ def test_a_contracted_bracket_is_reproduced_byte_for_byte():
     assert texts[0] == texts[1] and '"contractions"' in texts[0]
 
 
+def test_a_centred_contracted_smear_run_is_reproduced_byte_for_byte_and_replays():
+    """certify's run for sup_beta (centred, contracted, smear split), twice, byte for byte; its
+    tree re-proves in the checker (records by the directed HC4, leaves on the fast path)."""
+    spec, c = _sup_J()
+    ws = load_scenario("ref-one-robot-empty")
+    p = prepare(ws)
+    (beta,) = [s for s in paper_quantities(p, delta=exact(c.delta, "delta"),
+                                           epsilon=exact(c.epsilon, "epsilon"))
+               if s.name == "sup_beta"]
+    assert beta.runs == ("centered+contracted+smear",)
+    opts = SearchOptions(budget_s=3000, max_boxes=600, gap=1e-9, seed=c.seed, split="absolute")
+    texts, b = [], None
+    for _ in range(2):
+        (b,), kinds = certify_module._runs(bound_sup, beta.expr, beta, opts)
+        d = {**b.to_dict(), "seconds": 0.0, "status": certificate_status(b)}
+        texts.append(json.dumps(d) + json.dumps(b.proof.to_dict()))
+    assert texts[0] == texts[1] and kinds == ["centered+contracted+smear"]
+    assert "smear" in certify_module._source(beta, beta.expr, certify_module._best_of(
+        [b], kinds))
+    b = certify_module._widen_sound_side(b)
+    tree = read_tree(json.loads(json.dumps(coarsen(b.proof, beta.region, beta.expr,
+                                                   b.sound).to_dict())))
+    res = replay_tree(tree, [beta.expr], beta.region, b.upper)
+    assert res.ok and res.n_contractions > 0 and res.n_hc4_arb == 0, res
+
+
 def test_a_contracted_run_the_checker_could_not_afford_is_rerun_without(monkeypatch):
     """Over certify.MAX_CONTRACTIONS records (here 1) the contracted run is replaced by the same
     run without contraction, and the message says why; under it, it is kept."""
