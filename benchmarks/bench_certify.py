@@ -94,7 +94,7 @@ def _run(name: str, on: bool, bundled: bool, check: bool) -> dict:
         t, c = time.perf_counter() - t0, time.process_time() - c0
     data = json.loads(cert.to_json())
     return {"t": t, "cpu": c, "data": data, "warnings": cert.warnings, "verdict": cert.verdict,
-            "check": _check(cert.to_json()) if check else None}
+            "mb": len(cert.to_json()) / 1e6, "check": _check(cert.to_json()) if check else None}
 
 
 def _cells(r, q):
@@ -116,7 +116,7 @@ def main(names, *, check: bool = True, bundled: bool = False, only=None) -> None
         target = first["data"]["provenance"]["budgets"]["gap"]
         print(f"\n{name} (max_boxes {first['data']['provenance']['budgets']['max_boxes']}): "
               + "; ".join(f"contraction {s}: {r['verdict']}, certify {r['t']:.1f} s wall, "
-                          f"{r['cpu']:.1f} s CPU" for s, r in res.items()))
+                          f"{r['cpu']:.1f} s CPU, {r['mb']:.1f} MB" for s, r in res.items()))
         for s, r in res.items():
             for w in r["warnings"]:
                 print(f"  [{s}] {w}")

@@ -156,6 +156,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     done_w = 0.0
     grad_floor = None
     geometry = SeedGeometry.of(prepared, delta=delta, epsilon=eps)
+    # an exact critical point of J in F3 settles the sides of EXACT_WITNESS_SIDES: a sup it
+    # makes +inf needs no branch and bound (issue 16; paper-fig3's sup_ratio_eq32 spent 27 s)
+    infinite = set() if noise or _critical_point(prepared, specs) is None else {
+        n for n, v in EXACT_WITNESS_SIDES.items() if v == math.inf}
     for k, spec in enumerate(specs):
         report(spec.name, done_w / total_w)
         share = budget_s * spec.weight / total_w
@@ -175,6 +179,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                 b = _skipped(probe, f"skipped: a witness has eps_ij <= {probe.upper:.6g} <= "
                              f"epsilon = {eps:g}, which settles Lemma 5 for this pair (no "
                              "sound side could prove eps_ij > epsilon)")
+        if b is None and spec.name in infinite and spec.kind == "sup":
+            b = _skipped(run(forms, spec.region, options=options.replace(max_boxes=1)),
+                         "skipped: the sup is +inf at the exact critical point of J in the "
+                         "region (see exact_witness), so no sound side can be lower")
         if b is None:
             b = _best_of(*_runs(run, forms, spec, options))
             b = _seeded(b, spec, forms, geometry, gap)
@@ -529,12 +537,17 @@ EXACT_WITNESS_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq3
 """Witness sides that an exact critical point of J in F3 settles (certificates.collinear_family)."""
 
 
-def _exact_critical_point(prepared, specs, brackets):
-    """Look for the exact critical point of J in F3 (N >= 2) and set the witness sides."""
+def _critical_point(prepared, specs):
+    """The exact critical point of J in F3 (N >= 2; the region of ``inf_grad_J``), or None."""
     spec = next((s for s in specs if s.name == "inf_grad_J"), None)
     if spec is None or prepared.model.N < 2:
         return None
-    rec = find_collinear_critical_point(prepared, spec.region)
+    return find_collinear_critical_point(prepared, spec.region)
+
+
+def _exact_critical_point(prepared, specs, brackets):
+    """Look for the exact critical point of J in F3 (N >= 2) and set the witness sides."""
+    rec = _critical_point(prepared, specs)
     if rec is None:
         return None
     for name, value in EXACT_WITNESS_SIDES.items():
