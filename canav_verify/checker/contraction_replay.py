@@ -115,11 +115,15 @@ def directed_records(tree, forms, region, claim, r) -> np.ndarray:
         return ~ok  # a trivial claim
     if not r.size or (tree.kind != "empty" and math.isnan(claim)):
         return ok
-    _, pre_lo, pre_hi, lo, hi = (a[r] for a in tree.contractions)
     try:
-        hc4, ranges = _problem(tree, forms, region, claim)
+        return _directed(tree, forms, region, claim, r)
     except (CanavError, NotImplementedError):
-        return ok  # a node the checker's DAG cannot take: arb decides
+        return ok  # a node the checker's DAG cannot take, a malformed box: arb decides
+
+
+def _directed(tree, forms, region, claim, r) -> np.ndarray:
+    _, pre_lo, pre_hi, lo, hi = (a[r] for a in tree.contractions)
+    hc4, ranges = _problem(tree, forms, region, claim)
     gone = np.isnan(lo).all(axis=1)
     first = contract_boxes(hc4, ranges, pre_lo, pre_hi, np.where(gone[:, None], pre_lo, lo),
                            np.where(gone[:, None], pre_hi, hi))
