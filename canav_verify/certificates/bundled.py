@@ -38,8 +38,6 @@ BUDGET_OVERRIDES = {
     "ref-one-robot-certified-moving": {"max_boxes": 200_000},
     # at kappa = 1500 NF stays undecided on half the root box after 1e6 boxes: the small budget
     "paper-fig2-moving": {"max_boxes": 200_000},
-    # two robots (issues 16, 21): sup_J converges with HC4 contraction in 40,085 boxes
-    "paper-fig3": {"max_boxes": 50_000},
     # eq 51 (issue 17): J is 17x dearer per box and its Hessians take a minute to build; with
     # these budgets certify takes ~7 min and the check ~1.5 min on 2 busy cores (NF closes no
     # box of its 5,000: inconclusive, as for the packet-dropping team of paper-fig3)
