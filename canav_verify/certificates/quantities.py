@@ -40,8 +40,10 @@ ENGINE_OPTIONS = {
     # paper-fig2 8.9e-3 (200k boxes) -> 8.1e-4 in 3.5k; paper-fig3 7.7e-2 -> 8.1e-3 (contracted
     # with the absolute split: 4.8e-2; replay 5.3 s)
     "sup_grad_beta_over_beta": ("centered+contracted+smear",),
-    # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes) -> 9.0e-4 centred+contracted (23k)
-    "sup_moving_target_R0": ("centered+contracted",),
+    # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes; centred+contracted 9.0e-4 in 23k, but
+    # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
+    # moving-target "fails" became "inconclusive")
+    "sup_moving_target_R0": ("centered",),
     # paper-fig2 (original, centered) 2.3e-3 in 2 x 200k boxes -> 9.9e-4 in 6.4k; paper-fig3
     # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
     "sup_beta_grad_x_J_norm_x": ("centered+contracted",),
