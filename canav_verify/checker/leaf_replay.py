@@ -234,7 +234,8 @@ class _Leaves:
         ok = np.zeros(len(lo), dtype=bool)
         if not self.mv:
             return ok
-        mid = np.minimum(np.maximum(lo + (hi - lo) / 2.0, lo), hi)
+        with np.errstate(all="ignore"):  # a NaN row (an emptied leaf) decides nothing
+            mid = np.minimum(np.maximum(lo + (hi - lo) / 2.0, lo), hi)
         X = [from_floats(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
         C = [from_floats(mid[:, k], mid[:, k]) for k in range(lo.shape[1])]
         c = self.claim
