@@ -156,6 +156,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     done_w = 0.0
     grad_floor = None
     geometry = SeedGeometry.of(prepared, delta=delta, epsilon=eps)
+    # an exact critical point of J in F3 settles the sides of EXACT_WITNESS_SIDES: a sup it
+    # makes +inf needs no branch and bound (issue 16; paper-fig3's sup_ratio_eq32 spent 27 s)
+    infinite = set() if noise or _critical_point(prepared, specs) is None else {
+        n for n, v in EXACT_WITNESS_SIDES.items() if v == math.inf}
     for k, spec in enumerate(specs):
         report(spec.name, done_w / total_w)
         share = budget_s * spec.weight / total_w
@@ -175,6 +179,10 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                 b = _skipped(probe, f"skipped: a witness has eps_ij <= {probe.upper:.6g} <= "
                              f"epsilon = {eps:g}, which settles Lemma 5 for this pair (no "
                              "sound side could prove eps_ij > epsilon)")
+        if b is None and spec.name in infinite and spec.kind == "sup":
+            b = _skipped(run(forms, spec.region, options=options.replace(max_boxes=1)),
+                         "skipped: the sup is +inf at the exact critical point of J in the "
+                         "region (see exact_witness), so no sound side can be lower")
         if b is None:
             b = _best_of(*_runs(run, forms, spec, options))
             b = _seeded(b, spec, forms, geometry, gap)
@@ -292,9 +300,12 @@ def _runs(run, forms, spec, options):
             flags = [f for f in flags if f != "contracted"] or ["original"]
             kind = "+".join(flags)
         contract = "contracted" in flags
+        # "smear" (with "centered"): bisect where the gradient enclosure says the objective
+        # varies most, never along a dimension it does not depend on (x for sup_beta)
+        split = "smear" if "smear" in flags else options.split
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run(forms, spec.region, options=options.replace(
-                centered="centered" in flags, contract=contract, max_boxes=min(
+                centered="centered" in flags, contract=contract, split=split, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
@@ -305,7 +316,8 @@ def _runs(run, forms, spec, options):
                    f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
             flags = [f for f in flags if f != "contracted"] or ["original"]
             tried = b.seconds
-            b = run(forms, spec.region, options=options.replace(centered="centered" in flags))
+            b = run(forms, spec.region, options=options.replace(centered="centered" in flags,
+                                                                split=split))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
             kind = "+".join(flags)
         runs.append(b)
@@ -322,13 +334,16 @@ def _runs(run, forms, spec, options):
     return runs, kinds
 
 
-MAX_CONTRACTIONS = 50_000
-"""A contracted run is kept when it converged with at most this many contraction records (it
-is given at most this many boxes, and a box has at most one record); otherwise the quantity is
-bounded again without contraction, at the full box budget. The checker re-proves a record
-whose removed slabs its vectorised pass cannot decide by a scalar arb HC4 (ms per record):
-paper-fig3's sup_J, converged at 1e-3 with 155,596 records, took over 400 s to check against
-certify's 61 s; its sup_A_norm2, 41,957 records (14,557 after coarsening), 0.9 s."""
+MAX_CONTRACTIONS = 1_000_000
+"""A contracted run is kept when its tree has at most this many contraction records (it is
+given at most this many boxes, and a box has at most one record), converged or stopped by the
+quantity's own box budget; otherwise the quantity is bounded again without contraction, at
+the full box budget. The checker decides
+most removed slabs by forward enclosures and re-proves the other records in batches by its own
+HC4 in directed rounding (:mod:`canav_verify.checker.directed_hc4`): paper-fig3's sup_J,
+converged at 9.1e-4 with 30,255 records (27,220 after coarsening), replays in 0.9 s, 21,384
+records through that HC4 in 0.6 s (the scalar arb HC4 took ~8 ms a record with its slab
+refinement: 60 s for 9,928 records of a 20k-box run)."""
 
 
 def _n_records(b) -> int:
@@ -336,8 +351,10 @@ def _n_records(b) -> int:
 
 
 def _replayable(b) -> bool:
-    """A contracted bracket the checker re-proves in about certify's time (see above)."""
-    return b.status in ("converged", "empty-region") and _n_records(b) <= MAX_CONTRACTIONS
+    """A contracted bracket the checker re-proves in about certify's time (see above), whose
+    run the record cap did not stop short of the box budget."""
+    capped = b.boxes >= MAX_CONTRACTIONS and b.status not in ("converged", "empty-region")
+    return not capped and _n_records(b) <= MAX_CONTRACTIONS
 
 
 def _best_of(runs, kinds):
@@ -373,6 +390,8 @@ def _source(spec, forms, b) -> str:
     run = b.method.partition("(")[2].partition(";")[0].rstrip(")").split("+")
     text = ("centred forms: mean-value enclosure and Lagrangian relaxation" if "centered" in run
             else "original: interval branch and bound")
+    if "smear" in run:
+        text += "; split by smear (gradient enclosure)"
     if "contracted" in run:
         text += "; HC4 contraction (region constraints and objective cut, recorded)"
     return text
@@ -518,12 +537,17 @@ EXACT_WITNESS_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq3
 """Witness sides that an exact critical point of J in F3 settles (certificates.collinear_family)."""
 
 
-def _exact_critical_point(prepared, specs, brackets):
-    """Look for the exact critical point of J in F3 (N >= 2) and set the witness sides."""
+def _critical_point(prepared, specs):
+    """The exact critical point of J in F3 (N >= 2; the region of ``inf_grad_J``), or None."""
     spec = next((s for s in specs if s.name == "inf_grad_J"), None)
     if spec is None or prepared.model.N < 2:
         return None
-    rec = find_collinear_critical_point(prepared, spec.region)
+    return find_collinear_critical_point(prepared, spec.region)
+
+
+def _exact_critical_point(prepared, specs, brackets):
+    """Look for the exact critical point of J in F3 (N >= 2) and set the witness sides."""
+    rec = _critical_point(prepared, specs)
     if rec is None:
         return None
     for name, value in EXACT_WITNESS_SIDES.items():

@@ -10,8 +10,9 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``.
 
 Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
-constraint are evaluated for all leaves at once in the checker's vectorised directed-rounding
-intervals (:mod:`.directed`, the same generated code); only the leaves this cannot decide go on.
+constraint, then the mean-value forms, are evaluated for all leaves at once in the checker's
+vectorised directed-rounding intervals (:mod:`.directed`, the same generated code); only the
+leaves this cannot decide go on.
 Each test then runs in arb balls and in intervals with exact arb end points (:mod:`.arb_code`),
 leaf by leaf. A leaf that does not re-prove at once is bisected by the replay up to
 ``refine_depth`` levels (the pieces cover the leaf, so this cannot make a false claim pass); the
@@ -21,7 +22,8 @@ replay stops at the first leaf that still does not re-prove (fail fast), naming 
 Contraction records (issue 21): the leaves are the contracted boxes; the part each contraction
 removed is cut into slabs (:mod:`.contraction_replay`) and every slab is re-proved like a leaf
 (``OUTSIDE`` for an emptiness tree, else ``BOUNDED``: outside the region or within the claim),
-fast path first, then arb with the same refinement, then the checker's arb HC4
+fast path first, then the checker's vectorised HC4 in directed rounding on the records
+(:mod:`.directed_hc4`), then arb with the same refinement, then the checker's arb HC4
 (:mod:`.contract`) on the record.
 """
 
@@ -38,7 +40,7 @@ from flint import arb, ctx
 from canav_verify.checker import contraction_replay, fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
-from canav_verify.checker.directed import Unsupported, from_floats
+from canav_verify.checker.directed import Unsupported, const, from_floats
 from canav_verify.checker.tree_reader import OUTSIDE
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -51,7 +53,9 @@ _SMOOTH = (sp.Max, sp.Min, sp.Abs, sp.exp, sp.log, UnitX, UnitY)
 @dataclass(frozen=True)
 class Replay:
     """Outcome of :func:`replay_tree`: ok, leaves, refined leaves, the first failure, the leaves
-    (and contraction slabs) the fast path decided, the contraction records re-proved."""
+    (and contraction slabs) the fast path decided, the contraction records re-proved, and of
+    those the ones the directed HC4 (:mod:`.directed_hc4`) and the arb HC4 (:mod:`.contract`)
+    re-proved, with the seconds each took."""
 
     ok: bool
     n_leaves: int
@@ -60,6 +64,10 @@ class Replay:
     message: str = ""
     n_fast: int = 0
     n_contractions: int = 0
+    n_hc4_directed: int = 0
+    n_hc4_arb: int = 0
+    seconds_hc4_directed: float = 0.0
+    seconds_hc4_arb: float = 0.0
 
 
 def _ball(lo: float, hi: float):
@@ -209,7 +217,43 @@ class _Leaves:
                                  else (v.lo >= self.claim))
         if self.T is not None and not ok.all():
             ok |= np.broadcast_to(self.T.directed(*X)[0].no, ok.shape)
+        todo = bounded & ~ok
+        if not self.trivial and todo.any():
+            try:
+                ok[todo] = self._mean_value_fast(lo[todo], hi[todo])
+            except Unsupported:
+                pass  # an operation outside the fast arithmetic: arb decides these
         return ok & ~np.isnan(lo).any(axis=1) & ~np.isnan(hi).any(axis=1)
+
+    def _mean_value_fast(self, lo, hi) -> np.ndarray:
+        """The mean-value test of :meth:`_mean_value` for a batch of boxes, in directed
+        rounding: ``u(c) + sum du/dz_k(X) (X_k - c_k)`` against the claim (its square under a
+        square root, rounded to the weaker side)."""
+        if self.mv is None:
+            self.mv = [p for f in self.forms + self.relaxed for p in self._mean_value_parts(f)]
+        ok = np.zeros(len(lo), dtype=bool)
+        if not self.mv:
+            return ok
+        with np.errstate(all="ignore"):  # a NaN row (an emptied leaf) decides nothing
+            mid = np.minimum(np.maximum(lo + (hi - lo) / 2.0, lo), hi)
+        X = [from_floats(lo[:, k], hi[:, k]) for k in range(lo.shape[1])]
+        C = [from_floats(mid[:, k], mid[:, k]) for k in range(lo.shape[1])]
+        c = self.claim
+        for outer, live, box, point in self.mv:
+            vals = box.directed(*X)
+            u = point.directed(*C)[0]
+            for n, k in enumerate(live):
+                u = u + vals[1 + n] * (X[k] - C[k])
+            if outer == "sqrt":
+                if self.kind == "inf" and c <= 0:
+                    return np.ones(len(lo), dtype=bool)  # a square root is >= 0
+                if self.kind == "sup" and c < 0:
+                    continue
+                t = (const(c) * const(c))  # c^2 enclosed; compare with the weaker end
+                ok |= (u.lo >= t.hi) if self.kind == "inf" else (u.hi <= t.lo)
+            else:
+                ok |= (u.hi <= c) if self.kind == "sup" else (u.lo >= c)
+        return ok
 
     def F_of(self, arith, args):
         vals = list(getattr(self.F, arith)(*args))
@@ -255,11 +299,13 @@ def replay_tree(tree, forms, region, claim: float, *, prec: int = 64,
     if arith not in ("auto", "arb"):
         raise ValueError(f"arith: must be 'auto' or 'arb', got {arith!r}")
     n_leaves = tree.n_leaves
-    counts = {"fast": 0, "refined": 0, "contractions": 0}
+    counts = {"fast": 0, "refined": 0, "contractions": 0, "hc4_directed": 0, "hc4_arb": 0,
+              "hc4_directed_s": 0.0, "hc4_arb_s": 0.0}
 
     def done(ok, msg=""):
         return Replay(ok, n_leaves, counts["refined"], time.perf_counter() - t0, msg,
-                      counts["fast"], counts["contractions"])
+                      counts["fast"], counts["contractions"], counts["hc4_directed"],
+                      counts["hc4_arb"], counts["hc4_directed_s"], counts["hc4_arb_s"])
 
     if tree.symbols != region.names:
         return done(False, f"tree dimensions {tree.symbols} are not the region's {region.names}")
