@@ -60,9 +60,11 @@ def contracted():
 
 def test_run_kinds_are_known():
     flags = {f for runs in ENGINE_OPTIONS.values() for k in runs for f in k.split("+")}
-    assert flags <= {"original", "centered", "contracted", "smear"}
+    assert flags <= {"original", "centered", "contracted", "smear", "cut", "pattern"}
     assert all("centered" in k.split("+") for runs in ENGINE_OPTIONS.values() for k in runs
                if "smear" in k.split("+"))  # the smear split needs the gradient enclosures
+    assert all("contracted" in k.split("+") for runs in ENGINE_OPTIONS.values() for k in runs
+               if {"cut", "pattern"} & set(k.split("+")))  # both act on the contractor's cut
 
 
 def test_a_contracted_certify_bracket_replays(contracted):
@@ -195,3 +197,19 @@ def test_the_checker_shares_a_constraint_node_with_the_objective():
         box = [ArbInterval.from_floats(-10.0, 10.0) for _ in syms]
         got = _Arb(syms).contract(box, _conjuncts(r2 - 20 >= 0) + [(f, arb(cut), None)])
         assert (got is None) is emptied
+
+
+def test_a_pattern_run_with_the_raised_cut_replays_and_meets_its_level():
+    """certify's ``"contracted+pattern"`` run (raised objective cut, pattern witness search):
+    the sound side stays at or above the raised cut's level, and the coarsened tree re-proves
+    in the checker at that sound side."""
+    spec, c = _sup_J()
+    opts = SearchOptions(budget_s=3000, max_boxes=BOXES, gap=1e-3, seed=c.seed, split="absolute",
+                         contract=True, cut_gap=certify_module.CUT_GAP, pattern=True, n_starts=0)
+    b = certify_module._widen_sound_side(certify_module._best_of(
+        [bound_sup(spec.expr, spec.region, options=opts)], ["contracted+pattern"]))
+    assert b.lower <= b.upper and np.isfinite(b.upper)
+    tree = coarsen(b.proof, spec.region, certify_module._last(spec.expr), b.sound)
+    res = replay_tree(read_tree(json.loads(json.dumps(tree.to_dict()))),
+                      [certify_module._last(spec.expr)], spec.region, b.upper)
+    assert res.ok, res.message

@@ -297,16 +297,23 @@ def _runs(run, forms, spec, options):
             # a proved exact form (exact_forms) equals the original on the region only: HC4 may
             # leave a box off the region where the two forms' enclosures are disjoint, which the
             # engine refuses; the exact form needs no contraction (it converges at the root)
-            flags = [f for f in flags if f != "contracted"] or ["original"]
+            flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
+                or ["original"]
             kind = "+".join(flags)
         contract = "contracted" in flags
         # "smear" (with "centered"): bisect where the gradient enclosure says the objective
         # varies most, never along a dimension it does not depend on (x for sup_beta)
         split = "smear" if "smear" in flags else options.split
+        tuned = {}  # "cut", "pattern": tools of the contractor's objective cut (CUT_GAP)
+        if contract and {"cut", "pattern"} & set(flags):
+            tuned["cut_gap"] = CUT_GAP
+        if contract and "pattern" in flags:
+            tuned.update(pattern=True, n_starts=0)
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run(forms, spec.region, options=options.replace(
                 centered="centered" in flags, contract=contract, split=split, max_boxes=min(
-                    options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes))
+                    options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
+                **tuned))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
                 raise  # only a refused centred form (a jump, an underivable atan2) is left out
@@ -314,7 +321,8 @@ def _runs(run, forms, spec, options):
         if "contracted" in flags and not _replayable(b):
             why = (f"contracted run: {b.status}, {_n_records(b)} contraction records (the "
                    f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
-            flags = [f for f in flags if f != "contracted"] or ["original"]
+            flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
+                or ["original"]
             tried = b.seconds
             b = run(forms, spec.region, options=options.replace(centered="centered" in flags,
                                                                 split=split))
@@ -333,6 +341,13 @@ def _runs(run, forms, spec, options):
         runs, kinds = [b], [kind]
     return runs, kinds
 
+
+CUT_GAP = 0.5
+"""The raised objective cut of the ``"cut"`` and ``"pattern"`` runs (``SearchOptions.cut_gap``:
+for a sup, boxes are pruned below ``w + CUT_GAP * gap |w|``, w the witness, and the sound side is
+kept at least that level, so the checker's cut at the claim re-proves the records and a converged
+bracket still meets the gap). ``"pattern"`` also swaps the SLSQP polish for the compass search with
+boundary restoration and pattern moves (``pattern=True, n_starts=0``)."""
 
 MAX_CONTRACTIONS = 1_000_000
 """A contracted run is kept when its tree has at most this many contraction records (it is

@@ -25,14 +25,19 @@ ENGINE_OPTIONS = {
     # contraction; the checker re-proves the records in batches (checker.directed_hc4) and
     # centred leaves by the mean-value form in directed rounding, each in about a second.
     # paper-fig3 1.9e-2 -> 7.8e-4 (49k boxes); paper-fig2 8.2e-4 -> 4.2e-4 (115 boxes)
-    "sup_A_norm2": ("contracted",),
+    # + pattern (engine6: raised cut, compass witness with boundary restoration and pattern moves,
+    # no SLSQP polish): paper-fig3 19,255 -> 2,241 boxes, both converged
+    "sup_A_norm2": ("contracted+pattern",),
     # paper-fig2 9.5e-5 (200k boxes) -> 3.5e-4 in 323 boxes; paper-fig3 4.9e-1 (20k boxes) ->
     # 9.1e-4 converged in 40k boxes (30,255 records, replay 0.9 s)
-    "sup_J": ("contracted",),
+    # + pattern: paper-fig3 6.0e-3 (box budget, 20k) -> 5.0e-4 converged in 18,653 boxes;
+    # paper-fig2 111 -> 75 boxes; ref-three-robots (box budget either way) witness 5264 -> 5213
+    "sup_J": ("contracted+pattern",),
     # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes; the checker's replay 2.2 s)
     "sup_ratio_eq32": ("contracted",),
     # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes; replay 6.6 s)
-    "inf_beta_grad_J": ("contracted",),
+    # + cut (the raised cut alone; pattern gave more records): paper-fig2 17,807 -> 9,023 boxes
+    "inf_beta_grad_J": ("contracted+cut",),
     # beta' depends on q only: the smear split never cuts x. paper-fig2 centred 9.9e-4 in 31k
     # boxes -> 5.1e-4 in 613; paper-fig3 centred 0.49, contracted 0.38, centred+contracted 0.24
     # (absolute split) -> 3.9e-2 (smear, replay 4.3 s)
@@ -54,7 +59,10 @@ Lagrangian relaxation (``SearchOptions(centered=True)``, replayed by the checker
 (with ``"centered"``) splits each box where the gradient enclosure says the objective varies
 most, never along a dimension it does not depend on, and ``"+contracted"`` narrows every new
 box by HC4 on the region's constraints and the objective cut (``contract=True``; the tree
-records each contraction, which the checker re-proves). A contracted run with more than
+records each contraction, which the checker re-proves); with ``"+contracted"``, ``"+cut"``
+raises the objective cut (``certify.CUT_GAP``) and ``"+pattern"`` also swaps the SLSQP polish
+for the compass witness search with boundary restoration and pattern moves. A contracted run
+with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. With
 two runs the tighter sound side and the better witness side are kept."""
 
