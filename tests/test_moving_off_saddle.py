@@ -25,6 +25,7 @@ from canav_verify.checker import moving_off_saddle_replay as RP
 from canav_verify.checker.navigation_replay import _Ball, _Checker, _Ends
 from canav_verify.errors import ArgumentError
 from canav_verify.navigation.nf_region import navigation_region
+from canav_verify.navigation.prover import prove_navigation
 from canav_verify.navigation.record import NO_CRITICAL, RADIAL, SADDLES, NavigationTree
 from canav_verify.pipeline import prepare
 from canav_verify.report.contents import _laws_table, _moving_target_lines
@@ -283,3 +284,18 @@ def test_an_unbounded_sup_is_recorded_as_inf_and_re_checks(one):
     p, cert, nav, kw, rec, summ, _ = one
     assert _recheck(p, nav, kw, json.loads(json.dumps(dict(rec, sup_R_upper="inf")))) == ""
     assert "malformed" in _recheck(p, nav, kw, dict(rec, sup_R_upper=None))
+
+
+def test_no_statement_over_an_empty_set():
+    """A navigation record with no leaf free of critical points (a budget too small to decide
+    any box: every leaf undecided) gives no off-saddle result, not a vacuous "holds" over F3
+    minus everything (regression: certify paper-fig3 at 300 NF boxes wrote a record its own
+    check refused as malformed)."""
+    p, cert = _load("paper-fig3")
+    c = p.workspace.certification
+    r = prove_navigation(p, kappa=p.workspace.navigation.kappa, delta=c.delta, max_boxes=1,
+                         budget_s=60.0)
+    tree = NavigationTree.from_dict(r.record["tree"])
+    assert r.verdict == "inconclusive"
+    assert not np.any((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
+    assert OS.off_saddle(p, r.record, **_kw(p, cert)) is None

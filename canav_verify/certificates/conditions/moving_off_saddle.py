@@ -308,7 +308,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         ``(record, summary, witness point)``: the record the checker replays (:data:`FORMAT`),
         the summary (sound and witness sides of ``sup R``, boxes, refinement, seconds) and the
         witness ``(q, x)`` in the model frame (None when no point of the region was sampled);
-        None without a tree.
+        None without a tree, or when the tree has no leaf free of critical points (a budget too
+        small to decide any box: the statement would be about an empty set).
     """
     t0 = time.perf_counter()
     budget_s = BUDGET_S if budget_s is None else float(budget_s)
@@ -324,6 +325,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
     vrow = np.cumsum(is_v) - 1
     leaves = np.flatnonzero((claims == NO_CRITICAL) | (claims == RADIAL))
+    if leaves.size == 0:
+        return None
     urec = np.zeros((leaves.size, q))
     nc = claims[leaves] == NO_CRITICAL
     urec[nc] = tree.vectors[vrow[leaves[nc]]]
