@@ -20,6 +20,7 @@ import pytest
 import sympy as sp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from nav_worlds import world_toml
 
 from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.errors import ArgumentError, CanavError
@@ -41,44 +42,10 @@ from canav_verify.symbolic.functions import expand_units
 from canav_verify.symbolic.psi import check_psi_identities, psi_model
 from canav_verify.workspace import loads_workspace
 
-WORLD = """
-name = "nav-test"
-description = "navigation test world"
-[workspace]
-center = [0.0, 0.0]
-radius = {R}
-[[robots]]
-name = "r1"
-radius = 1.0
-start = [{start_x}, {start_y}]
-{obstacles}
-[base_station]
-position = [0.0, 0.0]
-[target]
-start = [{tx}, {ty}]
-region = {{ center = [{tx}, {ty}], radius = {tr} }}
-[sensing]
-alpha = 0.01
-r_s = 3.0
-[objective]
-nu = 10.0
-d = 4.0
-[navigation]
-kappa = 4.0
-mu = 1.0
-[certification]
-delta = 0.5
-epsilon = 2.0
-[channel]
-enabled = false
-"""
-
 
 def world(obstacles=(), target=(4.0, 0.0), tr=1.0, start=(-10.0, 0.0), R=20.0):
-    obs = "\n".join(f'[[obstacles]]\nname = "o{k}"\ncenter = [{c[0]}, {c[1]}]\nradius = {r}'
-                    for k, (c, r) in enumerate(obstacles))
-    text = WORLD.format(obstacles=obs, tx=target[0], ty=target[1], tr=tr, R=R,
-                        start_x=start[0], start_y=start[1])
+    text = world_toml(name="nav-test", robots=[start], obstacles=obstacles, target=target,
+                      target_radius=tr, radius=R, description="navigation test world")
     return prepare(loads_workspace(text))
 
 

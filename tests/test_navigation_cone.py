@@ -13,12 +13,12 @@ rejected.
 
 from __future__ import annotations
 
-import copy
-
 import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from nav_worlds import tampered as _tampered
+from test_navigation_orbit import DELTA, KAPPA, TWO
 
 from canav_verify.checker import navigation_fast
 from canav_verify.checker.navigation_replay import _Checker, recheck_navigation
@@ -43,7 +43,6 @@ from canav_verify.pipeline import prepare
 from canav_verify.symbolic.functions import expand_units
 from canav_verify.symbolic.psi import psi_model
 from canav_verify.workspace import loads_workspace
-from tests.test_navigation_orbit import DELTA, KAPPA, TWO
 
 
 @pytest.fixture(scope="module")
@@ -227,16 +226,6 @@ def test_cone_leaf_rechecks_in_arb_and_in_the_fast_pass(two, cone_record):
     fast = navigation_fast.prove_leaves(ch, tree, lo, hi, KAPPA)
     assert fast[tree.claims == SADDLE_CONE].all()
 
-
-def _tampered(record, **changes):
-    rec = copy.deepcopy(record)
-    tree = NavigationTree.from_dict(rec["tree"])
-    fields = {k: getattr(tree, k) for k in ("dim", "root_lo", "root_hi", "split_parent",
-                                            "split_dim", "claims", "constraint", "vectors",
-                                            "masks", "radial")}
-    fields.update(changes)
-    rec["tree"] = NavigationTree(**fields).to_dict()
-    return rec
 
 
 def test_altered_cone_leaves_are_rejected(two, cone_record):

@@ -10,12 +10,12 @@ arb and in the fast pass, and altering its box, claim code or weights is rejecte
 
 from __future__ import annotations
 
-import copy
-
 import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from nav_worlds import tampered as _tampered
+from nav_worlds import world_toml
 
 from canav_verify.checker import navigation_fast
 from canav_verify.checker.navigation_replay import _Checker, recheck_navigation
@@ -45,44 +45,10 @@ from canav_verify.symbolic.functions import expand_units
 from canav_verify.symbolic.psi import psi_model
 from canav_verify.workspace import loads_workspace
 
-TWO = """
-name = "orbit-two"
-description = "two robots, one obstacle"
-[workspace]
-center = [0.0, 0.0]
-radius = 15.0
-[[robots]]
-name = "a"
-radius = 1.0
-start = [-2.0, -2.0]
-[[robots]]
-name = "b"
-radius = 1.0
-start = [-2.0, 2.0]
-[[obstacles]]
-name = "o"
-center = [-6.0, 5.0]
-radius = 1.5
-[base_station]
-position = [0.0, 0.0]
-[target]
-start = [3.0, 0.0]
-region = { center = [3.0, 0.0], radius = 0.5 }
-[sensing]
-alpha = 0.01
-r_s = 3.0
-[objective]
-nu = 10.0
-d = 4.0
-[navigation]
-kappa = 6.0
-mu = 1.0
-[certification]
-delta = 0.5
-epsilon = 2.0
-[channel]
-enabled = false
-"""
+TWO_OBSTACLE = (-6.0, 5.0)
+TWO = world_toml(name="orbit-two", robots=[(-2.0, -2.0), (-2.0, 2.0)],
+                 obstacles=[(TWO_OBSTACLE, 1.5)], target=(3.0, 0.0), radius=15.0, kappa=6.0,
+                 description="two robots, one obstacle")
 KAPPA = 6.0
 DELTA = 0.5
 
@@ -260,16 +226,6 @@ def test_angular_leaf_rechecks_in_arb_and_in_the_fast_pass(two, saddle_record):
     assert fast[tree.claims == SADDLE_ANGULAR].all()
 
 
-def _tampered(record, **changes):
-    rec = copy.deepcopy(record)
-    tree = NavigationTree.from_dict(rec["tree"])
-    fields = {k: getattr(tree, k) for k in ("dim", "root_lo", "root_hi", "split_parent",
-                                            "split_dim", "claims", "constraint", "vectors",
-                                            "masks", "radial")}
-    fields.update(changes)
-    rec["tree"] = NavigationTree(**fields).to_dict()
-    return rec
-
 
 def test_altered_angular_leaves_are_rejected(two, saddle_record):
     record, w, _ = saddle_record
@@ -295,7 +251,9 @@ def _world_with_obstacle(seed):
     c = rng.uniform(-8.0, 8.0, size=2)
     while min(np.hypot(*(c - p)) for p in ([3.0, 0.0], [-2.0, -2.0], [-2.0, 2.0])) < 5.0:
         c = rng.uniform(-8.0, 8.0, size=2)
-    text = TWO.replace("center = [-6.0, 5.0]", f"center = [{c[0]:.3f}, {c[1]:.3f}]")
+    text = world_toml(name="orbit-two", robots=[(-2.0, -2.0), (-2.0, 2.0)],
+                      obstacles=[((round(c[0], 3), round(c[1], 3)), 1.5)], target=(3.0, 0.0),
+                      radius=15.0, kappa=6.0)
     return prepare(loads_workspace(text))
 
 

@@ -16,6 +16,7 @@ import zlib
 
 import numpy as np
 import pytest
+from nav_worlds import world_toml
 
 from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.errors import ArgumentError
@@ -34,39 +35,8 @@ from canav_verify.navigation.record import (
 from canav_verify.pipeline import prepare
 from canav_verify.workspace import loads_workspace
 
-WORLD = """
-name = "record-test"
-description = "one robot, one obstacle"
-[workspace]
-center = [0.0, 0.0]
-radius = 10.0
-[[robots]]
-name = "r1"
-radius = 1.0
-start = [-5.0, 0.0]
-[[obstacles]]
-center = [-2.0, 4.0]
-radius = 1.0
-[base_station]
-position = [0.0, 0.0]
-[target]
-start = [2.0, 0.0]
-region = { center = [2.0, 0.0], radius = 0.5 }
-[sensing]
-alpha = 0.01
-r_s = 3.0
-[objective]
-nu = 10.0
-d = 4.0
-[navigation]
-kappa = 4.0
-mu = 1.0
-[certification]
-delta = 0.5
-epsilon = 2.0
-[channel]
-enabled = false
-"""
+WORLD = world_toml(name="record-test", robots=[(-5.0, 0.0)], obstacles=[((-2.0, 4.0), 1.0)],
+                   description="one robot, one obstacle")
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from nav_worlds import world_toml
 
 from canav_verify.checker.navigation_replay import _Checker, _leaf_ok, recheck_navigation
 from canav_verify.navigation import closing, search
@@ -27,36 +28,8 @@ from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 from canav_verify.workspace import loads_workspace
 
-WORLD = """
-name = "search-test"
-description = "one robot, no obstacle"
-[workspace]
-center = [0.0, 0.0]
-radius = 10.0
-[[robots]]
-name = "r1"
-radius = 1.0
-start = [-5.0, 0.0]
-[base_station]
-position = [0.0, 0.0]
-[target]
-start = [2.0, 0.0]
-region = { center = [2.0, 0.0], radius = 0.5 }
-[sensing]
-alpha = 0.01
-r_s = 3.0
-[objective]
-nu = 10.0
-d = 4.0
-[navigation]
-kappa = 4.0
-mu = 1.0
-[certification]
-delta = 0.5
-epsilon = 2.0
-[channel]
-enabled = false
-"""
+WORLD = world_toml(name="search-test", robots=[(-5.0, 0.0)],
+                   description="one robot, no obstacle")
 
 
 @pytest.fixture(scope="module")
