@@ -65,7 +65,10 @@ MISS, VECTOR, RADIAL_BOX, TRIANGLE = 0, 1, 2, 3
 robot);
 ``||F|| >= kappa max(g, ||grad J||_mig) - sup J sup ||grad log beta'||`` (``g`` the proved
 ``inf_grad_J`` over F3)."""
-BUDGET_S = 20.0
+BUDGET_S = 300.0
+"""A safety cap only (issue 16: the box budget decides, not the clock): the bundled teams reach
+MAX_BOXES in 4-8 s on the 2-core machine; a 20 s cap bound under load and made a regeneration
+differ from the committed certificate."""
 MAX_BOXES = 50_000
 GAP = 0.25
 """Refine until the sound side is within 25% of the witness side (0.1 in log10 mu)."""
