@@ -467,7 +467,8 @@ def _eps_1_line(lower: float) -> ValueLine:
 def _navigation_lines(n) -> tuple[ValueLine, ...]:
     counts = ", ".join(f"{k.replace('_', ' ')} {v:,}" for k, v in n.leaf_counts.items())
     lines = [ValueLine("κ, δ", f"{fmt_point(n.kappa)}, {fmt_point(n.delta)}"),
-             ValueLine("leaves by claim", counts or "none"),
+             # the counts are a list of nine: in the wide column, not the bracket column
+             ValueLine("leaves by claim", f"{sum(n.leaf_counts.values()):,} leaves", counts),
              ValueLine("boxes", f"{n.boxes:,}")]
     if n.paper_T_eq32 is not None:
         lines.append(ValueLine("the paper's T(eq 32), sound upper side",
