@@ -77,4 +77,14 @@ def test_regeneration_reproduces_the_committed_brackets(tmp_path):
     for q in old["quantities"]:
         for side in ("lower", "upper", "boxes", "status"):
             assert new["quantities"][q][side] == old["quantities"][q][side], (q, side)
-    assert new["conditions"] == old["conditions"]
+    assert _timeless(new["conditions"]) == _timeless(old["conditions"])
+
+
+def _timeless(d):
+    """``d`` without its timings (every ``seconds`` field, e.g. the off-saddle refinement's):
+    metadata, which the checker does not re-check either."""
+    if isinstance(d, dict):
+        return {k: _timeless(v) for k, v in d.items() if k != "seconds"}
+    if isinstance(d, list):
+        return [_timeless(v) for v in d]
+    return d
