@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import copy
 
-from canav_verify.navigation.record import NavigationTree
+import numpy as np
 
-__all__ = ["tampered", "world_toml"]
+from canav_verify.navigation.record import UNDECIDED, NavigationTree, split_point
+
+__all__ = ["record_around", "tampered", "world_toml"]
 
 
 def world_toml(*, name: str, robots, obstacles=(), target=(2.0, 0.0), target_radius=0.5,
@@ -57,3 +59,44 @@ def tampered(record: dict, **changes) -> dict:
     fields.update(changes)
     rec["tree"] = NavigationTree(**fields).to_dict()
     return rec
+
+
+def record_around(ev, point, width, code, weights, *, kappa, delta):
+    """An inconclusive navigation record whose only closed leaf is a box of side <= width
+    holding ``point``, with claim ``code`` and the vector ``weights`` (then zeros), mask 0.
+
+    Returns
+    -------
+    (dict, ndarray, ndarray)
+        The record and the leaf box's corners.
+    """
+    rlo, rhi = (np.array(v) for v in ev.region.root)
+    lo, hi = rlo.copy(), rhi.copy()
+    parents, dims, claims = [], [], []
+    box_id = 0
+    while (hi - lo).max() > width:
+        j = int(np.argmax(hi - lo))
+        k = len(parents)
+        parents.append(box_id)
+        dims.append(j)
+        mid = float(split_point(lo[j], hi[j]))
+        if point[j] < mid:
+            hi[j], box_id, other = mid, 2 * k + 1, 2 * k + 2
+        else:
+            lo[j], box_id, other = mid, 2 * k + 2, 2 * k + 1
+        claims.append((other, UNDECIDED))
+    claims.append((box_id, code))
+    claims.sort()
+    vec = np.zeros((1, ev.psi.dim))
+    vec[0, :len(weights)] = weights
+    tree = NavigationTree(dim=ev.region.dim, root_lo=rlo, root_hi=rhi, split_parent=parents,
+                          split_dim=dims, claims=[c for _, c in claims], constraint=[],
+                          vectors=vec, masks=[0], radial=[])
+    reg = ev.region
+    record = {"format": "canav-navigation-record/1", "kappa": float(kappa).hex(),
+              "delta": float(delta).hex(),
+              "disc": {"center": [float(v).hex() for v in reg.disc_center],
+                       "radius": float(reg.disc_radius).hex()},
+              "n_robots": reg.n_robots, "pair_keys": [list(k) for k in reg.model.pair_keys],
+              "verdict": "inconclusive", "tree": tree.to_dict(), "witness": None}
+    return record, lo, hi

@@ -14,8 +14,8 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from nav_worlds import record_around, world_toml
 from nav_worlds import tampered as _tampered
-from nav_worlds import world_toml
 
 from canav_verify.checker import navigation_fast
 from canav_verify.checker.navigation_replay import _Checker, recheck_navigation
@@ -35,9 +35,7 @@ from canav_verify.navigation.record import (
     SADDLE_ANGULAR,
     SADDLE_RADIAL,
     SADDLES,
-    UNDECIDED,
     NavigationTree,
-    split_point,
 )
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
@@ -168,36 +166,7 @@ def test_collinear_saddle_is_negative_along_the_counter_rotation(two, two_ev, co
 
 def _record_around(ev, point, width, w, code=SADDLE_ANGULAR):
     """An inconclusive record whose only closed leaf is a box of side <= width holding point."""
-    rlo, rhi = (np.array(v) for v in ev.region.root)
-    lo, hi = rlo.copy(), rhi.copy()
-    parents, dims, claims = [], [], []
-    box_id = 0
-    while (hi - lo).max() > width:
-        j = int(np.argmax(hi - lo))
-        k = len(parents)
-        parents.append(box_id)
-        dims.append(j)
-        mid = float(split_point(lo[j], hi[j]))
-        if point[j] < mid:
-            hi[j], box_id, other = mid, 2 * k + 1, 2 * k + 2
-        else:
-            lo[j], box_id, other = mid, 2 * k + 2, 2 * k + 1
-        claims.append((other, UNDECIDED))
-    claims.append((box_id, code))
-    claims.sort()
-    q = ev.psi.dim
-    vec = np.zeros((1, q))
-    vec[0, :len(w)] = w
-    tree = NavigationTree(dim=ev.region.dim, root_lo=rlo, root_hi=rhi, split_parent=parents,
-                          split_dim=dims, claims=[c for _, c in claims], constraint=[],
-                          vectors=vec, masks=[0], radial=[])
-    reg = ev.region
-    record = {"format": "canav-navigation-record/1", "kappa": KAPPA.hex(), "delta": DELTA.hex(),
-              "disc": {"center": [float(v).hex() for v in reg.disc_center],
-                       "radius": float(reg.disc_radius).hex()},
-              "n_robots": reg.n_robots, "pair_keys": [list(k) for k in reg.model.pair_keys],
-              "verdict": "inconclusive", "tree": tree.to_dict(), "witness": None}
-    return record, lo, hi
+    return record_around(ev, point, width, code, w, kappa=KAPPA, delta=DELTA)
 
 
 @pytest.fixture(scope="module")
