@@ -228,13 +228,18 @@ def _world_with_obstacle(seed):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
-def test_every_angular_leaf_is_negative_at_sampled_points_at_50_digits(seed):
+def test_every_angular_leaf_is_negative_at_sampled_points_at_50_digits(seed, monkeypatch):
     """Prover runs on random two-robot worlds: at points of the leaves closed by the claim,
-    psi's second derivative along the recorded turn (SymPy + mpmath, not the composition) < 0."""
+    psi's second derivative along the recorded turn (SymPy + mpmath, not the composition) < 0.
+    The cone claim is off, so that the boxes it would close first exercise this claim too; the
+    box budget, not the clock, stops the run (breadth first reaches the claim's box widths after
+    about a million boxes on seed 2)."""
+    from canav_verify.navigation import closing
     from canav_verify.navigation.prover import prove_navigation
 
+    monkeypatch.setattr(closing, "CONE", False)
     prep = _world_with_obstacle(seed)
-    r = prove_navigation(prep, kappa=KAPPA, delta=DELTA, budget_s=20, max_boxes=300_000)
+    r = prove_navigation(prep, kappa=KAPPA, delta=DELTA, budget_s=3600, max_boxes=1_500_000)
     assert recheck_navigation(r.record, prep) == []
     tree = NavigationTree.from_dict(r.record["tree"])
     lo, hi, _ = tree.boxes()

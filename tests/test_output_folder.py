@@ -134,7 +134,9 @@ def _consistent(out: Path) -> bytes:
 def test_two_certify_runs_at_once_leave_one_consistent_folder(tmp_path):
     out = tmp_path / "out"
     runs = [_finish(p) for p in [_certify(out, 0), _certify(out, 1)]]
-    assert [code for code, _ in runs] == [1, 1], runs  # ref-one-robot-empty: not certified
+    # 0 (certified through NF) or 1 (not certified, e.g. when the 30 s cap stops NF): the
+    # verdict is not what this test is about, a finished run is
+    assert all(code in (0, 1) for code, _ in runs), runs
     _consistent(out)
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
 
@@ -144,7 +146,7 @@ def test_two_certify_runs_at_once_leave_one_consistent_folder(tmp_path):
 def test_a_kill_during_the_report_phase_keeps_the_previous_folder(tmp_path, sig):
     out = tmp_path / "out"
     code, err = _finish(_certify(out, 0))
-    assert code == 1, err
+    assert code in (0, 1), err  # finished (certified or not)
     before = _consistent(out)
     second = _certify(out, 1)
     deadline = time.monotonic() + 600
