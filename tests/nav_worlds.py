@@ -11,9 +11,12 @@ import copy
 
 import numpy as np
 
+from canav_verify.checker import navigation_fast
+from canav_verify.checker.navigation_replay import _Checker, recheck_navigation
+from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import UNDECIDED, NavigationTree, split_point
 
-__all__ = ["record_around", "tampered", "world_toml"]
+__all__ = ["assert_leaves_recheck", "record_around", "tampered", "world_toml"]
 
 
 def world_toml(*, name: str, robots, obstacles=(), target=(2.0, 0.0), target_radius=0.5,
@@ -100,3 +103,15 @@ def record_around(ev, point, width, code, weights, *, kappa, delta):
               "n_robots": reg.n_robots, "pair_keys": [list(k) for k in reg.model.pair_keys],
               "verdict": "inconclusive", "tree": tree.to_dict(), "witness": None}
     return record, lo, hi
+
+
+def assert_leaves_recheck(record, prepared, code, *, kappa, delta):
+    """The record re-checks in arb and by default, and the directed-rounding fast pass alone
+    proves every leaf with claim ``code``."""
+    assert recheck_navigation(record, prepared, arith="arb") == []
+    assert recheck_navigation(record, prepared) == []
+    tree = NavigationTree.from_dict(record["tree"])
+    lo, hi, _ = tree.boxes()
+    ch = _Checker(navigation_region(prepared, delta=delta))
+    fast = navigation_fast.prove_leaves(ch, tree, lo, hi, kappa)
+    assert fast[tree.claims == code].all()

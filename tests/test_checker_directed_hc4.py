@@ -16,21 +16,18 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from test_brackets_contracted import _sup_J
 
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.certificates import certify as certify_module
-from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.checker import fpu_mode
 from canav_verify.checker.contract import check_contractions
 from canav_verify.checker.contraction_replay import directed_records
 from canav_verify.checker.directed_hc4 import DirectedHC4, conjuncts
 from canav_verify.checker.leaf_replay import replay_tree
 from canav_verify.checker.tree_reader import read_tree
-from canav_verify.pipeline import prepare
-from canav_verify.scenarios import load_scenario
-from canav_verify.symbolic.spec import exact
 
 pytestmark = pytest.mark.skipif(not fpu_mode.available(),
                                 reason=f"no directed rounding: {fpu_mode.reason()}")
@@ -155,16 +152,6 @@ def test_conjuncts_move_the_number_to_the_bound_outward():
     (e, a, b), = conjuncts(X ** 2 + Y ** 2 - sp.Rational(1, 10) >= 0)
     assert e == X ** 2 + Y ** 2 and b == math.inf
     assert a < 0.1 <= math.nextafter(a, 1) and sp.Rational(a) <= sp.Rational(1, 10)
-
-
-def _sup_J():
-    """ref-one-robot-empty's sup_J over F3 (with its exact forms), as certify builds it."""
-    ws = load_scenario("ref-one-robot-empty")
-    c = ws.certification
-    p = prepare(ws)
-    delta, eps = exact(c.delta, "delta"), exact(c.epsilon, "epsilon")
-    (spec,) = [s for s in paper_quantities(p, delta=delta, epsilon=eps) if s.name == "sup_J"]
-    return spec, c
 
 
 @pytest.fixture(scope="module")

@@ -17,11 +17,10 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-from nav_worlds import record_around
+from nav_worlds import assert_leaves_recheck, record_around
 from nav_worlds import tampered as _tampered
 from test_navigation_orbit import DELTA, KAPPA, TWO
 
-from canav_verify.checker import navigation_fast
 from canav_verify.checker.navigation_replay import _Checker, recheck_navigation
 from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import compose
@@ -191,13 +190,7 @@ def cone_record(two_ev):
 
 
 def test_cone_leaf_rechecks_in_arb_and_in_the_fast_pass(two, cone_record):
-    assert recheck_navigation(cone_record, two, arith="arb") == []
-    assert recheck_navigation(cone_record, two) == []
-    tree = NavigationTree.from_dict(cone_record["tree"])
-    lo, hi, _ = tree.boxes()
-    ch = _Checker(navigation_region(two, delta=DELTA))
-    fast = navigation_fast.prove_leaves(ch, tree, lo, hi, KAPPA)
-    assert fast[tree.claims == SADDLE_CONE].all()
+    assert_leaves_recheck(cone_record, two, SADDLE_CONE, kappa=KAPPA, delta=DELTA)
 
 
 

@@ -14,11 +14,10 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-from nav_worlds import record_around, world_toml
+from nav_worlds import assert_leaves_recheck, record_around, world_toml
 from nav_worlds import tampered as _tampered
 
-from canav_verify.checker import navigation_fast
-from canav_verify.checker.navigation_replay import _Checker, recheck_navigation
+from canav_verify.checker.navigation_replay import recheck_navigation
 from canav_verify.intervals.arith import Interval
 from canav_verify.navigation.angular import (
     angular_layout,
@@ -186,13 +185,7 @@ def saddle_record(two_ev, collinear):
 
 def test_angular_leaf_rechecks_in_arb_and_in_the_fast_pass(two, saddle_record):
     record, _, _ = saddle_record
-    assert recheck_navigation(record, two, arith="arb") == []
-    assert recheck_navigation(record, two) == []
-    tree = NavigationTree.from_dict(record["tree"])
-    lo, hi, _ = tree.boxes()
-    ch = _Checker(navigation_region(two, delta=DELTA))
-    fast = navigation_fast.prove_leaves(ch, tree, lo, hi, KAPPA)
-    assert fast[tree.claims == SADDLE_ANGULAR].all()
+    assert_leaves_recheck(record, two, SADDLE_ANGULAR, kappa=KAPPA, delta=DELTA)
 
 
 
