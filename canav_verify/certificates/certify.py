@@ -42,11 +42,13 @@ from canav_verify.certificates.conditions import (
     derive_condition,
     noise_goal,
     overall,
+    unbounded_ratio,
 )
 from canav_verify.certificates.exact_forms import SOURCES
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
+from canav_verify.certificates.zero_gap import at_zero, natural_scale
 from canav_verify.checker.check import UNCHECKED
 from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.pipeline import prepare
@@ -212,8 +214,13 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     # issue 17: the collinear critical point is eq 14's; sigma^2 (eq 51) breaks its symmetry
     critical = None if noise_goal.is_noise(prepared) else _exact_critical_point(prepared, specs,
                                                                                  brackets)
+    # gaps (issue 16): sup R0 = +inf proved along a ray from that critical point
+    ray = unbounded_ratio.settle(prepared, specs, brackets, critical, grad_floor)
     for spec in specs:
-        name, b = spec.name, brackets[spec.name]
+        name = spec.name
+        # gaps (issue 16): a bracket at 0 converges by the absolute test of zero_gap
+        b = brackets[name] = at_zero(brackets[name], natural_scale(
+            name, delta=delta, epsilon=eps, n_factors=len(prepared.model.pair_keys)), gap)
         d = b.to_dict(offset=tuple(prepared.center))
         d.update(status=certificate_status(b), message=_why_not(b, gap),
                  source=_source(spec, spec.expression(grad_floor if spec.uses_floor
@@ -221,6 +228,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         quantities[name] = {**quantities[name], **d}
         if critical is not None and name in EXACT_WITNESS_SIDES:
             quantities[name]["exact_witness"] = critical
+        if ray is not None and name == unbounded_ratio.RATIO:
+            quantities[name]["exact_witness"] = ray
 
     records = {}
     for cond in provers:  # conditions with their own proof record (e.g. validity)

@@ -19,6 +19,11 @@ structure, a second form that is equal to it *on the region* encloses the infimu
   is inactive on F3, where ``||grad J|| >= floor`` is proved by ``inf_grad_J``) it is
   ``sqrt(J) sqrt((R' - r)^2 - beta') / beta'`` on F3, written with ``Max(J, delta)`` and
   ``Max(beta', epsilon)``;
+* one robot, the moving target's ``V0 = (grad_x J)^T Phi x / Max(||grad_q J||, floor)``: ``J``
+  depends on ``q - x`` only, so ``grad_x J = -grad_q J``, and Cauchy-Schwarz gives ``|V0| <=
+  ||Phi x||`` (``||grad_q J||`` is the model's norm, that of ``grad_q J`` with ``|u| = 1``), so
+  ``V0 = Min(||Phi x||, V0)`` everywhere; the enclosure of the Min is at most the target's speed
+  ``||Phi x||`` on every box, whatever the direction of ``q - x``;
 * two robots (``N = 2``): eq 18 sums one pair term per robot, ``h = 2 Max(0, d - r)^4`` with
   ``r = ||q_0 - q_1||`` (active pairs; as printed the weight is ``Heaviside(d - delta - r, 1)``,
   which is 1 on the region). Lemma 1's region asks ``r <= d - delta``, so
@@ -38,8 +43,11 @@ import dataclasses
 
 import sympy as sp
 
+from canav_verify.symbolic.functions import UnitX, UnitY
+
 __all__ = ["SOURCES", "grad_J_form_one_robot", "grad_beta_form_boundary_only",
-           "h_form_two_robots", "ratio_form_boundary_only", "with_exact_forms"]
+           "h_form_two_robots", "ratio_form_boundary_only", "speed_cap_one_robot",
+           "with_exact_forms"]
 
 SOURCES = {
     "inf_grad_J": "exact form: ||grad J|| = 2 sqrt(Max(J, delta)) on F3 (N = 1, J >= delta)",
@@ -49,6 +57,8 @@ SOURCES = {
                       "r)^2 - beta') / beta' on F3 (one robot, no obstacle)",
     "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
     "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
+    "sup_moving_target_V0": "exact form: V0 = Min(||Phi x||, V0) (N = 1: grad_x J = -grad_q J, "
+                            "Cauchy-Schwarz)",
 }
 """What the added form is, by quantity (recorded as the bracket's sound-side source)."""
 
@@ -121,6 +131,36 @@ def ratio_form_boundary_only(model, expr, delta, epsilon, floor):
         return None
     B = sp.Max(b, epsilon)
     return sp.sqrt(sp.Max(J, delta)) * sp.sqrt(sp.Max(top - B, 0)) / B
+
+
+def speed_cap_one_robot(model, phi_x):
+    """``||Phi x|| = sqrt(P_0^2 + P_1^2)`` (``phi_x = (P_0, P_1)``), which bounds ``|V0|`` for one
+    robot (see the module), or None.
+
+    Proved by SymPy: ``grad_x J + grad_q J`` expands to 0; with the unit vector ``(UnitX,
+    UnitY) = (c, s)``, ``G_0^2 + G_1^2 - ||grad_q J||^2`` (the model's norm) is a multiple of
+    ``c^2 + s^2 - 1``; and Lagrange's identity ``|G|^2 |P|^2 - (G . P)^2 = (G_0 P_1 - G_1
+    P_0)^2`` expands to 0. Hence ``|(grad_x J) . P| <= ||grad_q J|| ||P||`` wherever ``|u| = 1``
+    (at ``q = x`` the model's unit vector is 0 and ``grad_x J . P = 0``).
+    """
+    if model.N != 1:
+        return None
+    G, Gx = model.grad_q_J_engine, model.grad_x_J_engine
+    if not all(_zero(a + b) for a, b in zip(G, Gx, strict=True)):
+        return None
+    units = {e for g in G for e in g.atoms(UnitX, UnitY)}
+    if len({e.args for e in units}) > 1:
+        return None
+    c, s = sp.Dummy("c", real=True), sp.Dummy("s", real=True)
+    plain = [g.xreplace({e: c if isinstance(e, UnitX) else s for e in units}) for g in G]
+    diff = sp.expand(plain[0] ** 2 + plain[1] ** 2 - model.grad_q_J_norm2_engine)
+    if sp.rem(sp.Poly(diff, c), sp.Poly(c**2 + s**2 - 1, c)).as_expr().expand() != 0:
+        return None
+    g0, g1, p0, p1 = sp.symbols("g0 g1 p0 p1", real=True)
+    if not _zero((g0**2 + g1**2) * (p0**2 + p1**2) - (g0 * p0 + g1 * p1) ** 2
+                 - (g0 * p1 - g1 * p0) ** 2):
+        return None
+    return sp.sqrt(phi_x[0] ** 2 + phi_x[1] ** 2)
 
 
 def h_form_two_robots(model, h, delta, *, printed: bool):

@@ -49,6 +49,10 @@ ENGINE_OPTIONS = {
     # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
     # moving-target "fails" became "inconclusive")
     "sup_moving_target_R0": ("centered",),
+    # gaps (issue 16): one robot's exact form Min(||Phi x||, V0) (exact_forms); the smear split
+    # then cuts x, where ||Phi x|| varies: paper-fig2 0.31 (200k boxes) -> 9.7e-4 in 58k,
+    # ref-one-robot-certified-moving 0.22 -> 7.0e-4 in 142k (the absolute split: 1.03e-3 at 200k)
+    "sup_moving_target_V0": ("centered+smear",),
     # paper-fig2 (original, centered) 2.3e-3 in 2 x 200k boxes -> 9.9e-4 in 6.4k; paper-fig3
     # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
     "sup_beta_grad_x_J_norm_x": ("centered+contracted",),

@@ -47,6 +47,7 @@ from canav_verify.certificates.conditions import (
     recheck_condition,
 )
 from canav_verify.certificates.conditions._base import unnum
+from canav_verify.certificates.conditions.moving_target import RATIO, _numerator
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.arb_code import arb_code
@@ -61,6 +62,7 @@ from canav_verify.checker.rebuilt_regions import (
     validity_region,
 )
 from canav_verify.checker.tree_reader import TreeError, read_tree
+from canav_verify.checker.unbounded_replay import verify_ray
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
 from canav_verify.symbolic.spec import exact
@@ -81,7 +83,8 @@ UNCHECKED = ("workspace.name", "workspace.description", "provenance",
              "conditions.validity.entries.*.statement/method/detail")
 """Fields the checker does not vouch for: metadata, shown by the report as such."""
 
-EXACT_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq32": math.inf}
+EXACT_SIDES = {"inf_grad_J": 0.0, "inf_beta_grad_J": 0.0, "sup_ratio_eq32": math.inf,
+               RATIO: math.inf}
 """The witness sides an exact critical point of J settles."""
 
 
@@ -280,6 +283,9 @@ def _check_witness(name, kind, expr, b, region, prepared, add):
             return
         ok, msg = verify_exact_witness(prepared, region, b.exact_witness)
         weaker = side >= EXACT_SIDES[name] if kind == "inf" else side <= EXACT_SIDES[name]
+        if name == RATIO:  # gaps (issue 16): sup R0 = +inf needs its ray re-proved
+            ok, msg = verify_ray(prepared, region, b.exact_witness, _numerator(prepared),
+                                 floor=b.grad_floor)
         add(f"{name}:witness", ok and weaker, msg)
         return
     if b.witness is None:

@@ -76,6 +76,7 @@ from canav_verify.certificates.conditions._base import (
 )
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
 from canav_verify.certificates.conditions.noise_goal import is_noise
+from canav_verify.certificates.exact_forms import speed_cap_one_robot
 from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
 from canav_verify.certificates.schema import MovingTargetModel as MODEL
 from canav_verify.certificates.verdicts import FAILS, HOLDS, combine, decide
@@ -133,10 +134,16 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
         return []
     m = prepared.model
     num_ = _numerator(prepared)
+    cap = speed_cap_one_robot(m, _phi_x(prepared))  # issue 16: |V0| <= ||Phi x|| (N = 1)
+
+    def v0(fl):
+        v = num_ / floored(m, fl)
+        return v if cap is None else (v, sp.Min(cap, v))
+
     return [Quantity(RATIO, "sup", F3, lambda fl: m.J * num_ / floored(m, fl) ** 2, 2.0,
                      "moving target: sup over F3 of R0 = J (grad_x J)^T Phi x / ||grad_q J||^2 "
                      "(x in the frame of eq 3)"),
-            Quantity(SPEED, "sup", F3, lambda fl: num_ / floored(m, fl), 1.0,
+            Quantity(SPEED, "sup", F3, v0, 1.0,
                      "moving target, speed cap: sup over F3 of V0 = (grad_x J)^T Phi x / "
                      "||grad_q J|| (m/s, x in the frame of eq 3)")]
 

@@ -1,0 +1,104 @@
+"""sup R0 = +inf along a ray from J's exact critical point (conditions.unbounded_ratio) and its
+re-proof in the checker (checker.unbounded_replay): the claim against the SymPy model at 50
+digits, and tampered records refused."""
+
+from __future__ import annotations
+
+import copy
+from fractions import Fraction
+
+import mpmath
+import pytest
+
+from canav_verify.certificates.collinear_family import find_collinear_critical_point
+from canav_verify.certificates.conditions.moving_target import RATIO, _numerator
+from canav_verify.certificates.conditions.unbounded_ratio import prove_ray, ray_bound
+from canav_verify.certificates.quantities import paper_quantities
+from canav_verify.checker.rebuilt_regions import quantity_region
+from canav_verify.checker.unbounded_replay import verify_ray
+from canav_verify.pipeline import prepare
+from canav_verify.scenarios import load_scenario
+from canav_verify.symbolic.spec import exact
+
+
+@pytest.fixture(scope="module")
+def ray():
+    p = prepare(load_scenario("ref-two-robots-one-obstacle"))
+    c = p.workspace.certification
+    specs = {s.name: s for s in paper_quantities(p, delta=exact(c.delta, "delta"),
+                                                  epsilon=exact(c.epsilon, "epsilon"))}
+    spec = specs[RATIO]
+    crit = find_collinear_critical_point(p, specs["inf_grad_J"].region)
+    rec = prove_ray(p, spec.region, crit, _numerator(p))
+    region = quantity_region(p, spec.region.name, delta=c.delta, epsilon=c.epsilon,
+                             eps_s_upper=1.0, goal=None)
+    return p, spec, region, rec
+
+
+def _q(v: str) -> mpmath.mpf:
+    f = Fraction(v)
+    return mpmath.mpf(f.numerator) / f.denominator
+
+
+def test_t_R0_stays_above_c_on_the_ray(ray):
+    # Independent of the mean-value argument: solve f(s) = 0 at 50 digits, build p*, and
+    # evaluate the quantity's own SymPy expression R0 at p* + t v.
+    p, spec, _, rec = ray
+    assert rec is not None
+    m = p.model
+    mpmath.mp.dps = 50
+    nu, d, r_s = mpmath.mpf(10), mpmath.mpf(5), mpmath.mpf(4)  # the scenario's nu, d, r_s
+    s = mpmath.findroot(lambda s: s - 3 * nu * (d - s) ** 2, sum(rec["s"]) / 2)
+    t = _q(rec["t_pair"])
+    e = ((1 - t * t) / (1 + t * t), 2 * t / (1 + t * t))
+    x = [_q(v) for v in rec["x"]]
+    pstar = [x[k] + (r_s - s / 2) * e[k] for k in range(2)] + \
+            [x[k] + (r_s + s / 2) * e[k] for k in range(2)]
+    v = [mpmath.mpf(float.fromhex(a)) for a in rec["ray"]["v"]]
+    t0, c = float.fromhex(rec["ray"]["t0"]), rec["ray"]["c_lower"]
+    R0 = spec.expression(None)
+    seen = []
+    for tt in (t0, t0 / 10, t0 / 1000):
+        pt = [a + mpmath.mpf(tt) * b for a, b in zip(pstar, v, strict=True)]
+        subs = dict(zip(m.q, [mpmath.nstr(a, 45) for a in pt], strict=True))
+        subs.update({m.x[0]: rec["x"][0], m.x[1]: rec["x"][1]})
+        val = mpmath.mpf(str(R0.subs(subs).evalf(40)))
+        assert tt * val >= c
+        seen.append(tt * val)
+    assert max(seen) / min(seen) < 1.1  # R0 grows like 1/t
+
+
+def test_the_checker_re_proves_the_ray(ray):
+    p, _, region, rec = ray
+    ok, msg = verify_ray(p, region, rec, _numerator(p), floor=None)
+    assert ok, msg
+
+
+@pytest.mark.parametrize("tamper", ["c_lower", "t0", "v", "no_ray", "pair", "floor", "s"])
+def test_tampered_rays_are_refused(ray, tamper):
+    p, _, region, rec = ray
+    bad, floor = copy.deepcopy(rec), None
+    if tamper == "c_lower":
+        bad["ray"]["c_lower"] *= 1.05
+    elif tamper == "t0":
+        bad["ray"]["t0"] = (10.0).hex()
+    elif tamper == "v":
+        bad["ray"]["v"] = [a if k else (0.0).hex() for k, a in enumerate(bad["ray"]["v"])][:3]
+    elif tamper == "no_ray":
+        del bad["ray"]
+    elif tamper == "pair":
+        bad["pair"] = [1, 0]
+    elif tamper == "floor":
+        floor = 0.25
+    else:
+        bad["s"] = [bad["s"][1], bad["s"][1] * 1.01]
+    ok, _ = verify_ray(p, region, bad, _numerator(p), floor=floor)
+    assert not ok
+
+
+def test_ray_bound_needs_positive_parts():
+    assert ray_bound(1.0, 2.0, [(1.0, 2.0), (-1.0, 1.0)]) == pytest.approx(2.0 / 5.0)
+    assert ray_bound(1.0, 2.0, [(1.0, 2.0)]) <= 0.5
+    assert ray_bound(0.0, 2.0, [(1.0, 2.0)]) is None
+    assert ray_bound(1.0, -1e-9, [(1.0, 2.0)]) is None
+    assert ray_bound(1.0, 2.0, [(-1.0, 1.0)]) is None  # grad_q J might vanish on the ray
