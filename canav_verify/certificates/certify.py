@@ -408,9 +408,10 @@ def _source(spec, forms, b) -> str:
     """Where the sound side comes from (issue 16's "sound-side source")."""
     if not math.isfinite(b.sound):
         return "none"
-    exact_form = isinstance(forms, tuple | list) and spec.name in SOURCES
+    name = spec.name.partition(":")[0]  # gaps (issue 16): inf_eps_ij:<pair> by its prefix
+    exact_form = isinstance(forms, tuple | list) and name in SOURCES
     if exact_form:
-        return SOURCES[spec.name]
+        return SOURCES[name]
     run = b.method.partition("(")[2].partition(";")[0].rstrip(")").split("+")
     text = ("centred forms: mean-value enclosure and Lagrangian relaxation" if "centered" in run
             else "original: interval branch and bound")

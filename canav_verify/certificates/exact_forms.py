@@ -57,6 +57,8 @@ SOURCES = {
                       "r)^2 - beta') / beta' on F3 (one robot, no obstacle)",
     "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
     "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
+    "inf_eps_ij": "exact form: -Gamma / |Xi| = -X / |Z| with Gamma = J bar-beta X, Xi = J "
+                  "bar-beta Z (N = 1: J >= delta, bar-beta > 0 in F'; conditions.lemma5)",
     "sup_moving_target_V0": "exact form: V0 = Min(||Phi x||, V0) (N = 1: grad_x J = -grad_q J, "
                             "Cauchy-Schwarz)",
 }

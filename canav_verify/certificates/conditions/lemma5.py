@@ -29,6 +29,7 @@ from canav_verify.certificates.conditions._base import (
 )
 from canav_verify.certificates.schema import FindingModel, Lemma5Model
 from canav_verify.certificates.verdicts import FAILS, HOLDS, INCONCLUSIVE, decide
+from canav_verify.symbolic.functions import UnitX, UnitY
 
 KEY = "lemma5"
 TITLE = "Lemma 5 (eqs 41-44)"
@@ -86,14 +87,94 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
         for o in range(M):
             j = m.N + o
             xi = m.Xi(i, j, as_printed=False).xreplace({m.kappa: kappa})
+            # fastcheck: Abs unevaluated (its sign simplification costs ~6 s per pair and
+            # returns the same tree, checked on ref-two-robots-one-obstacle and paper-fig3)
+            expr = -m.Gamma(i, j) / sp.Abs(xi, evaluate=False)
+            form = one_robot_form(m, i, j, xi, kappa)  # issue 16 (gaps)
             out.append(Quantity(
                 f"{PREFIX}robot{i}-obstacle{o}", "inf", eps_ij_region(i, o),
-                # fastcheck: Abs unevaluated (its sign simplification costs ~6 s per pair and
-                # returns the same tree, checked on ref-two-robots-one-obstacle and paper-fig3)
-                -m.Gamma(i, j) / sp.Abs(xi, evaluate=False), 1.0,
+                expr if form is None else (expr, form), 1.0,
                 f"Lemma 5, eq 42: inf -Gamma / |Xi| over B'_ij(eps_s) - F_d(delta) for robot {i} "
                 f"and obstacle {o} (Xi with the term eq 39 drops; a lower bound of eps_ij)"))
     return out
+
+
+def _opaque_zero(d) -> bool:
+    """``d`` cancels to exactly 0 as a rational function of its atoms (square roots and unit
+    vectors taken as free symbols): then it is 0 wherever it is defined."""
+    opaque = {a: sp.Dummy() for a in d.atoms(UnitX, UnitY, sp.Pow)
+              if not (isinstance(a, sp.Pow) and a.exp.is_Integer)}
+    return sp.cancel(sp.together(d.xreplace(opaque))) == 0
+
+
+def _unit_zero(d, pairs) -> bool:
+    """``d`` is 0 once, for each ``(a, b)`` of ``pairs``, ``UnitX(a, b) = a / n``, ``UnitY(a, b)
+    = b / n`` and ``n^2 = a^2 + b^2`` (``n = sqrt(a^2 + b^2)``; every other atom a free
+    symbol)."""
+    roots = []
+    for a, b in pairs:
+        n, N = sp.sqrt(a**2 + b**2), sp.Dummy("n", positive=True)
+        d = d.xreplace({UnitX(a, b): a / n, UnitY(a, b): b / n})
+        d = d.replace(lambda e, base=a**2 + b**2: isinstance(e, sp.Pow) and e.base == base
+                      and (2 * e.exp).is_Integer, lambda e, N=N: N ** int(2 * e.exp))
+        roots.append((N, a**2 + b**2))
+    opaque = {e: sp.Dummy() for e in d.atoms(UnitX, UnitY, sp.Pow)
+              if not (isinstance(e, sp.Pow) and e.exp.is_Integer)}
+    num = sp.expand(sp.fraction(sp.cancel(sp.together(d.xreplace(opaque))))[0])
+    for N, n2 in roots:
+        num = sp.rem(sp.Poly(num, N), sp.Poly(N**2 - n2, N)).as_expr().expand()
+    return num == 0
+
+
+def one_robot_form(m, i: int, j: int, xi, kappa):
+    """One robot's proved form of eq 42's ``-Gamma / |Xi|``: ``-X / |Z|``, or None.
+
+    Two steps, each proved by SymPy (a difference that cancels to exactly 0):
+
+    * ``Gamma = J bar-beta X_1`` and ``Xi = J bar-beta Z_1``; ``J > 0`` and ``bar-beta > 0`` on
+      the region (``J >= delta`` off ``F_d`` for one robot; ``bar-beta``, the other factors of
+      ``beta'``, is positive in ``F'``), so ``-Gamma / |Xi| = -X_1 / |Z_1|`` there;
+    * with ``u`` the unit vector of ``q - x``, ``n = ||q - x||``: ``grad J = 2 (n - r_s) u`` and
+      ``eta^T hess J eta = 2 (eta . u)^2 + 2 (n - r_s) / n (1 - (eta . u)^2)`` (the second
+      proved with ``|u| = |eta| = 1``, ``eta`` the obstacle's unit tangent), so ``(grad J / ||grad J||^2) eta^T hess J eta = w u``, ``w =
+      (eta . u)^2 / (n - r_s) + (1 - (eta . u)^2) / n``; ``X``, ``Z`` are ``X_1``, ``Z_1``
+      with ``w``.
+
+    Without the common factors (``bar-beta`` is a product of every other ``beta'_kl``) and the
+    ratio ``(n - r_s) / (n - r_s)^2`` the enclosure is much tighter: paper-fig2 at 200,000
+    boxes, the sound side 161.8 -> 248.2 (obstacle 0, witness 282.5) and 46.9 -> 170.4
+    (obstacle 1, witness 172.2).
+    """
+    if m.N != 1:
+        return None
+    p = m._lemma5_pieces(i, j)
+    bb, qHJ = p["bbar"], p["quad_H_J"]
+    X1 = -2 + p["gbij_dot_gJ"] / p["gJ2"] * qHJ
+    Z1 = (p["gbbar_dot_gJ"] / bb) / p["gJ2"] * qHJ \
+        + (1 - 1 / kappa) * (p["lam_grad_bbar"] / bb) ** 2 - p["quad_H_bbar"] / bb
+    if not (_opaque_zero(m.Gamma(i, j) - m.J * bb * X1) and _opaque_zero(xi - m.J * bb * Z1)):
+        return None
+    a, b = m.q[2 * i] - m.x[0], m.q[2 * i + 1] - m.x[1]
+    n, u, r_s = sp.sqrt(a**2 + b**2), (UnitX(a, b), UnitY(a, b)), m.spec.r_s
+    lam = p["lam"]
+    lu = lam[0] * u[0] + lam[1] * u[1]
+    obstacle = lam[1].args if isinstance(lam[1], UnitX) else None  # eta = (-UnitY, UnitX)
+    if obstacle is None or not _unit_zero(
+            qHJ - (2 * lu**2 + (2 * n - 2 * r_s) / n * (1 - lu**2)), [(a, b), obstacle]):
+        return None
+    key = (i, j)
+    w = lu**2 / (n - r_s) + (1 - lu**2) / n
+    gb_u = sp.Add(*(m.grad_beta_terms[key][2 * i + c] * u[c] for c in range(2)))
+    S_u = sp.Add(*(m.grad_beta_terms[k][2 * i + c] / m.beta_terms[k] * u[c]
+                   for k in m.pair_keys if k != key for c in range(2)
+                   if m.grad_beta_terms[k][2 * i + c] != 0))
+    X = -2 + gb_u * w
+    Z = S_u * w + (1 - 1 / kappa) * (p["lam_grad_bbar"] / bb) ** 2 - p["quad_H_bbar"] / bb
+    qH2 = 2 * lu**2 + (2 * n - 2 * r_s) / n * (1 - lu**2)
+    if not (_opaque_zero(X1.xreplace({qHJ: qH2}) - X)
+            and _opaque_zero(Z1.xreplace({qHJ: qH2}) - Z)):
+        return None
+    return -X / sp.Abs(Z, evaluate=False)
 
 
 def verdict(epsilon: float, eps_s: tuple, eps_ij_lower, *, obstacles: bool):
