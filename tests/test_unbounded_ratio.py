@@ -5,14 +5,21 @@ digits, and tampered records refused."""
 from __future__ import annotations
 
 import copy
+import math
 from fractions import Fraction
 
 import mpmath
 import pytest
 
+from canav_verify.bounds.bracket import Bracket
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
-from canav_verify.certificates.conditions.moving_target import RATIO, _numerator
-from canav_verify.certificates.conditions.unbounded_ratio import prove_ray, ray_bound
+from canav_verify.certificates.conditions.moving_target import RATIO, SPEED, _numerator
+from canav_verify.certificates.conditions.unbounded_ratio import (
+    explain_speed,
+    prove_ray,
+    ray_bound,
+    settle,
+)
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.checker.rebuilt_regions import quantity_region
 from canav_verify.checker.unbounded_replay import verify_ray
@@ -102,3 +109,27 @@ def test_ray_bound_needs_positive_parts():
     assert ray_bound(0.0, 2.0, [(1.0, 2.0)]) is None
     assert ray_bound(1.0, -1e-9, [(1.0, 2.0)]) is None
     assert ray_bound(1.0, 2.0, [(-1.0, 1.0)]) is None  # grad_q J might vanish on the ray
+
+
+def _brackets():
+    w = {"q0x": 1.0, "q0y": 2.0, "q1x": 3.0, "q1y": 4.0, "xx": 0.0, "xy": 0.0}
+    return {n: Bracket("sup", "F3(delta, epsilon)", 0.06, math.inf, w, "interval-bnb", 10, 0.0,
+                       "budget", "box budget 10") for n in (RATIO, SPEED)}
+
+
+def test_settle_proves_R0_and_keeps_its_witness_point(ray):
+    p, spec, _, rec = ray
+    specs = paper_quantities(p, delta=exact(p.workspace.certification.delta, "delta"),
+                             epsilon=exact(p.workspace.certification.epsilon, "epsilon"))
+    crit = {k: v for k, v in rec.items() if k != "ray"}
+    br = _brackets()
+    got = settle(p, specs, br, crit, None)
+    assert got is not None and got["ray"] == rec["ray"]
+    b = br[RATIO]
+    assert (b.lower, b.upper, b.status) == (math.inf, math.inf, "converged")
+    assert dict(b.witness) == dict(_brackets()[RATIO].witness)  # the laws' R is evaluated there
+    explain_speed(p, specs, br, got)
+    assert "0/0" in br[SPEED].message and br[SPEED].upper == math.inf
+    floored = _brackets()
+    assert settle(p, specs, floored, crit, 0.5) is None  # a positive floor bounds R0
+    assert floored[RATIO].lower == 0.06

@@ -48,6 +48,7 @@ from canav_verify.certificates.exact_forms import SOURCES
 from canav_verify.certificates.quantities import paper_quantities
 from canav_verify.certificates.schema import SCHEMA_ID, BracketModel, CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
+from canav_verify.certificates.wide_witness import widened
 from canav_verify.certificates.zero_gap import at_zero, natural_scale
 from canav_verify.checker.check import UNCHECKED
 from canav_verify.errors import ArgumentError, CanavError
@@ -188,6 +189,8 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         if b is None:
             b = _best_of(*_runs(run, forms, spec, options))
             b = _seeded(b, spec, forms, geometry, gap)
+            if spec.name.startswith("inf_eps_ij:"):  # gaps (issue 16): its inf is interior
+                b = widened(b, spec, _first(forms), seed=seed, gap=gap)
         b = _widen_sound_side(b)
         if spec.name == noise_goal.INF_J:  # issue 17 (noise): later regions use J < goal level
             specs[k + 1:] = [s for s in paper_quantities(
@@ -216,6 +219,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                                                                                  brackets)
     # gaps (issue 16): sup R0 = +inf proved along a ray from that critical point
     ray = unbounded_ratio.settle(prepared, specs, brackets, critical, grad_floor)
+    unbounded_ratio.explain_speed(prepared, specs, brackets, ray)
     for spec in specs:
         name = spec.name
         # gaps (issue 16): a bracket at 0 converges by the absolute test of zero_gap

@@ -53,6 +53,11 @@ ENGINE_OPTIONS = {
     # then cuts x, where ||Phi x|| varies: paper-fig2 0.31 (200k boxes) -> 9.7e-4 in 58k,
     # ref-one-robot-certified-moving 0.22 -> 7.0e-4 in 142k (the absolute split: 1.03e-3 at 200k)
     "sup_moving_target_V0": ("centered+smear",),
+    # gaps (issue 16): one robot's proved form of -Gamma/|Xi| (conditions.lemma5), at 200k
+    # boxes: obstacle 0 original 0.43 -> form 0.12 -> centred 1.2e-3 (the original run keeps
+    # the better witness); a team's eps_ij have no form, its centred run is refused and the
+    # natural enclosure is kept
+    "inf_eps_ij": ("original", "centered"),
     # paper-fig2 (original, centered) 2.3e-3 in 2 x 200k boxes -> 9.9e-4 in 6.4k; paper-fig3
     # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
     "sup_beta_grad_x_J_norm_x": ("centered+contracted",),

@@ -91,6 +91,9 @@ def quantities(prepared, *, delta, epsilon) -> list[Quantity]:
             # returns the same tree, checked on ref-two-robots-one-obstacle and paper-fig3)
             expr = -m.Gamma(i, j) / sp.Abs(xi, evaluate=False)
             form = one_robot_form(m, i, j, xi, kappa)  # issue 16 (gaps)
+            if form is not None:  # |Xi| as sqrt(Xi^2): SymPy cannot differentiate an Abs of
+                expr = -m.Gamma(i, j) / sp.sqrt(xi**2)  # an expression it cannot prove real,
+                # which the centred run needs (ENGINE_OPTIONS); Xi is real wherever defined
             out.append(Quantity(
                 f"{PREFIX}robot{i}-obstacle{o}", "inf", eps_ij_region(i, o),
                 expr if form is None else (expr, form), 1.0,
@@ -174,7 +177,7 @@ def one_robot_form(m, i: int, j: int, xi, kappa):
     if not (_opaque_zero(X1.xreplace({qHJ: qH2}) - X)
             and _opaque_zero(Z1.xreplace({qHJ: qH2}) - Z)):
         return None
-    return -X / sp.Abs(Z, evaluate=False)
+    return -X / sp.sqrt(Z**2)  # |Z|, differentiable for the centred run (see quantities)
 
 
 def verdict(epsilon: float, eps_s: tuple, eps_ij_lower, *, obstacles: bool):

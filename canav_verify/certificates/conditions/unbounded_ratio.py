@@ -43,9 +43,9 @@ import sympy as sp
 
 from canav_verify.bounds import _compile
 from canav_verify.certificates.collinear_family import _family
-from canav_verify.certificates.conditions.moving_target import RATIO, _numerator
+from canav_verify.certificates.conditions.moving_target import RATIO, SPEED, _numerator
 
-__all__ = ["RAY_T0", "directional", "hull", "prove_ray", "ray_bound", "settle"]
+__all__ = ["RAY_T0", "directional", "explain_speed", "hull", "prove_ray", "ray_bound", "settle"]
 
 RAY_T0 = (1e-4, 1e-6, 1e-8)
 """Ray lengths ``t0`` tried (metres along the unit direction ``v``), longest first."""
@@ -175,3 +175,26 @@ def settle(prepared, specs, brackets: dict, critical: dict | None, grad_floor) -
                 f"{c:.4g} for every t in (0, {t0:.3g}], so R0 >= {c:.4g} / t (see "
                 "exact_witness.ray; the witness point is the branch and bound's)")
     return rec
+
+
+def explain_speed(prepared, specs, brackets: dict, ray: dict | None) -> None:
+    """Say why ``sup_moving_target_V0``'s sound side is +inf where J has an exact critical
+    point, with what V0 does along the proved ray of R0 (floats: evidence, never a bound)."""
+    spec = next((s for s in specs if s.name == SPEED), None)
+    if ray is None or spec is None or SPEED not in brackets or brackets[SPEED].upper < math.inf:
+        return
+    names = spec.region.names
+    v = np.array([float.fromhex(a) for a in ray["ray"]["v"]] + [0.0] * (len(names) - len(
+        ray["ray"]["v"])))
+    p0 = np.array([ray["point"][n] for n in names])
+    f = spec.expression(None)
+    F = _compile.point_function(spec.region.symbols, [f[0] if isinstance(f, tuple) else f])
+    vals = [float(np.asarray(F((p0 + t * v)[None, :])).ravel()[0]) for t in (1e-3, 1e-5)]
+    b = brackets[SPEED]
+    brackets[SPEED] = dataclasses.replace(b, message=(
+        f"{b.message}; why the sound side is +inf: V0 = (grad_x J)^T Phi x / ||grad_q J|| is "
+        "0/0 at J's exact critical point p* (exact_witness of sup_moving_target_R0), where "
+        "both vanish to first order, so every box around p* divides by an enclosure that "
+        f"reaches 0; along R0's ray V0(p* + t v) = {vals[0]:.4g} (t = 1e-3), {vals[1]:.4g} "
+        "(t = 1e-5) (floats): V0 stays bounded along rays but is discontinuous at p*, and "
+        "whether sup V0 is finite is not proved"))
