@@ -21,6 +21,8 @@ from canav_verify.certificates.conditions.unbounded_ratio import (
     settle,
 )
 from canav_verify.certificates.quantities import paper_quantities
+from canav_verify.certificates.schema import BracketModel
+from canav_verify.checker.check import _check_witness
 from canav_verify.checker.rebuilt_regions import quantity_region
 from canav_verify.checker.unbounded_replay import verify_ray
 from canav_verify.pipeline import prepare
@@ -133,3 +135,26 @@ def test_settle_proves_R0_and_keeps_its_witness_point(ray):
     floored = _brackets()
     assert settle(p, specs, floored, crit, 0.5) is None  # a positive floor bounds R0
     assert floored[RATIO].lower == 0.06
+
+
+def _checked(ray, **change):
+    """The checker's witness item of sup R0 for a bracket [inf, inf] with the ray record."""
+    p, spec, region, rec = ray
+    d = {"kind": "sup", "region": spec.region.name, "lower": "inf", "upper": "inf",
+         "witness": {"q": [[51.0, 50.0], [44.0, 50.0]], "x": [50.0, 50.0]},
+         "method": "interval-bnb", "boxes": 1, "seconds": 0.0, "status": "converged",
+         "exact_witness": rec, **change}
+    items = []
+    _check_witness(RATIO, "sup", spec.expression(None), BracketModel.model_validate(d), region,
+                   p, lambda name, ok, msg="", s=0.0: items.append((name, ok, msg)))
+    (name, ok, msg), = items
+    assert name == f"{RATIO}:witness"
+    return ok, msg
+
+
+def test_the_check_item_accepts_the_ray_and_refuses_tampering(ray):
+    assert _checked(ray)[0]
+    rec = ray[3]
+    assert not _checked(ray, exact_witness={k: v for k, v in rec.items() if k != "ray"})[0]
+    assert not _checked(ray, exact_witness=None)[0]  # +inf from the witness point alone
+    assert not _checked(ray, grad_floor=0.5)[0]
