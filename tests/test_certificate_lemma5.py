@@ -46,8 +46,8 @@ def test_objective_is_minus_gamma_over_abs_xi_and_below_the_printed_ratio(fig2):
     kappa = sp.Rational(repr(float(ws.navigation.kappa)))
     gamma, xi = m.Gamma(0, 1), m.Xi(0, 1, as_printed=False).xreplace({m.kappa: kappa})
     reg = spec.region
-    F = _compile.point_function(reg.symbols, [spec.expression(), sp.Abs(gamma) / sp.Abs(xi),
-                                              gamma])
+    orig, form = spec.expression()  # one robot: the original and its proved form (issue 16)
+    F = _compile.point_function(reg.symbols, [orig, sp.Abs(gamma) / sp.Abs(xi), gamma, form])
     rng = np.random.default_rng(0)
     P = rng.uniform(reg.lo, reg.hi, size=(20000, reg.dim))
     P = P[reg.feasible(P)]
@@ -57,6 +57,7 @@ def test_objective_is_minus_gamma_over_abs_xi_and_below_the_printed_ratio(fig2):
     assert ok.sum() > 20
     assert np.all(v[ok, 0] <= v[ok, 1] * (1 + 1e-12))  # -Gamma/|Xi| <= |Gamma|/|Xi|
     assert np.all(v[ok, 2] < 0)  # on this scenario Gamma < 0 at every sampled point
+    assert np.allclose(v[ok, 3], v[ok, 0], rtol=1e-10)
 
 
 @pytest.mark.slow  # the replay of an uncoarsened 1e5-leaf tree; the committed check covers it
