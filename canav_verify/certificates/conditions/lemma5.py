@@ -146,7 +146,9 @@ def one_robot_form(m, i: int, j: int, xi, kappa):
     Without the common factors (``bar-beta`` is a product of every other ``beta'_kl``) and the
     ratio ``(n - r_s) / (n - r_s)^2`` the enclosure is much tighter: paper-fig2 at 200,000
     boxes, the sound side 161.8 -> 248.2 (obstacle 0, witness 282.5) and 46.9 -> 170.4
-    (obstacle 1, witness 172.2).
+    (obstacle 1, witness 172.2); centred (``quantities.ENGINE_OPTIONS``, which is why ``|Z|`` is
+    written ``sqrt(Z^2)``) 282.17 and 172.07, relative gaps 8.5e-4 and 2.1e-4 with the wider
+    witness search of :mod:`canav_verify.certificates.wide_witness`.
     """
     if m.N != 1:
         return None
