@@ -140,8 +140,11 @@ def test_settle_proves_R0_and_keeps_its_witness_point(ray):
 def _checked(ray, **change):
     """The checker's witness item of sup R0 for a bracket [inf, inf] with the ray record."""
     p, spec, region, rec = ray
+    c, pt = p.center, rec["point"]  # the family's midpoint, in F3, in the file's frame
+    inside = {"q": [[pt[f"q{k}x"] + c[0], pt[f"q{k}y"] + c[1]] for k in range(2)],
+              "x": [pt["xx"] + c[0], pt["xy"] + c[1]]}
     d = {"kind": "sup", "region": spec.region.name, "lower": "inf", "upper": "inf",
-         "witness": {"q": [[51.0, 50.0], [44.0, 50.0]], "x": [50.0, 50.0]},
+         "witness": inside,
          "method": "interval-bnb", "boxes": 1, "seconds": 0.0, "status": "converged",
          "exact_witness": rec, **change}
     items = []
@@ -158,3 +161,5 @@ def test_the_check_item_accepts_the_ray_and_refuses_tampering(ray):
     assert not _checked(ray, exact_witness={k: v for k, v in rec.items() if k != "ray"})[0]
     assert not _checked(ray, exact_witness=None)[0]  # +inf from the witness point alone
     assert not _checked(ray, grad_floor=0.5)[0]
+    outside = {"q": [[0.0, 0.0], [0.5, 0.0]], "x": [0.0, 0.0]}  # the robots overlap
+    assert not _checked(ray, witness=outside)[0]

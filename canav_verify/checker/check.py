@@ -275,6 +275,19 @@ def _ge(x: float, b) -> bool:
     return bool(arb(x) >= b.upper())
 
 
+def _point_in(prepared, witness, region) -> bool:
+    """A file-frame witness point is certainly in ``region`` (arb at 128 bits, exact point)."""
+    pt = _arb_point(prepared, witness.model_dump(), region.names)
+    if any(v is None for v in pt):
+        return False
+    old = ctx.prec
+    ctx.prec = 128
+    try:
+        return bool(arb_code(region.symbols, [region.constraint]).ball(*pt)[0].yes)
+    finally:
+        ctx.prec = old
+
+
 def _check_witness(name, kind, expr, b, region, prepared, add):
     side = unnum(b.lower) if kind == "sup" else unnum(b.upper)
     if b.exact_witness is not None:
@@ -283,9 +296,12 @@ def _check_witness(name, kind, expr, b, region, prepared, add):
             return
         ok, msg = verify_exact_witness(prepared, region, b.exact_witness)
         weaker = side >= EXACT_SIDES[name] if kind == "inf" else side <= EXACT_SIDES[name]
-        if name == RATIO:  # gaps (issue 16): sup R0 = +inf needs its ray re-proved
+        if name == RATIO:  # gaps (issue 16): sup R0 = +inf needs its ray re-proved, and the
+            # point the moving-target laws evaluate R at must still be certainly in F3
             ok, msg = verify_ray(prepared, region, b.exact_witness, _numerator(prepared),
                                  floor=b.grad_floor)
+            if ok and b.witness is not None and not _point_in(prepared, b.witness, region):
+                ok, msg = False, "the witness point is not certainly in the region"
         add(f"{name}:witness", ok and weaker, msg)
         return
     if b.witness is None:
