@@ -24,6 +24,8 @@ structure, a second form that is equal to it *on the region* encloses the infimu
   ||Phi x||`` (``||grad_q J||`` is the model's norm, that of ``grad_q J`` with ``|u| = 1``), so
   ``V0 = Min(||Phi x||, V0)`` everywhere; the enclosure of the Min is at most the target's speed
   ``||Phi x||`` on every box, whatever the direction of ``q - x``;
+* three robots: eq 18 per robot as ``Max(0, A_i, B_i)`` (:func:`h_form_three_robots`), which is
+  never below 0;
 * two robots (``N = 2``): eq 18 sums one pair term per robot, ``h = 2 Max(0, d - r)^4`` with
   ``r = ||q_0 - q_1||`` (active pairs; as printed the weight is ``Heaviside(d - delta - r, 1)``,
   which is 1 on the region). Lemma 1's region asks ``r <= d - delta``, so
@@ -46,7 +48,8 @@ import sympy as sp
 from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["SOURCES", "grad_J_form_one_robot", "grad_beta_form_boundary_only",
-           "h_form_two_robots", "ratio_form_boundary_only", "speed_cap_one_robot",
+           "h_form_three_robots", "h_form_two_robots", "ratio_form_boundary_only",
+           "speed_cap_one_robot",
            "with_exact_forms"]
 
 SOURCES = {
@@ -55,8 +58,10 @@ SOURCES = {
                                "beta' on F3 (one robot, no obstacle, beta' >= epsilon)",
     "sup_ratio_eq32": "exact form: J ||grad beta'|| / (||grad J|| beta') = sqrt(J) sqrt((R' - "
                       "r)^2 - beta') / beta' on F3 (one robot, no obstacle)",
-    "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
-    "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2)",
+    "inf_h_printed": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2), or "
+                     "sum_i Max(0, A_i, B_i) per robot (N = 3, never below 0)",
+    "inf_h_active": "exact form: h = 2 Max(d - r, delta)^4 on E & D(q) != {} (N = 2), or "
+                    "sum_i Max(0, A_i, B_i) per robot (N = 3, never below 0)",
     "inf_eps_ij": "exact form: -Gamma / |Xi| = -X / |Z| with Gamma = J bar-beta X, Xi = J "
                   "bar-beta Z (N = 1: J >= delta, bar-beta > 0 in F'; conditions.lemma5)",
     "sup_moving_target_V0": "exact form: V0 = Min(||Phi x||, V0) (N = 1: grad_x J = -grad_q J, "
@@ -186,6 +191,44 @@ def h_form_two_robots(model, h, delta, *, printed: bool):
     return 2 * sp.Max(d - r, delta) ** 4 if ok else None
 
 
+def h_form_three_robots(model, h, delta, *, printed: bool):
+    """``sum_i Max(0, A_i, B_i)``, equal to eq 18's ``h`` for three robots, or None.
+
+    Each robot ``i`` has two pair terms ``c_1 u_1 + c_2 u_2`` (``u`` the unit vectors of eq 18,
+    ``c`` the signed weights), so ``h_i = c_1^2 + c_2^2 + 2 c_1 c_2 cos`` with ``cos = u_1 .
+    u_2``, and ``h_i = A_i = B_i`` with ``A_i = (c_1 - c_2)^2 + 2 c_1 c_2 Max(0, 1 + cos)``,
+    ``B_i = (c_1 + c_2)^2 - 2 c_1 c_2 Max(0, 1 - cos)``: the Max are inactive because ``|cos|
+    <= 1`` (Lagrange's identity ``|u|^2 |w|^2 - (u . w)^2 = (u_x w_y - u_y w_x)^2``, expanded to
+    0 here), and ``h_i >= 0`` (a squared norm). The enclosure of ``Max(0, A_i, B_i)`` is never
+    below 0, where the expanded ``h`` reaches -2.4e4 on ref-three-robots. Proved: the sum of
+    the ``c_1^2 + c_2^2 + 2 c_1 c_2 cos`` expands to ``h`` exactly.
+    """
+    if model.N != 3:
+        return None
+    delta = sp.sympify(delta)
+    total, form = sp.Integer(0), sp.Integer(0)
+    for i in range(model.N):
+        terms = []
+        for key, t in model._pair_terms.items():
+            if i in key:
+                r, d = sp.sqrt(t.n2), model.spec.d[key]
+                w = (sp.Heaviside(d - delta - r, 1) * (d - r) ** 2 if printed
+                     else sp.Max(0, d - r) ** 2)
+                terms.append(((1 if key[0] == i else -1) * w, t.unit_engine))
+        if len(terms) != 2:
+            return None
+        (c1, u), (c2, v) = terms
+        cos = u[0] * v[0] + u[1] * v[1]
+        total += c1**2 + c2**2 + 2 * c1 * c2 * cos
+        form += sp.Max(0, (c1 - c2) ** 2 + 2 * c1 * c2 * sp.Max(0, 1 + cos),
+                       (c1 + c2) ** 2 - 2 * c1 * c2 * sp.Max(0, 1 - cos))
+    a, b, c, e = sp.symbols("a b c e", real=True)
+    if not (_zero(total - h) and _zero((a**2 + b**2) * (c**2 + e**2) - (a * c + b * e) ** 2
+                                       - (a * e - b * c) ** 2)):
+        return None
+    return form
+
+
 def with_exact_forms(prepared, quantity, *, delta, epsilon):
     """``quantity`` with its proved exact form appended (a tuple of forms), or unchanged.
 
@@ -211,7 +254,8 @@ def with_exact_forms(prepared, quantity, *, delta, epsilon):
     elif name == "sup_grad_beta_over_beta" and quantity.region.name == "F3(delta, epsilon)":
         form = grad_beta_form_boundary_only(m, expr, epsilon)
     elif name in ("inf_h_printed", "inf_h_active") and quantity.region.name == "E & D(q) != {}":
-        form = h_form_two_robots(m, expr, delta, printed=name == "inf_h_printed")
+        form = h_form_two_robots(m, expr, delta, printed=name == "inf_h_printed") or \
+            h_form_three_robots(m, expr, delta, printed=name == "inf_h_printed")
     else:
         form = None
     if form is None:
