@@ -126,8 +126,8 @@ def test_three_robot_chain_is_found_and_worth_one_and_a_half_delta_4():
     # the chain of the issue, in the file frame's axis through the target: 0, -5.5, 7 - 0.5/sqrt2
     s = [0.0, -5.5, 7 - 0.5 / math.sqrt(2)]
     pt = [v for k in range(3) for v in (s[k], 0.0)]
-    assert float(_mp(spec.expr, spec.region.symbols, pt)) == pytest.approx(1.5 * c.delta**4,
-                                                                           rel=1e-12)
+    h = spec.expr[0] if isinstance(spec.expr, tuple) else spec.expr  # the original (gaps)
+    assert float(_mp(h, spec.region.symbols, pt)) == pytest.approx(1.5 * c.delta**4, rel=1e-12)
     P = seed_points(SeedGeometry.of(p, delta=c.delta, epsilon=c.epsilon), names)
     assert P.shape[1] == len(names) and np.isfinite(P).all()
     b = bound_inf(spec.expr, spec.region, max_boxes=50, budget_s=600, n_samples=64, n_starts=1)
