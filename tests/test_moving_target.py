@@ -15,6 +15,7 @@ from canav_verify.certificates import conditions as C
 from canav_verify.certificates.conditions import moving_target as MT
 from canav_verify.certificates.conditions._base import CheckContext, Context
 from canav_verify.certificates.schema import CertificateModel
+from canav_verify.checker.check import _Tools
 from canav_verify.pipeline import prepare
 from canav_verify.scenarios import load_scenario
 
@@ -105,7 +106,7 @@ def test_psi_decreases_on_F3_at_the_certified_gain(moving):
     assert -math.inf < lo <= hi < math.inf
     z = _f3_samples(p, 3000, seed=2)
     assert np.all(_psi_dot(p, 10.0**hi * (1 + 1e-9))(z) < 0)
-    w = cm.quantities[MT.RATIO].witness
+    w = psi.witness or cm.quantities[MT.RATIO].witness  # laws (issue 16): the law's own point
     zw = np.array([[*np.ravel(np.asarray(w.q) - p.center), *(np.asarray(w.x) - p.center)]])
     assert _psi_dot(p, 10.0**lo * 0.99)(zw)[0] > 0
 
@@ -122,7 +123,7 @@ def test_the_paper_law_needs_an_astronomical_gain(moving):
 def _ctx(p, cm, mt):
     rec = {c.KEY: getattr(cm.conditions, c.KEY) for c in C.CONDITIONS}
     rec["moving_target"] = mt
-    return CheckContext(p, cm.quantities, rec, cm.proof, None)
+    return CheckContext(p, cm.quantities, rec, cm.proof, _Tools(cm, p, 64))
 
 
 def test_recheck_accepts_and_rejects_a_lowered_gain(moving):

@@ -243,6 +243,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             if cond.KEY == "navigation" else {}
         if cond.KEY == "moving_target":  # issue 18: its prover reads the navigation record
             extra = {"records": dict(records), "brackets": brackets_pairs(brackets)}
+            # laws (issue 16): R0's witness starts each law's own witness search
+            r0 = brackets.get(unbounded_ratio.RATIO)
+            extra["r0_witness"] = None if r0 is None else r0.witness
         rec = getattr(importlib.import_module(module), func)(  # eq 51: F_d at the goal level
             prepared, delta=noise_goal.goal_level(prepared, brackets_pairs(brackets)),
             epsilon=eps, budget_s=budget_s * cond.WEIGHT / total_w,

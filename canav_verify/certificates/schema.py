@@ -149,6 +149,8 @@ class LawGainModel(_Strict):
     log10_mu: float
     log10_mu_min: DerivedModel
     verdict: Verdict
+    # laws (issue 16): the point of F3 the witness side is evaluated at (re-checked in arb)
+    witness: WitnessModel | None = None
 
 
 class MovingTargetModel(_Strict):

@@ -47,7 +47,8 @@ from canav_verify.certificates.conditions import (
     recheck_condition,
 )
 from canav_verify.certificates.conditions._base import unnum
-from canav_verify.certificates.conditions.moving_target import RATIO, _numerator
+from canav_verify.certificates.conditions.lemma4 import F3
+from canav_verify.certificates.conditions.moving_target import RATIO, _numerator, law_pieces
 from canav_verify.certificates.schema import CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.arb_code import arb_code
@@ -350,6 +351,22 @@ class _Tools:
     def recheck_moving_witness(self, witness) -> str:
         """Re-prove the moving-target condition's critical point (:mod:`.moving_replay`)."""
         return recheck_moving_witness(witness, self.prepared)
+
+    def moving_law_pieces(self, witness) -> list | None:
+        """laws (issue 16): ``[J, N, D2, beta']`` (:func:`~canav_verify.certificates.conditions.
+        moving_target.law_pieces`) as arb balls at a file-frame witness (the exact point
+        ``w - c``, 128 bits), None unless the point is certainly in F3."""
+        region = quantity_region(self.prepared, F3.name, delta=self.delta, epsilon=self.epsilon)
+        if region is None or not _point_in(self.prepared, witness, region):
+            return None
+        pt = _arb_point(self.prepared, witness.model_dump(), region.names)
+        exprs = law_pieces(self.prepared, epsilon=exact(self.epsilon, "epsilon"))
+        old = ctx.prec
+        ctx.prec = 128
+        try:
+            return list(arb_code(region.symbols, exprs).ball(*pt))
+        finally:
+            ctx.prec = old
 
     def recheck_moving_off_saddle(self, record, nav_record, *, grad_floor) -> str:
         """Re-prove the moving-target bound off NF's saddle boxes

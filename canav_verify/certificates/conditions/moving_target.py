@@ -77,9 +77,10 @@ from canav_verify.certificates.conditions._base import (
 from canav_verify.certificates.conditions.lemma4 import F3, floored, on_F3
 from canav_verify.certificates.conditions.noise_goal import is_noise
 from canav_verify.certificates.exact_forms import speed_cap_one_robot
-from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel
+from canav_verify.certificates.schema import DerivedModel, FindingModel, LawGainModel, WitnessModel
 from canav_verify.certificates.schema import MovingTargetModel as MODEL
 from canav_verify.certificates.verdicts import FAILS, HOLDS, combine, decide
+from canav_verify.errors import CanavError
 from canav_verify.symbolic.spec import exact
 
 KEY = "moving_target"
@@ -166,6 +167,35 @@ def ratio_bracket(prepared, R0, T, witness, *, epsilon, power: int = 2) -> tuple
     return (min(lo, hi), hi)
 
 
+def law_pieces(prepared, *, epsilon) -> list:
+    """``[J, N, ||grad_q J - (J/kappa) grad beta'/beta'||^2, beta']`` on F3 (SymPy): what each
+    law's witness side is computed from (the witness search and the checker's arb re-check)."""
+    m, ws = prepared.model, prepared.workspace
+    kappa = exact(ws.navigation.kappa, "navigation.kappa")
+    D = [g - m.J / kappa * b for g, b in zip(m.grad_q_J_engine, m.grad_beta_over_beta,
+                                             strict=True)]
+    clamp = on_F3(m, epsilon)
+    return [m.J, _numerator(prepared), clamp(sp.Add(*(d**2 for d in D))), clamp(m.beta)]
+
+
+def arb_law_side(law, V, kappa) -> arb | None:
+    """``log10 R - log10 c`` of a law in arb from ``V = [J, N, D2, beta']`` (balls at a point),
+    None unless ``R``, ``J`` and ``beta'`` are certainly positive."""
+    J, N, D2, B = V
+    if not (J > 0 and N > 0 and D2 > 0 and B > 0):
+        return None
+    ln10 = arb(10).log()
+    side = (J * N / D2).log() / ln10
+    if law == "psi":
+        return side
+    k = arb(float(kappa))
+    ln_D = (J ** k + B).log()  # ln(J^kappa + beta') (arb's exponent range is unbounded)
+    ln_c = J.log() - ln_D / k  # ln phi
+    if law == "paper":
+        ln_c = ln_c + B.log() - ln_D  # ln(1 - w)
+    return side - ln_c / ln10
+
+
 def speed_expression(prepared, *, epsilon):
     """``V = (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad beta'/beta'||`` on F3."""
     m, ws = prepared.model, prepared.workspace
@@ -178,8 +208,19 @@ def speed_expression(prepared, *, epsilon):
 def _V_at(prepared, witness, *, epsilon) -> float:
     """``V`` at a witness, at 60 digits, rounded down by a relative 1e-30."""
     v = speed_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
-    v = mpmath.mpf(str(v))
-    return float(v - mpmath.mpf("1e-30") * (1 + abs(v)))
+    return _down(str(v))
+
+
+def _down(text: str) -> float:
+    """The largest double ``<= v - 1e-30 (1 + |v|)`` for a 60-digit decimal ``v`` (laws, issue
+    16: read at mpmath's default 53 bits and converted by ``float()``, the value was rounded to
+    nearest, which can land above it; the checker's arb re-check of ``sup R``'s witness side
+    found one)."""
+    with mpmath.workdps(60):
+        v = mpmath.mpf(text)
+        v = v - mpmath.mpf("1e-30") * (1 + abs(v))
+        f = float(v)
+        return math.nextafter(f, -math.inf) if mpmath.mpf(f) > v else f
 
 
 def _subs(prepared, witness) -> dict:
@@ -197,10 +238,9 @@ def _R_at(prepared, witness, *, epsilon) -> float:
     """``R`` at a witness, at 60 digits, rounded down by a relative 1e-30."""
     try:
         v = ratio_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness)).evalf(60)
-        v = mpmath.mpf(str(v))
+        return _down(str(v))
     except (TypeError, ValueError):  # issue 17: a branch of eq 51's chord is complex there
         return -math.inf
-    return float(v - mpmath.mpf("1e-30") * (1 + abs(v)))
 
 
 # ---- log-space bounds of c (mpmath intervals for derive, arb for the re-check) ----------------
@@ -235,9 +275,19 @@ def _iv_logaddexp(a, b):
 
 
 def _log10_c_at(prepared, law, witness) -> float:
-    """An upper side of ``log10 c(w)`` at the recorded witness (60 digits, widened by 1e-30)."""
+    """An upper side of ``log10 c(w)`` at the recorded witness (60 digits, widened by 1e-30,
+    rounded up to a double)."""
+    with mpmath.workdps(60):
+        v = _log10_c_mp(prepared, law, witness)
+        v = v + mpmath.mpf("1e-30") * (1 + abs(v))
+        f = float(v)
+        return math.nextafter(f, math.inf) if mpmath.mpf(f) < v else f
+
+
+def _log10_c_mp(prepared, law, witness):
+    """``log10 c(w)`` at 60 digits (an mpf)."""
     if law == "psi":
-        return 0.0
+        return mpmath.mpf(0)
     m, ws = prepared.model, prepared.workspace
     subs = _subs(prepared, witness)
     with mpmath.workdps(60):
@@ -249,8 +299,7 @@ def _log10_c_at(prepared, law, witness) -> float:
         ln_c = mpmath.log(J) - ln_D / k
         if law == "paper":
             ln_c += mpmath.log(beta) - ln_D
-        v = ln_c / mpmath.log(10)
-        return float(v + mpmath.mpf("1e-30") * (1 + abs(v)))
+        return ln_c / mpmath.log(10)
 
 
 def gain_of(ws, law) -> float:
@@ -261,9 +310,39 @@ def gain_of(ws, law) -> float:
     return float(ws.navigation.log10_mu_value)
 
 
+def law_side(prepared, law, witness, *, epsilon) -> float:
+    """``log10 R(w) - log10 c(w)`` at a witness, rounded down (``-inf`` where ``R(w) <= 0``)."""
+    if witness is None:
+        return -math.inf
+    try:
+        R = ratio_expression(prepared, epsilon=epsilon).xreplace(_subs(prepared, witness))
+        R = str(R.evalf(60))
+    except (TypeError, ValueError):  # issue 17: a branch of eq 51's chord is complex there
+        return -math.inf
+    with mpmath.workdps(60):
+        R = mpmath.mpf(R)
+        if not R > 0 or not mpmath.isfinite(R):
+            return -math.inf
+        v = mpmath.log10(R) - _log10_c_mp(prepared, law, witness)
+    return _down(mpmath.nstr(v, 60))
+
+
+def law_point(prepared, law, r0_witness, own, *, epsilon):
+    """``(point, witness side)`` of a law: the better of ``sup R0``'s witness and the law's own
+    search point (:mod:`.law_witness`, file frame); R0's on a tie, ``(None, -inf)`` without
+    either."""
+    best = (None, -math.inf)
+    for w in (r0_witness, None if own is None else SimpleNamespace(q=own["q"], x=own["x"])):
+        v = law_side(prepared, law, w, epsilon=epsilon)
+        if w is not None and (best[0] is None or v > best[1]):
+            best = (w, v)
+    return best
+
+
 def _log10_mu_min(prepared, law, R, witness, *, delta, epsilon, sup_J,
-                  sup_beta) -> tuple[float, float]:
-    """``log10 mu_min`` of one law: ``(witness side, sound side)``."""
+                  sup_beta, lower=None) -> tuple[float, float]:
+    """``log10 mu_min`` of one law: ``(witness side, sound side)`` (``lower``: the witness side
+    :func:`law_side` already gave; else from ``R``'s witness side and ``c`` at ``witness``)."""
     ws = prepared.workspace
     if R[1] <= 0:
         return (-math.inf, -math.inf)  # psi never increases: every mu > 0 works
@@ -277,7 +356,9 @@ def _log10_mu_min(prepared, law, R, witness, *, delta, epsilon, sup_J,
             v = mpmath.iv.log(mpmath.iv.mpf(R[1])) / mpmath.iv.log(mpmath.iv.mpf(10)) - lc
             hi = float(mpmath.mpf(v.b)) if math.isfinite(float(mpmath.mpf(v.b))) else math.inf
             hi = math.nextafter(hi, math.inf)
-        if R[0] <= 0 or witness is None:
+        if lower is not None:
+            lo = lower
+        elif R[0] <= 0 or witness is None:
             lo = -math.inf
         else:
             lr = mpmath.iv.log(mpmath.iv.mpf(R[0])) / mpmath.iv.log(mpmath.iv.mpf(10))
@@ -312,22 +393,34 @@ def derive(ctx: Context) -> Derived:
     own = ctx.own
     unmeetable = None if own is None else own.witness
     witness = ctx.quantities[RATIO].witness
-    R = ratio_bracket(prepared, ctx.bracket(RATIO), _T(ctx), witness, epsilon=c.epsilon)
+    # laws (issue 16): each law's witness side at the better of R0's witness and its own search
+    points = {name: law_point(prepared, name, witness, (getattr(own, "law_points", None)
+                                                        or {}).get(name), epsilon=c.epsilon)
+              for name in LAWS}
+    R = ratio_bracket(prepared, ctx.bracket(RATIO), _T(ctx), points["psi"][0] or witness,
+                      epsilon=c.epsilon)
     if unmeetable is not None:
         R = (math.inf, math.inf)  # R -> +inf at the proved critical point
     sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     laws = {}
     for name in LAWS:
+        w, lo = points[name]
         mm = (math.inf, math.inf) if unmeetable is not None else _log10_mu_min(
-            prepared, name, R, witness, delta=J_floor(prepared, c.delta), epsilon=c.epsilon,
-            sup_J=sup_J, sup_beta=sup_beta)
+            prepared, name, R, w, delta=J_floor(prepared, c.delta), epsilon=c.epsilon,
+            sup_J=sup_J, sup_beta=sup_beta, lower=lo)
+        if mm[0] > mm[1]:
+            raise CanavError(f"internal error: moving_target: the {name} law's witness side "
+                             f"{mm[0]!r} lies above its sound side {mm[1]!r}")
         g = gain_of(ws, name)
         laws[name] = LawGainModel(
             law=name, c=LAW_C[name], log10_mu=g, verdict=law_verdict(g, mm),
             log10_mu_min=DerivedModel(
                 lower=num(mm[0]), upper=num(mm[1]),
                 formula="log10 sup_F3 R - log10 inf_F3 c (sound); log10 R(w) - log10 c(w) at "
-                        "the witness w of sup R", inputs=[RATIO, "sup_J", "sup_beta"]))
+                        "the law's witness w (the better of sup R0's witness and the law's "
+                        "own search)", inputs=[RATIO, "sup_J", "sup_beta"]),
+            witness=None if w is None or not math.isfinite(mm[0]) else WitnessModel(
+                q=[list(v) for v in w.q], x=list(w.x)))
     V = (math.inf, math.inf) if unmeetable is not None else ratio_bracket(
         prepared, ctx.bracket(SPEED), _T(ctx), ctx.quantities[SPEED].witness,
         epsilon=c.epsilon, power=1)
@@ -500,7 +593,7 @@ def findings(ctx, model) -> tuple:
         text=f"the paper's law u = -mu grad phi needs log10 mu >= {lo:.6g} for phi (and psi) "
              f"to decrease at a point of F3 (witness): grad phi = phi (1 - w) grad psi, and "
              f"1 - w = beta'/(J^kappa + beta') is astronomically small away from the goal{psi}",
-        witness=ctx.quantities[RATIO].witness, quantities=[RATIO]),)
+        witness=p.witness or ctx.quantities[RATIO].witness, quantities=[RATIO]),)
 
 
 def _unproved_text(ev) -> str:
@@ -571,6 +664,7 @@ def recheck(ctx, model) -> list[Check]:
         with A._Prec():
             ok_R = A.hi_ok(R[1], arb(R0[1]) / (1 - arb(T) / arb(kappa)) ** 2)
     out.append(Check("moving_target:sup_R", ok_R, f"recorded sound side {R[1]!r}"))
+    out += _recheck_witness_sides(ctx, model)
     sJ, sb = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     for name in LAWS:
         rec = model.laws.get(name)
@@ -601,6 +695,45 @@ def recheck(ctx, model) -> list[Check]:
                          f"{v})"))
     out += _recheck_cap(ctx, model, T, kappa)
     return out + _recheck_off_saddle(ctx, model)
+
+
+def _recheck_witness_sides(ctx, model) -> list[Check]:
+    """laws (issue 16): each law's witness side of ``log10 mu_min`` and ``sup R``'s re-derived in
+    arb at the law's recorded point (R0's witness when none is recorded), which must be
+    certainly in F3 (``ctx.tools.moving_law_pieces``)."""
+    r0 = ctx.quantities[RATIO].witness
+    tool = getattr(ctx.tools, "moving_law_pieces", None)
+    kappa = ctx.prepared.workspace.navigation.kappa
+    out = []
+
+    def side(law, w):
+        V = None if w is None or tool is None else tool(w)
+        if V is None:
+            return None
+        with A._Prec():
+            return arb_law_side(law, V, kappa)
+
+    for name in LAWS:
+        rec = model.laws.get(name)
+        if rec is None:
+            continue
+        lo = pair(rec.log10_mu_min)[0]
+        if lo in (-math.inf, math.inf):  # nothing claimed, or the critical point's +inf
+            continue
+        s = side(name, rec.witness or r0)
+        out.append(Check(f"moving_target:{name}:witness", A.lo_ok(lo, s), f"witness side "
+                         f"{lo!r} re-derived in arb at a point certainly in F3" if A.lo_ok(
+                             lo, s) else f"witness side {lo!r} not re-derived in arb (re-derived "
+                         f"{s}; the point must be certainly in F3 with R > 0)"))
+    R_lo = pair(model.sup_R)[0]
+    if math.isfinite(R_lo) and R_lo > 0:
+        psi = model.laws.get("psi")
+        s = side("psi", (psi.witness if psi is not None else None) or r0)
+        with A._Prec():
+            ok = s is not None and A.lo_ok(R_lo, arb(10) ** s)
+        out.append(Check("moving_target:sup_R:witness", ok, f"sup R's witness side {R_lo!r} "
+                         + ("re-derived in arb" if ok else "not re-derived in arb")))
+    return out
 
 
 def _law_hi_ok(ctx, name, R_hi, hi) -> bool:

@@ -26,12 +26,14 @@ condition names it by a string, :data:`~.moving_target.PROVER`).
 from __future__ import annotations
 
 import base64
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
 
+from canav_verify.certificates.conditions.law_witness import search_laws
 from canav_verify.certificates.conditions.moving_off_saddle import KEY as OFF_SADDLE_KEY
 from canav_verify.certificates.conditions.moving_off_saddle import off_saddle
 from canav_verify.certificates.conditions.moving_target import J_floor
@@ -84,6 +86,9 @@ class MovingWitness:
         (:func:`.moving_off_saddle.off_saddle`): ``summary``, ``witness`` (model frame point).
     records : dict
         ``{moving_off_saddle.KEY: record}`` for the certificate's ``proof`` section.
+    law_points : dict
+        Each law's best point of F3 from its own witness search (file frame, or None;
+        :mod:`.law_witness`); empty when a critical point was proved.
     """
 
     witness: dict | None
@@ -94,6 +99,7 @@ class MovingWitness:
     proofs: dict = field(default_factory=dict)
     off_saddle: dict | None = None
     records: dict = field(default_factory=dict)
+    law_points: dict = field(default_factory=dict)
 
 
 def _b64(a) -> str:
@@ -224,8 +230,8 @@ def _off_saddle(prepared, nav_record, brackets, *, delta, epsilon, seed):
     return {"summary": summary, "witness": point}, {OFF_SADDLE_KEY: record}
 
 
-def prove(prepared, *, delta, epsilon, budget_s, seed, records=None,
-          brackets=None) -> MovingWitness:
+def prove(prepared, *, delta, epsilon, budget_s, seed, records=None, brackets=None,
+          r0_witness=None) -> MovingWitness:
     """The moving-target condition's PROVER (see the module).
 
     Parameters
@@ -235,12 +241,15 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None,
     budget_s : float
         Unused (the proof is a few interval evaluations per candidate).
     seed : int
-        Unused (the candidates are the navigation record's).
+        The seed of each law's witness search (:mod:`.law_witness`).
     records : dict, optional
         The records of the provers before this one (``records["navigation"]``).
     brackets : dict, optional
         ``name -> (lower, upper)`` of the engine's brackets (``inf_grad_J`` for the condition
         off the saddle boxes).
+    r0_witness : dict, optional
+        ``sup_moving_target_R0``'s witness (model frame, by coordinate name): a start of each
+        law's witness search.
 
     Returns
     -------
@@ -249,6 +258,35 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None,
     ws = prepared.workspace
     if all(float(v) == 0.0 for row in ws.target.Phi for v in row):
         return MovingWitness(None, 0, 0, None)
+    out = _prove(prepared, delta=delta, epsilon=epsilon, seed=seed, records=records,
+                 brackets=brackets)
+    if out.witness is not None:
+        return out  # every law's log10 mu_min is [+inf, +inf]: no witness search needed
+    nav = (records or {}).get("navigation")
+    crit = tuple(getattr(getattr(nav, "result", nav), "critical_points", ()) or ())
+    return dataclasses.replace(out, law_points=search_laws(
+        prepared, delta=delta, epsilon=epsilon, seed=seed,
+        starts=_law_starts(prepared, r0_witness, crit)))
+
+
+def _law_starts(prepared, r0_witness, crit) -> list:
+    """R0's witness and the navigation record's numerical critical points of psi (where R is
+    unbounded), model frame, in F3's coordinate order."""
+    n = prepared.model.N
+    names = [f"q{i}{a}" for i in range(n) for a in "xy"] + ["xx", "xy"]
+    out = []
+    if r0_witness is not None and all(k in r0_witness for k in names):
+        out.append(np.array([float(r0_witness[k]) for k in names]))
+    for c in crit:
+        q = prepared.to_centred(np.asarray(c["q"], dtype=float)).ravel()
+        x = prepared.to_centred(np.asarray(c["x"], dtype=float)).ravel()
+        out.append(np.concatenate([q, x]))
+    return out
+
+
+def _prove(prepared, *, delta, epsilon, seed, records, brackets) -> MovingWitness:
+    """The critical-point proof and the saddle summaries of :func:`prove`."""
+    ws = prepared.workspace
     nav = (records or {}).get("navigation")
     nav = getattr(nav, "result", nav)  # the navigation prover's CertificateRecord
     crit = tuple(getattr(nav, "critical_points", ()) or ())
