@@ -278,12 +278,12 @@ def _ge(x: float, b) -> bool:
 
 def _point_in(prepared, witness, region) -> bool:
     """A file-frame witness point is certainly in ``region`` (arb at 128 bits, exact point)."""
-    pt = _arb_point(prepared, witness.model_dump(), region.names)
-    if any(v is None for v in pt):
-        return False
     old = ctx.prec
-    ctx.prec = 128
+    ctx.prec = 128  # the point w - c at 128 bits too
     try:
+        pt = _arb_point(prepared, witness.model_dump(), region.names)
+        if any(v is None for v in pt):
+            return False
         return bool(arb_code(region.symbols, [region.constraint]).ball(*pt)[0].yes)
     finally:
         ctx.prec = old
@@ -359,11 +359,11 @@ class _Tools:
         region = quantity_region(self.prepared, F3.name, delta=self.delta, epsilon=self.epsilon)
         if region is None or not _point_in(self.prepared, witness, region):
             return None
-        pt = _arb_point(self.prepared, witness.model_dump(), region.names)
         exprs = law_pieces(self.prepared, epsilon=exact(self.epsilon, "epsilon"))
         old = ctx.prec
         ctx.prec = 128
         try:
+            pt = _arb_point(self.prepared, witness.model_dump(), region.names)
             return list(arb_code(region.symbols, exprs).ball(*pt))
         finally:
             ctx.prec = old

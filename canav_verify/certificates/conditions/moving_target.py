@@ -25,8 +25,11 @@ Hence ``d psi/dt < 0`` on F3 for every target position of the region when
 ``inf_grad_J``) and Lemma 4's sound T of eq 32: ``||grad_q J - (J/kappa) grad beta'/beta'|| >=
 ||grad_q J|| (1 - T/kappa)`` on F3, so ``sup R <= max(0, sup R0) / (1 - T/kappa)^2`` when
 ``kappa > T``. Each law's ``log10 mu_min`` has the sound upper side ``log10 sup R - log10 inf c``
-and the witness lower side ``log10 R(w) - log10 c(w)`` at the witness ``w`` of ``sup R0``
-(evaluated at 60 digits). This is a statement about
+and the witness lower side ``log10 R(w) - log10 c(w)`` (60 digits, rounded down) at the law's
+own witness ``w``: the better of ``sup R0``'s witness and the point of the law's own search
+(:mod:`.law_witness`, issue 16), recorded per law; ``sup R``'s witness side is ``R`` at the psi
+law's point. The checker re-derives each in arb at the recorded point, which must be certainly
+in F3. This is a statement about
 where the Lyapunov function decreases while the target is in the region, not a convergence
 theorem.
 
@@ -429,7 +432,7 @@ def derive(ctx: Context) -> Derived:
                   verdict=law_and_cap(laws[law].verdict, cap),
                   sup_R=DerivedModel(lower=num(R[0]), upper=num(R[1]), inputs=[RATIO, "lemma4"],
                                      formula="max(0, sup R0) / (1 - T/kappa)^2 (sound); R(w) "
-                                             "at the witness of sup R0"),
+                                             "at the psi law's witness w"),
                   note="d psi/dt < 0 on F3 while the target is in the region (x_dot = Phi x), "
                        "for the uncapped law (with a speed cap: only where the cap does not "
                        "bind); a statement about where the Lyapunov function decreases, not a "
@@ -733,6 +736,15 @@ def _recheck_witness_sides(ctx, model) -> list[Check]:
             ok = s is not None and A.lo_ok(R_lo, arb(10) ** s)
         out.append(Check("moving_target:sup_R:witness", ok, f"sup R's witness side {R_lo!r} "
                          + ("re-derived in arb" if ok else "not re-derived in arb")))
+    V_lo = unnum(((model.speed_cap or {}).get("sup_V") or {}).get("lower", "-inf"))
+    if math.isfinite(V_lo):  # V = N / ||D|| at sup V0's witness (a cap's "fails" reads it)
+        w = ctx.quantities[SPEED].witness
+        V = None if w is None or tool is None else tool(w)
+        with A._Prec():
+            ok = V is not None and bool(V[2] > 0) and A.lo_ok(V_lo, V[1] / V[2].sqrt())
+        out.append(Check("moving_target:sup_V:witness", ok, f"sup V's witness side {V_lo!r} "
+                         + ("re-derived in arb" if ok else "not re-derived in arb at a point "
+                            "certainly in F3")))
     return out
 
 

@@ -29,7 +29,8 @@ positive, the family being in F3).
 
 This is about R0 only: the paper's law uses ``R``, whose denominator ``||grad_q J - (J/kappa)
 grad beta'/beta'||^2`` does not vanish at ``p*``; the moving-target verdicts keep their own
-witness (the branch and bound's point) and sound side.
+sound side, and each law's witness side comes from the better of R0's witness point and the
+law's own search (:mod:`.law_witness`).
 """
 
 from __future__ import annotations
