@@ -25,6 +25,7 @@ and asks the point to be certainly in F3. Deterministic for a seed (no clock).
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 from fractions import Fraction
@@ -45,9 +46,11 @@ __all__ = ["N_SAMPLES", "N_STARTS", "law_objectives", "search_laws"]
 N_SAMPLES = 4096
 """Uniform samples of F3's root box (the certainly feasible ones are ranked)."""
 N_STARTS = 6
-"""Best starts polished per law."""
-MAXITER = 80
+"""Best starts polished per law, and as many of the best uniform samples."""
+MAXITER = 100
 """SLSQP iterations per start."""
+REPOLISH = 2
+"""Restarts of SLSQP from each law's best point."""
 
 
 def law_objectives(V, kappa: float) -> dict:
@@ -97,32 +100,44 @@ class _Search:
             V = self.F(P)
         return law_objectives(V.T, self.kappa)
 
+    def _fd(self, func, x0):
+        """``z -> (value, gradient)`` of ``func`` (points -> values) on the free coordinates,
+        forward differences in one vectorised call, memoised on ``z``."""
+        free = np.flatnonzero(self.free)
+        memo = {}
+
+        def both(z):
+            key = z.tobytes()
+            if key not in memo:
+                h = 1.5e-8 * np.maximum(1.0, np.abs(z))
+                P = np.repeat(x0[None, :], z.size + 1, axis=0)
+                P[:, free] = z
+                P[1 + np.arange(z.size), free] += h
+                v = func(P)
+                g = np.where(np.isfinite(v[1:]) & np.isfinite(v[0]), (v[1:] - v[0]) / h, 0.0)
+                memo.clear()
+                memo[key] = (float(v[0]) if np.isfinite(v[0]) else -1e300, g)
+            return memo[key]
+
+        return both
+
     def polish(self, x0, law):
         """SLSQP from a feasible ``x0`` under F3's float margin; the last certainly feasible
         point on the segment back to ``x0``."""
         region, free = self.region, self.free
         lo, hi = region.lo[free], region.hi[free]
-
-        def embed(z):
-            p = x0.copy()
-            p[free] = np.clip(z, lo, hi)
-            return p
-
-        def obj(z):
-            v = self.values(embed(z))[law][0]
-            return 1e3 if not np.isfinite(v) else -float(v)
-
-        def con(z):
-            m = float(region.margin(embed(z)[None, :])[0])
-            return m if np.isfinite(m) else -1e300
-
+        obj = self._fd(lambda P: self.values(P)[law], x0)
+        con = self._fd(lambda P: np.nan_to_num(region.margin(P), nan=-1e300), x0)
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             try:
-                res = so.minimize(obj, x0[free], method="SLSQP", bounds=list(zip(lo, hi,
-                                  strict=True)), constraints=[{"type": "ineq", "fun": con}],
+                res = so.minimize(lambda z: -obj(z)[0], x0[free], jac=lambda z: -obj(z)[1],
+                                  method="SLSQP", bounds=list(zip(lo, hi, strict=True)),
+                                  constraints=[{"type": "ineq", "fun": lambda z: con(z)[0],
+                                                "jac": lambda z: con(z)[1]}],
                                   options={"maxiter": MAXITER, "ftol": 1e-12})
-                p = embed(res.x)
+                p = x0.copy()
+                p[free] = np.clip(res.x, lo, hi)
             except (ValueError, FloatingPointError, OverflowError):
                 return x0
         if not np.all(np.isfinite(p)):
@@ -131,6 +146,41 @@ class _Search:
         pts = x0[None, :] + t[:, None] * (p - x0)[None, :]
         ok = region.feasible(pts)
         return pts[np.argmax(ok)] if ok.any() else x0
+
+
+def _edge_seeds(g: SeedGeometry, names) -> np.ndarray:
+    """A pair ``d_ij - t`` apart on the sensing ring around ``x`` (radial offsets ``+-(1, 10, 100)
+    t^2``), the
+    other robots on the ring opposite (model frame, F3's order). There ``J -> 0`` while the pair
+    stays closer than ``d_ij`` (so the point is in F3, not in ``F_d``): ``phi -> 0`` and
+    ``N``, ``||grad_q psi||`` vanish with the offsets, so the scheduled and paper laws' ratios grow
+    without bound (ref-two-robots-one-obstacle: ``J = 1.5e-8`` at the best point found without
+    these seeds)."""
+    N, rows = g.n_robots, []
+    if N < 2:
+        return np.empty((0, len(names)))
+    c, rho = np.array(g.target[0]), g.target[1] * (1 - 1e-9)
+    x_pts = [c] + [c + rho * np.array(u) for u in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+    for (i, j), d in g.d.items():
+        for t in (1e-2, 1e-3):
+            if not d - t < 2 * g.r_s:
+                continue
+            theta = 2 * math.asin((d - t) / (2 * g.r_s))
+            for x in x_pts:
+                for phase in np.pi * np.arange(8) / 4:
+                    for si, sj in itertools.product((1, 10, 100, -1, -10, -100), repeat=2):
+                        pos = np.empty((N, 2))
+                        others = [k for k in range(N) if k not in (i, j)]
+                        for k, a, rad in [(i, phase, g.r_s + si * t * t),
+                                          (j, phase + theta, g.r_s + sj * t * t)] + [
+                                (k, phase + np.pi + 2 * np.pi * (m + 1) / (len(others) + 2),
+                                 g.r_s) for m, k in enumerate(others)]:
+                            pos[k] = x + rad * np.array([math.cos(a), math.sin(a)])
+                        row = {f"q{k}{c}": pos[k][a] for k in range(N) for a, c in
+                               enumerate("xy")}
+                        row.update(xx=x[0], xy=x[1])
+                        rows.append([row[n] for n in names])
+    return np.array(rows, dtype=float).reshape(-1, len(names))
 
 
 def search_laws(prepared, *, delta, epsilon, seed: int, starts=()) -> dict:
@@ -157,29 +207,46 @@ def search_laws(prepared, *, delta, epsilon, seed: int, starts=()) -> dict:
     s = _Search(prepared, region, epsilon=exact(epsilon, "epsilon"))
     rows = [np.asarray(p, dtype=float).reshape(-1, region.dim) for p in starts]
     try:
-        rows.append(seed_points(SeedGeometry.of(prepared, delta=float(delta),
-                                                epsilon=float(epsilon)), region.names))
+        g = SeedGeometry.of(prepared, delta=float(delta), epsilon=float(epsilon))
+        rows += [seed_points(g, region.names), _edge_seeds(g, region.names)]
     except CanavError:
         pass
     rng = np.random.default_rng(seed)
     rows.append(rng.uniform(region.lo, region.hi, size=(N_SAMPLES, region.dim)))
     P = np.concatenate(rows, axis=0)
-    P = P[np.all(np.isfinite(P), axis=1)]
-    P = P[region.feasible(P)] if P.shape[0] else P
+    sampled = np.arange(P.shape[0]) >= P.shape[0] - N_SAMPLES
+    keep = np.all(np.isfinite(P), axis=1)
+    keep[keep] = region.feasible(P[keep])
+    P, sampled = P[keep], sampled[keep]
     out = dict.fromkeys(LAWS)
     if P.shape[0] == 0:
         return out
     G = s.values(P)
+    pool = []  # every law's starts and polished points: a point polished for one law may
+    # be the best found for another
     for law in LAWS:
         g = G[law]
-        order = [k for k in np.argsort(-g, kind="stable")[:N_STARTS] if np.isfinite(g[k])]
-        cands = [P[k] for k in order] + [s.polish(P[k].copy(), law) for k in order]
-        best, best_v = None, -np.inf
-        for p in cands:
-            lo, hi, f = _file_exact_box(p, region.names, prepared.center)
-            inside, _ = region.classify(lo[None, :], hi[None, :])
-            v = s.values(0.5 * (lo + hi))[law][0]
-            if bool(inside[0]) and v > best_v:
-                best, best_v = f, v
-        out[law] = None if best is None else _file_point(best, region.names)
+        ranked = np.argsort(-g, kind="stable")  # the best starts, and the best samples
+        order = list(dict.fromkeys([*ranked[:N_STARTS], *ranked[sampled[ranked]][:N_STARTS]]))
+        order = [k for k in order if np.isfinite(g[k])]
+        pool += [P[k] for k in order] + [s.polish(P[k].copy(), law) for k in order]
+    for law in LAWS:  # restart from the law's best polished point (SLSQP stops early on
+        # the narrow ridges near critical points of psi)
+        for _ in range(REPOLISH):
+            Q = np.array(pool)
+            pool.append(s.polish(Q[int(np.argmax(s.values(Q)[law]))].copy(), law))
+    kept, files = [], []
+    for p in pool:
+        lo, hi, f = _file_exact_box(p, region.names, prepared.center)
+        inside, _ = region.classify(lo[None, :], hi[None, :])
+        if bool(inside[0]):
+            kept.append(0.5 * (lo + hi))
+            files.append(f)
+    if not kept:
+        return out
+    V = s.values(np.array(kept))
+    for law in LAWS:
+        k = int(np.argmax(V[law]))
+        if np.isfinite(V[law][k]):
+            out[law] = _file_point(files[k], region.names)
     return out
