@@ -78,17 +78,15 @@ def test_each_law_is_never_below_the_R0_point_and_is_d_psi_dt(moving):
         assert lo <= _threshold(p, law, w) <= lo + 1e-9 * (1 + abs(lo))
 
 
-def test_the_search_is_deterministic_and_its_objective_matches_law_side(moving):
-    p, _, pts = moving
+def test_the_search_is_deterministic_and_drops_points_where_R_is_not_positive(moving):
+    p, d, pts = moving
     c = p.workspace.certification
-    again = search_laws(p, delta=c.delta, epsilon=c.epsilon, seed=0, starts=())
-    # without R0's start the same seed may end elsewhere, but the law's point is as good
-    for law in MT.LAWS:
-        a = MT.law_side(p, law, SimpleNamespace(**pts[law]), epsilon=c.epsilon)
-        b = MT.law_side(p, law, SimpleNamespace(**again[law]), epsilon=c.epsilon)
-        assert abs(a - b) <= 0.05 * (1 + abs(a))
-    V = [np.array([2.0]), np.array([-1.0]), np.array([1.0]), np.array([1.0])]  # N < 0
-    assert all(v[0] == -math.inf for v in law_objectives(V, 3.0).values())
+    w0 = d["quantities"][MT.RATIO]["witness"]
+    start = np.array([*np.ravel(np.asarray(w0["q"]) - p.center), *(np.asarray(w0["x"])
+                                                                   - p.center)])
+    assert search_laws(p, delta=c.delta, epsilon=c.epsilon, seed=0, starts=[start]) == pts
+    V = [np.array([2.0, 2.0]), np.array([-1.0, 1.0]), np.array([1.0, 0.0]), np.ones(2)]
+    assert all(np.all(v == -math.inf) for v in law_objectives(V, 3.0).values())  # N < 0, D = 0
 
 
 def _moving_ctx(p, cm, mt):
@@ -148,3 +146,17 @@ def test_a_recorded_law_witness_passes_the_whole_check(moving):
     names = {i.name for i in r.items}
     assert {f"moving_target:{n}:witness" for n in MT.LAWS} | {"moving_target:sup_R:witness"} \
         <= names
+
+
+@pytest.mark.slow
+def test_the_team_scheduled_law_fails_at_its_gain():
+    """ref-two-robots-one-obstacle (issue 16): R0's witness gives the scheduled law a witness
+    side of -4.41; its own search finds a point of F3 (certainly, in arb) where the gain
+    threshold of d psi/dt, derived independently, is above the law's gain: fails."""
+    p = prepare(load_scenario("ref-two-robots-one-obstacle"))
+    c = p.workspace.certification
+    pts = search_laws(p, delta=c.delta, epsilon=c.epsilon, seed=0)
+    w = SimpleNamespace(**pts["scheduled"])
+    lo = MT.law_side(p, "scheduled", w, epsilon=c.epsilon)
+    assert lo > MT.gain_of(p.workspace, "scheduled") + 1
+    assert lo <= _threshold(p, "scheduled", w) <= lo + 1e-9 * (1 + abs(lo))

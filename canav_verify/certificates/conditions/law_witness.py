@@ -15,8 +15,10 @@ with ``R = J N / ||grad_q J - (J/kappa) grad beta'/beta'||^2``, ``N = (grad_x J)
 beta')`` (log space: the paper's law reaches ``10^5000``). Starts: the caller's points (R0's
 witness, the navigation record's numerical critical points of psi, where ``R`` is unbounded),
 the structured seeds of :mod:`canav_verify.bounds.seeds` (collinear chains, the sensing ring,
-robots touching obstacles and the boundary), then seeded uniform samples; the best are polished
-by SLSQP under F3's float margin and pulled back onto points certainly in F3.
+robots touching obstacles and the boundary), pair-edge seeds (a pair ``d_ij - t`` apart on the
+sensing ring: ``J -> 0`` inside F3, where ``phi -> 0``), then seeded uniform samples; the best
+starts and the best samples are polished by SLSQP under F3's float margin (twice more from each
+law's best point) and pulled back onto points certainly in F3.
 
 Only points are returned (never a value): :func:`.moving_target.derive` evaluates each law at
 60 digits at the better of R0's witness and this point, and the checker re-evaluates it in arb
@@ -230,6 +232,8 @@ def search_laws(prepared, *, delta, epsilon, seed: int, starts=()) -> dict:
         order = list(dict.fromkeys([*ranked[:N_STARTS], *ranked[sampled[ranked]][:N_STARTS]]))
         order = [k for k in order if np.isfinite(g[k])]
         pool += [P[k] for k in order] + [s.polish(P[k].copy(), law) for k in order]
+    if not pool:
+        return out
     for law in LAWS:  # restart from the law's best polished point (SLSQP stops early on
         # the narrow ridges near critical points of psi)
         for _ in range(REPOLISH):
