@@ -22,6 +22,7 @@ from canav_verify.checker.directed import Batch, Unsupported
 from canav_verify.navigation import angular, centred, compose, cone
 from canav_verify.navigation.record import (
     NO_CRITICAL,
+    NO_CRITICAL_HC4,
     OUTSIDE,
     RADIAL,
     SADDLE,
@@ -290,6 +291,9 @@ def prove_leaves(ch, tree, lo, hi, kappa) -> np.ndarray:
     ch.fast_pass = fast  # one per checker: its layouts are compiled once for all batches
     io, iv, im, ir = _data_index(claims, tree)
     try:
+        hc4 = np.flatnonzero(claims == NO_CRITICAL_HC4)  # the box alone (navigation_hc4)
+        if hc4.size:
+            out[hc4] = ch.critical(kappa).prove_batch(lo[hc4], hi[hc4])
         for code in (OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, SADDLE_ANGULAR, SADDLE_RADIAL,
                      SADDLE_CONE):
             leaves = np.flatnonzero(claims == code)

@@ -21,12 +21,14 @@ from flint import arb
 from canav_verify.checker import navigation_fast
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
+from canav_verify.checker.navigation_hc4 import CriticalCheck
 from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.navigation import angular, centred, compose, cone
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     NO_CRITICAL,
+    NO_CRITICAL_HC4,
     OUTSIDE,
     RADIAL,
     SADDLE,
@@ -148,6 +150,13 @@ class _Checker:
             self._layouts[key] = (T, fns)
         T, fns = self._layouts[key]
         return (T, fns[A.name]) if T is not None else None
+
+    def critical(self, kappa) -> CriticalCheck:
+        """The no_critical_hc4 re-proof at ``kappa`` (:mod:`.navigation_hc4`), built once."""
+        if self.__dict__.get("_critical_kappa") != kappa:
+            self._critical = CriticalCheck(self.region, kappa)
+            self._critical_kappa = kappa
+        return self._critical
 
     def third(self, A):
         """The third-derivative layout and its arb function, or None."""
@@ -400,6 +409,8 @@ def _prepared(obj):
 
 
 def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
+    if code == NO_CRITICAL_HC4:
+        return ch.critical(kappa).prove_one(lo, hi)
     for A in (_Ball, _Ends):
         if code == OUTSIDE:
             ok = ch.outside(A, lo, hi, int(data))
@@ -535,6 +546,8 @@ def _recheck_batch(ch, batch, kappa, arith, failed, n_failed, max_failures=None)
             data = (batch.radial[ir], batch.masks[im])
             ir += 1
             im += 1
+        elif code == NO_CRITICAL_HC4:
+            data = None
         else:
             continue
         if fast[i]:

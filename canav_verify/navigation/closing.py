@@ -26,9 +26,11 @@ from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.angular import angular_quad
 from canav_verify.navigation.cone import cone_quad
+from canav_verify.navigation.critical_hc4 import unit_args_clear
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
     NO_CRITICAL,
+    NO_CRITICAL_HC4,
     OUTSIDE,
     RADIAL,
     SADDLE,
@@ -52,6 +54,9 @@ CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a
 OPEN = 255
 ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
 CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
+# try claim no_critical_hc4 (:mod:`.critical_hc4`) after the radial claims: on 2,000 open boxes of
+# a 120 s paper-fig3 run it emptied 1,651, at about 25 us a box
+HC4 = True
 # smallest side ratio that smear_dims still bisects: 1/2 (cone6; 1/64 before). On paper-fig3 the
 # field smear at the centre left one robot's side 16x wider than the others where that robot sits
 # on its sensing ring (hess J ~ 2 e e^T there), and the pair term's enclosure over that side then
@@ -379,6 +384,11 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             code[idx[good]] = RADIAL
             radial[idx[good]] = sgn * (j + 1)
             cone &= ~good
+    if HC4:
+        r = np.flatnonzero(code[idx] == OPEN)
+        r = r[unit_args_clear(blo[r], bhi[r], ev.region)]
+        if r.size:
+            code[idx[r[ev.critical_empty(blo[r], bhi[r], kappa)]]] = NO_CRITICAL_HC4
     width = (bhi - blo).max(axis=1)
     if CONE:
         _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector,

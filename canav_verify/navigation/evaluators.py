@@ -13,11 +13,19 @@ from functools import cached_property
 import numpy as np
 
 from canav_verify.bounds._compile import point_function
+from canav_verify.bounds.contractor import Contractor
 from canav_verify.intervals.arith import Interval
 from canav_verify.intervals.printer import interval_lambdify
 from canav_verify.navigation import angular, centred, compose, cone
+from canav_verify.navigation.critical_hc4 import critical_relations
 
 __all__ = ["ClaimEvaluators", "dot_lower", "quad_upper"]
+
+
+# HC4 of claim no_critical_hc4: rounds per stage, and the side gain that earns another stage (on
+# 13,408 open boxes of a 240 s paper-fig3 run: 1 round emptied 2,556, 2: 3,996, 3: 4,520, 5: 4,884)
+HC4_STAGES = (2, 2, 2)
+HC4_GAIN = 0.02
 
 
 def _args(lo, hi) -> list:
@@ -40,6 +48,7 @@ class ClaimEvaluators:
         self.syms = list(region.symbols[:-1])  # q, x (kappa enters the composition)
         q = self.psi.dim
         self.upper = [(a, b) for a in range(q) for b in range(a, q)]
+        self._hc4 = {}
 
     @cached_property
     def layout(self) -> compose.PieceLayout:
@@ -88,6 +97,31 @@ class ClaimEvaluators:
     @cached_property
     def _pieces_at(self):
         return point_function(self.syms, list(self.layout.exprs))
+
+    def critical_empty(self, lo, hi, kappa, stages=HC4_STAGES) -> np.ndarray:
+        """Per box: HC4 over :func:`.critical_hc4.critical_relations` empties it (the
+        contractor is compiled once per kappa). ``stages`` rounds at a time, each stage on the
+        boxes the last one shrank by more than HC4_GAIN of a side (a contracted box holds every
+        solution of its box, so it may be contracted again)."""
+        if kappa not in self._hc4:
+            rel = critical_relations(self.region, kappa)
+            self._hc4[kappa] = (Contractor(self.syms, [e for e, _, _ in rel]),
+                                [(float(a) if a is not None else -np.inf,
+                                  float(b) if b is not None else np.inf) for _, a, b in rel])
+        C, ranges = self._hc4[kappa]
+        empty = np.zeros(lo.shape[0], dtype=bool)
+        rows = np.arange(lo.shape[0])
+        for rounds in stages:
+            if rows.size == 0:
+                break
+            nlo, nhi, e = C(lo, hi, ranges, rounds=rounds)
+            empty[rows[e]] = True
+            w = hi - lo
+            with np.errstate(invalid="ignore", divide="ignore"):
+                gain = np.where(w > 0, ((nlo - lo) + (hi - nhi)) / np.where(w > 0, w, 1.0), 0.0)
+            go = ~e & (gain.max(axis=1) > HC4_GAIN)
+            rows, lo, hi = rows[go], nlo[go], nhi[go]
+        return empty
 
     # ---- interval enclosures -----------------------------------------------------------------
     def constraints(self, lo, hi):

@@ -44,6 +44,9 @@ component. Leaf claims (``claims``, one ``uint8`` per leaf):
 * ``SADDLE_CONE`` (8): ``E_j < 0`` on the box, E_j equal to ``t^T (kappa J^2 hess psi) t`` at
   every critical point, ``t = A e_j`` robot j's unit tangent about x (:mod:`.cone`); the vector
   holds the one-hot robot j then zeros (mask 0).
+* ``NO_CRITICAL_HC4`` (9): HC4-revise over the region's constraints and the critical equations
+  ``kappa dJ/dq_c - J d(log beta')/dq_c = 0`` empties the box, which holds no cone point
+  (:mod:`.critical_hc4`); no vector, no mask.
 """
 
 from __future__ import annotations
@@ -56,9 +59,9 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["CLAIM_NAMES", "FORMAT", "FORMATS", "MASKLESS", "NO_CRITICAL", "OUTSIDE", "RADIAL",
-           "SADDLE", "SADDLES", "SADDLE_ANGULAR", "SADDLE_CENTRED", "SADDLE_CONE", "SADDLE_RADIAL",
-           "UNDECIDED", "LeafBatch", "NavigationTree", "pack_field", "rebuild_boxes",
+__all__ = ["CLAIM_NAMES", "FORMAT", "FORMATS", "MASKLESS", "NO_CRITICAL", "NO_CRITICAL_HC4",
+           "OUTSIDE", "RADIAL", "SADDLE", "SADDLES", "SADDLE_ANGULAR", "SADDLE_CENTRED",
+           "SADDLE_CONE", "SADDLE_RADIAL", "UNDECIDED", "LeafBatch", "NavigationTree", "pack_field", "rebuild_boxes",
            "record_vectors", "split_point"]
 
 FORMAT = "canav-navigation/2"
@@ -66,8 +69,9 @@ FORMATS = ("canav-navigation/1", FORMAT)  # the formats from_dict reads
 OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED, SADDLE_RADIAL = range(7)
 SADDLE_ANGULAR = 7  # orbit5: the angular saddle claim (navigation/angular.py)
 SADDLE_CONE = 8  # cone6: the cone-point saddle claim (navigation/cone.py)
+NO_CRITICAL_HC4 = 9  # nf7: the critical equations contract the box to empty (critical_hc4.py)
 CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
-               "saddle_radial", "saddle_angular", "saddle_cone")
+               "saddle_radial", "saddle_angular", "saddle_cone", "no_critical_hc4")
 SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR, SADDLE_CONE)
 # their recorded mask is 0
 MASKLESS = (SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR, SADDLE_CONE)

@@ -1,0 +1,84 @@
+"""Re-proof of the navigation claim no_critical_hc4: the critical equations contract a box to empty.
+
+The record holds the claim's code and (through the split record) its box, nothing else. The
+relations are rebuilt here from the workspace's model (:func:`~canav_verify.navigation.
+critical_hc4.critical_relations`: the region's constraints, closed, and the 2N critical
+equations ``kappa dJ/dq_c - J d(log beta')/dq_c = 0``), never read from the record. A leaf is
+re-proved when its box holds no cone point (every unit-vector argument of J's gradient has a
+coordinate whose box excludes 0, :func:`~canav_verify.navigation.critical_hc4.unit_args_clear`)
+and
+
+1. the checker's HC4 in directed rounding (:class:`.directed_hc4.DirectedHC4`, batched) empties
+   it, or, failing that,
+2. the arb HC4 of :mod:`.contract` (exact end points, one box at a time) empties it.
+
+Both only drop points that violate a relation, so an emptied box holds no point of the region
+where the field vanishes: no critical point of psi. Trusted base: the SymPy model and the
+composition of the critical equations (symbolic), and the trusted bases of those two HC4s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from flint import arb
+
+from canav_verify.checker import fpu_mode
+from canav_verify.checker.arb_endpoints import ArbInterval
+from canav_verify.checker.contract import _Arb
+from canav_verify.checker.directed_hc4 import DirectedHC4
+from canav_verify.navigation.critical_hc4 import critical_relations, unit_args_clear
+
+__all__ = ["CriticalCheck"]
+
+CHUNK = 8192
+
+
+class CriticalCheck:
+    """The no_critical_hc4 re-proof for one region and gain.
+
+    Parameters
+    ----------
+    region : NavigationRegion
+        Rebuilt from the workspace.
+    kappa : float
+        The record's gain.
+    """
+
+    def __init__(self, region, kappa: float):
+        self.region = region
+        rel = critical_relations(region, kappa)
+        syms = list(region.symbols[:-1])
+        self.exprs = tuple(e for e, _, _ in rel)
+        self.ranges = [(-math.inf if a is None else float(a), math.inf if b is None else float(b))
+                       for _, a, b in rel]
+        self.arb_relations = [(e, None if a is None else arb(a), None if b is None else arb(b))
+                              for e, a, b in rel]
+        self.syms = syms
+        self._directed = None
+        self._arb = None
+
+    def prove_batch(self, lo, hi) -> np.ndarray:
+        """Per box (rows): proved by the directed HC4 (all False without directed rounding)."""
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        out = unit_args_clear(lo, hi, self.region)
+        if not fpu_mode.available():
+            return np.zeros(lo.shape[0], dtype=bool)
+        if self._directed is None:
+            self._directed = DirectedHC4(self.syms, self.exprs)
+        r = np.flatnonzero(out)
+        for a in range(0, r.size, CHUNK):
+            g = r[a:a + CHUNK]
+            out[g] = self._directed(lo[g], hi[g], self.ranges)[2]
+        return out
+
+    def prove_one(self, lo, hi) -> bool:
+        """One box, in arb."""
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        if not unit_args_clear(lo[None, :], hi[None, :], self.region)[0]:
+            return False
+        if self._arb is None:
+            self._arb = _Arb(self.syms)
+        box = [ArbInterval.from_floats(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
+        return self._arb.contract(box, self.arb_relations) is None
