@@ -5,8 +5,9 @@ For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F 
 :mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
 the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
 boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes within CONE_REACH widths of
-J's cone point ``q_j = x``; (c'') ``E_j < 0``, equal at critical points to the curvature along
-robot j's unit tangent about x (:mod:`.cone`), on boxes where robot j may be inside r_s; (c')
+J's cone point ``q_j = x``; (b'') HC4 over the region's constraints and the critical equations
+empties the box (:mod:`.critical_hc4`, boxes without a cone point); (c'') ``E_j < 0``, equal at
+critical points to the curvature along robot j's unit tangent about x (:mod:`.cone`), on boxes where robot j may be inside r_s; (c')
 ``W W psi < 0`` with ``W`` turning robot j about x with weight ``w_j`` (:mod:`.angular`; ``w`` the eigenvector of the smallest angular curvature at the centre,
 then the rigid orbit ``w = 1``); (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta``
 the eigenvector of the smallest eigenvalue at the centre: the natural enclosure, then (mask 0) the
@@ -349,9 +350,17 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         ok1 = (dot_lower(FLO[t], FHI[t], U1[t]) > 0) & _shells_ok(L, sub, U1[t], m[t], P)
         U[t[ok1]] = U1[t[ok1]]
         ok[t[ok1]] = True
+    code[idx[ok]] = NO_CRITICAL
+    vector[idx[ok]] = U[ok]
+    if HC4:  # before the mean-value form: on paper-fig3's frontier it closes all that form does
+        r = np.flatnonzero(code[idx] == OPEN)
+        r = r[unit_args_clear(blo[r], bhi[r], ev.region)]
+        if r.size:
+            code[idx[r[ev.critical_empty(blo[r], bhi[r], kappa)]]] = NO_CRITICAL_HC4
     # the mean-value form on interior boxes (mask 0), with u the field at the centre
     U1, good = _normalise(Fc)
-    t = np.flatnonzero(~ok & good & (m == 0) & ((bhi - blo).max(axis=1) <= MV_WIDTH))
+    t = np.flatnonzero((code[idx] == OPEN) & good & (m == 0)
+                       & ((bhi - blo).max(axis=1) <= MV_WIDTH))
     if t.size:
         sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
         vc = ev.pieces(C[t], C[t])
@@ -359,10 +368,8 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         mv = compose.mean_value_dot(L, sub, vc, kappa, U1[t].T, dz)
         lo_mv = np.asarray(mv.lo)
         okm = np.where(np.isnan(lo_mv), False, lo_mv > 0)
-        U[t[okm]] = U1[t[okm]]
-        ok[t[okm]] = True
-    code[idx[ok]] = NO_CRITICAL
-    vector[idx[ok]] = U[ok]
+        code[idx[t[okm]]] = NO_CRITICAL
+        vector[idx[t[okm]]] = U1[t[okm]]
     for j in range(ev.region.n_robots):
         a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
         a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
@@ -384,11 +391,6 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             code[idx[good]] = RADIAL
             radial[idx[good]] = sgn * (j + 1)
             cone &= ~good
-    if HC4:
-        r = np.flatnonzero(code[idx] == OPEN)
-        r = r[unit_args_clear(blo[r], bhi[r], ev.region)]
-        if r.size:
-            code[idx[r[ev.critical_empty(blo[r], bhi[r], kappa)]]] = NO_CRITICAL_HC4
     width = (bhi - blo).max(axis=1)
     if CONE:
         _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector,
