@@ -67,13 +67,17 @@ def behind():
 
 @pytest.fixture(scope="module")
 def behind_holds(behind):
-    # the angular claim off: the tampering tests below alter natural saddle (c) leaves, which
-    # the angular claim would otherwise take (its own tests: test_navigation_orbit.py)
+    # the angular and HC4 claims off: the tampering tests below alter natural saddle (c) and
+    # fixed-vector leaves, which those claims would otherwise take (a box-only HC4 leaf still
+    # re-proves on an altered box that holds no critical point; their own tests:
+    # test_navigation_orbit.py, test_navigation_hc4.py)
     angular, closing.ANGULAR = closing.ANGULAR, False
+    hc4, closing.HC4 = closing.HC4, False
     try:
         r = prove_navigation(behind, kappa=2.0, delta=0.5, budget_s=60, max_boxes=2_000_000)
     finally:
         closing.ANGULAR = angular
+        closing.HC4 = hc4
     assert r.verdict == "holds"
     return r
 

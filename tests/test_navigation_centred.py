@@ -21,6 +21,7 @@ from canav_verify.navigation.closing import close_batch
 from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
+    NO_CRITICAL_HC4,
     SADDLE,
     SADDLE_ANGULAR,
     SADDLE_CENTRED,
@@ -136,11 +137,13 @@ def centred_leaf(fig3):
     lo, hi, parents, dims, leaf = _box(region, np.array(NEAR_SADDLE), 0.09)
     angular, closing.ANGULAR = closing.ANGULAR, False  # the angular claim comes first
     cone, closing.CONE = closing.CONE, False  # and the cone claim before it
+    hc4, closing.HC4 = closing.HC4, False  # and the HC4 claim (the box holds no critical point)
     try:
         cl = close_batch(ev, lo[None], hi[None], kappa, saddle_width=4.0)
     finally:
         closing.ANGULAR = angular
         closing.CONE = cone
+        closing.HC4 = hc4
     return p, region, kappa, lo, hi, parents, dims, leaf, cl
 
 
@@ -151,9 +154,13 @@ def test_radial_saddle_closes_a_box_the_natural_form_does_not(centred_leaf):
 
 def test_angular_saddle_closes_the_same_box_first(fig3, centred_leaf, monkeypatch):
     """With the angular claim on (the default) the same box is closed by it, before (c); with
-    the cone claim on too (the default), by that one (robot 1 is 2.4 m from x, inside r_s)."""
+    the cone claim on too (the default), by that one (robot 1 is 2.4 m from x, inside r_s); with
+    the HC4 claim on too (the default), by that one (Newton from the box leaves it)."""
     p, region, ev = fig3
     lo, hi = centred_leaf[3], centred_leaf[4]
+    cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
+    assert int(cl.code[0]) == NO_CRITICAL_HC4
+    monkeypatch.setattr(closing, "HC4", False)
     cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
     assert int(cl.code[0]) == SADDLE_CONE and list(cl.vector[0]) == [0.0, 1.0, 0.0, 0.0]
     monkeypatch.setattr(closing, "CONE", False)
@@ -170,6 +177,7 @@ def test_centred_claim_closes_the_box_when_tried(fig3, monkeypatch):
     lo, hi, *_ = _box(region, np.array(NEAR_SADDLE), 0.09)
     monkeypatch.setattr(closing, "CENTRED_WIDTH", 1.0)
     monkeypatch.setattr(closing, "ANGULAR", False)
+    monkeypatch.setattr(closing, "HC4", False)
     monkeypatch.setattr(closing, "CONE", False)
     monkeypatch.setattr(closing, "_radial_saddle", lambda ev, idx, r, *a: np.ones(r.size, bool))
     cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)
@@ -201,10 +209,11 @@ def test_recheck_reproves_the_leaf_and_rejects_tampering(centred_leaf, code):
     assert recheck_navigation(_record(region, kappa, parents, dims, leaf, code, pos), p)
 
 
-def test_new_saddle_claims_hold_at_sampled_points(fig3):
+def test_new_saddle_claims_hold_at_sampled_points(fig3, monkeypatch):
     """Wherever the per-term or centred claim (c) closes a box, eta^T C eta < 0 at 100 random
     points of the box (floats: a claim that passed on a box where the form is positive
-    somewhere would be an unsound enclosure)."""
+    somewhere would be an unsound enclosure); the HC4 claim, which would take most, is off."""
+    monkeypatch.setattr(closing, "HC4", False)
     p, region, ev = fig3
     kappa = p.workspace.navigation.kappa
     rng = np.random.default_rng(7)

@@ -126,7 +126,8 @@ def test_width_floor_gives_up_small_boxes_and_covers_the_rest(one):
 
 def test_a_box_budget_leaves_the_open_boxes_undecided_and_says_so(one):
     _, ev, region, kappa, _ = one
-    out = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0)
+    # (the world needs about 300 boxes with the HC4 claim, 2,000 before it)
+    out = search.run_search(ev, kappa, max_boxes=100, budget_s=600.0)
     assert out.exhausted and out.stopped == "boxes" and out.floored == 0
     lo, hi, _ = out.tree.boxes()
     w = region.root[1] - region.root[0]
@@ -141,7 +142,7 @@ def test_a_box_budget_leaves_the_open_boxes_undecided_and_says_so(one):
 
 def test_inconclusive_record_rechecks_its_closed_leaves(one):
     p, ev, region, kappa, delta = one
-    r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=1000)
+    r = prove_navigation(p, kappa=kappa, delta=delta, max_boxes=100)
     assert r.verdict == "inconclusive" and r.counts["undecided"] > 0
     assert 0 < r.undecided_volume < r.region_volume
     assert recheck_navigation(r.record, p) == []
@@ -202,8 +203,8 @@ def test_batches_shared_out_give_the_same_record(one, monkeypatch):
     assert _InProcess.jobs > 0
     assert not shared.exhausted and shared.boxes == single.boxes
     assert shared.tree.to_dict() == single.tree.to_dict()
-    cut = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0, workers=3)
-    ref = search.run_search(ev, kappa, max_boxes=600, budget_s=600.0)
+    cut = search.run_search(ev, kappa, max_boxes=100, budget_s=600.0, workers=3)
+    ref = search.run_search(ev, kappa, max_boxes=100, budget_s=600.0)
     assert cut.exhausted and cut.tree.to_dict() == ref.tree.to_dict()
     assert _tiles_root(cut.tree, region) == pytest.approx(1.0, rel=1e-12)
 
@@ -221,11 +222,13 @@ def test_two_workers_give_the_same_record(one, monkeypatch):
     assert recheck_navigation(r.record, p) == []
 
 
-def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves():
+def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves(monkeypatch):
     """Regression (paper-fig3, a 120 s run's record failed its re-check): the angular claim is
     tried on boxes whose shell mask is not 0, and was recorded with that mask, which the re-check
     refuses for this claim; it uses no mask, so the record holds 0 and the leaf re-proves (both
-    the claim's closing, cone6, and the recording, frontier6, now give it mask 0)."""
+    the claim's closing, cone6, and the recording, frontier6, now give it mask 0). The HC4
+    claim, which comes first and would take the box, is off."""
+    monkeypatch.setattr(closing, "HC4", False)
     ws = load_scenario("paper-fig3")
     region = navigation_region(prepare(ws), delta=ws.certification.delta)
     ev = ClaimEvaluators(region)

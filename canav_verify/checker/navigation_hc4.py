@@ -9,8 +9,9 @@ coordinate whose box excludes 0, :func:`~canav_verify.navigation.critical_hc4.un
 and
 
 1. the checker's HC4 in directed rounding (:class:`.directed_hc4.DirectedHC4`, batched) empties
-   it, or, failing that,
-2. the arb HC4 of :mod:`.contract` (exact end points, one box at a time) empties it.
+   it (the fast pass), or, failing that,
+2. the arb HC4 of :mod:`.contract` (exact end points, one box at a time) empties it or every
+   part of it bisected up to BISECT times, or the directed HC4 does.
 
 Both only drop points that violate a relation, so an emptied box holds no point of the region
 where the field vanishes: no critical point of psi. Trusted base: the SymPy model and the
@@ -33,6 +34,7 @@ from canav_verify.navigation.critical_hc4 import critical_relations, unit_args_c
 __all__ = ["CriticalCheck"]
 
 CHUNK = 8192
+BISECT = 3  # the arb re-proof bisects a box up to this many times (the arb HC4 is the weaker)
 STAGES = (1,) * 8
 """Directed HC4 rounds per stage; each stage runs on the boxes the last one left non-empty, from
 their contracted boxes (which hold every solution of the box). On 9,936 leaves of a paper-fig3
@@ -86,11 +88,28 @@ class CriticalCheck:
         return out
 
     def prove_one(self, lo, hi) -> bool:
-        """One box, in arb."""
+        """One box: the arb HC4 empties it or each part of it bisected up to BISECT times
+        (along its widest side relative to the box), or else the directed HC4 empties it."""
         lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
         if not unit_args_clear(lo[None, :], hi[None, :], self.region)[0]:
             return False
         if self._arb is None:
             self._arb = _Arb(self.syms)
+        scale = np.where(hi > lo, hi - lo, 1.0)
+        return (self._arb_empty(lo, hi, scale, BISECT)
+                or bool(self.prove_batch(lo[None, :], hi[None, :])[0]))
+
+    def _arb_empty(self, lo, hi, scale, depth: int) -> bool:
         box = [ArbInterval.from_floats(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
-        return self._arb.contract(box, self.arb_relations) is None
+        if self._arb.contract(box, self.arb_relations) is None:
+            return True
+        if depth <= 0:
+            return False
+        j = int(np.argmax((hi - lo) / scale))
+        m = lo[j] + (hi[j] - lo[j]) / 2.0
+        if not lo[j] < m < hi[j]:
+            return False
+        a_hi, b_lo = hi.copy(), lo.copy()
+        a_hi[j] = b_lo[j] = m
+        return (self._arb_empty(lo, a_hi, scale, depth - 1)
+                and self._arb_empty(b_lo, hi, scale, depth - 1))

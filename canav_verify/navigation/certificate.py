@@ -31,12 +31,14 @@ class CertificateRecord:
 
 
 def prove_for_certificate(prepared, *, delta, epsilon, budget_s, seed, find_kappa=None,
-                          max_boxes=None, progress=None) -> CertificateRecord:
+                          max_boxes=None, progress=None, workers: int = 1) -> CertificateRecord:
     """NF at the workspace's kappa, with ``certification.navigation_*`` budgets.
 
     ``budget_s`` (certify's share) is ignored in favour of ``navigation_budget_s``, a safety cap:
     the box budget ``navigation_max_boxes`` (or ``max_boxes``) decides. ``find_kappa = (lo, hi)``
-    also brackets the smallest certified kappa in that range.
+    also brackets the smallest certified kappa in that range. ``workers`` processes share the
+    NF proof's batches (:func:`.prover.prove_navigation`; the record is the same for any number,
+    the box budget binding at a batch's end).
     """
     ws = prepared.workspace
     c = ws.certification
@@ -44,7 +46,8 @@ def prove_for_certificate(prepared, *, delta, epsilon, budget_s, seed, find_kapp
         c = c.model_copy(update={"navigation_max_boxes": int(max_boxes)})
     result = prove_navigation(prepared, kappa=ws.navigation.kappa, delta=delta,
                               max_boxes=c.navigation_max_boxes,
-                              budget_s=c.navigation_budget_s, seed=seed, progress=progress)
+                              budget_s=c.navigation_budget_s, seed=seed, progress=progress,
+                              workers=workers)
     kb = None
     if find_kappa is not None:
         lo, hi = find_kappa
