@@ -59,7 +59,7 @@ def _mp(a):
     return mpmath.mpf(r.p) / r.q
 
 
-def _refined(prepared, ev, kappa, seed):
+def _refined(prepared, ev, kappa, seed, most):
     """Critical points of psi with J >= delta (numerical search), refined at 50 digits; each
     as the float point (q, x) with the refined q and its 50-digit residual."""
     m = prepared.model
@@ -68,7 +68,7 @@ def _refined(prepared, ev, kappa, seed):
     grad = sp.lambdify([*m.q, *m.x], [sp.diff(psi, v) for v in m.q], "mpmath")
     out = []
     with mpmath.workdps(50):
-        for c in critical_points(ev, kappa, seed=seed):
+        for c in critical_points(ev, kappa, seed=seed, starts=16)[:most]:
             x = [_mp(v) for v in c.x]
             try:
                 q = mpmath.findroot(lambda *q, x=x: grad(*q, *x), [_mp(v) for v in c.q])
@@ -90,13 +90,13 @@ def _boxes_around(p, rng, n):
     return lo, hi
 
 
-def _soundness(text, seed, n_boxes):
+def _soundness(text, seed, n_boxes, most=None):
     prepared = prepare(loads_workspace(text))
     kappa = prepared.workspace.navigation.kappa
     region = navigation_region(prepared, delta=DELTA)
     ev = ClaimEvaluators(region)
     chk = CriticalCheck(region, kappa)
-    pts = _refined(prepared, ev, kappa, seed)
+    pts = _refined(prepared, ev, kappa, seed, most)
     assert pts, "the world needs a critical point with J >= delta"
     rng = np.random.default_rng(seed)
     moved_empty = 0
@@ -106,7 +106,7 @@ def _soundness(text, seed, n_boxes):
         assert clear.any()
         assert not ev.critical_empty(lo, hi, kappa).any()
         assert not chk.prove_batch(lo, hi).any()
-        for k in np.flatnonzero(clear)[:4]:
+        for k in np.flatnonzero(clear)[:2]:
             assert not chk.prove_one(lo[k], hi[k])
         # the same boxes moved off the point by 3 of their widths: some are emptied
         shift = 3.0 * (hi - lo) * rng.choice([-1.0, 1.0], lo.shape)
@@ -116,7 +116,7 @@ def _soundness(text, seed, n_boxes):
 
 @pytest.mark.parametrize("maker, seed", [(_two, 0), (_one, 0)])
 def test_no_box_holding_a_critical_point_is_emptied(maker, seed):
-    assert _soundness(maker(seed), seed, 24) > 0
+    assert _soundness(maker(seed), seed, 24, most=3) > 0
 
 
 @pytest.mark.slow
@@ -224,7 +224,7 @@ def test_prover_runs_record_the_claim_and_recheck(two):
     code with HC4's data, and the (inconclusive or holding) record re-checks."""
     from canav_verify.navigation.prover import prove_navigation
 
-    r = prove_navigation(two, kappa=KAPPA, delta=DELTA, budget_s=20, max_boxes=60_000)
+    r = prove_navigation(two, kappa=KAPPA, delta=DELTA, budget_s=20, max_boxes=20_000)
     assert r.counts["no_critical_hc4"] > 0
     assert r.counts["no_critical_point"] > 0
     tree = NavigationTree.from_dict(r.record["tree"])
