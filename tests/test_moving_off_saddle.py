@@ -26,7 +26,13 @@ from canav_verify.checker.navigation_replay import _Ball, _Checker, _Ends
 from canav_verify.errors import ArgumentError
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.prover import prove_navigation
-from canav_verify.navigation.record import NO_CRITICAL, RADIAL, SADDLES, NavigationTree
+from canav_verify.navigation.record import (
+    NO_CRITICAL,
+    NO_CRITICAL_HC4,
+    RADIAL,
+    SADDLES,
+    NavigationTree,
+)
 from canav_verify.pipeline import prepare
 from canav_verify.report.contents import _laws_table, _moving_target_lines
 from canav_verify.scenarios import load_scenario
@@ -72,7 +78,7 @@ def test_record_reproves_and_lists_every_no_critical_leaf(one):
     p, cert, nav, kw, rec, summ, _ = one
     assert _recheck(p, nav, kw, rec) == ""
     tree = NavigationTree.from_dict(nav["tree"])
-    want = np.flatnonzero((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
+    want = np.flatnonzero(np.isin(tree.claims, (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)))
     assert summ["leaves"] == want.size and summ["boxes"] >= want.size
     assert summ["refined_leaves"] > 0  # the refinement ran
     assert 0 <= summ["sup_R_lower"] <= summ["sup_R_upper"] < math.inf

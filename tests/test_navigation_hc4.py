@@ -27,6 +27,7 @@ from canav_verify.navigation.record import (
     NO_CRITICAL,
     NO_CRITICAL_HC4,
     OUTSIDE,
+    UNDECIDED,
     NavigationTree,
 )
 from canav_verify.pipeline import prepare
@@ -232,3 +233,37 @@ def test_prover_runs_record_the_claim_and_recheck(two):
         v for k, v in r.counts.items() if "saddle" in k)
     assert recheck_navigation(r.record, two) == []
     assert NO_CRITICAL != NO_CRITICAL_HC4
+
+
+def test_the_moving_target_condition_off_the_saddles_covers_the_hc4_leaves():
+    """The moving-target condition on F3 minus the saddle boxes lists every leaf free of
+    critical points, the HC4 claim's too, and its record re-checks (a fresh NF record of
+    ref-one-robot-certified-moving, which has HC4 leaves); listing them is required."""
+    import json
+    from pathlib import Path
+
+    from canav_verify.certificates.conditions import moving_off_saddle as OS
+    from canav_verify.certificates.conditions import moving_target as MT
+    from canav_verify.checker import moving_off_saddle_replay as RP
+    from canav_verify.navigation.prover import prove_navigation
+    from canav_verify.scenarios import load_scenario
+
+    name = "ref-one-robot-certified-moving"
+    p = prepare(load_scenario(name))
+    c = p.workspace.certification
+    cert = json.loads((Path(__file__).resolve().parents[1] / "certificates" / name /
+                       "certificate.json").read_text())
+    kw = dict(j_floor=MT.J_floor(p, c.delta), delta=c.delta, epsilon=c.epsilon,
+              grad_floor=float(cert["quantities"]["inf_grad_J"]["lower"]))
+    nav = prove_navigation(p, kappa=p.workspace.navigation.kappa, delta=c.delta,
+                           max_boxes=3_000).record
+    tree = NavigationTree.from_dict(nav["tree"])
+    assert np.any(tree.claims == NO_CRITICAL_HC4)
+    rec, _, _ = OS.off_saddle(p, nav, budget_s=30.0, max_boxes=4_000, **kw)
+    kappa = p.workspace.navigation.kappa
+    assert RP.recheck_off_saddle(rec, nav, p, kappa=kappa, **kw) == ""
+    # the same record against the NF record with one HC4 leaf relabelled undecided: refused
+    claims = np.array(tree.claims)
+    claims[np.flatnonzero(claims == NO_CRITICAL_HC4)[0]] = UNDECIDED
+    bad = _tampered(nav, claims=claims)
+    assert RP.recheck_off_saddle(rec, bad, p, kappa=kappa, **kw) != ""

@@ -2,11 +2,12 @@
 
 The record (:mod:`canav_verify.certificates.conditions.moving_off_saddle`, format
 ``canav-moving-off-saddle/1``) lists the navigation record's no-critical-point leaves
-(``NO_CRITICAL`` and ``RADIAL``; it must list exactly those: a saddle or undecided leaf listed
-is rejected), a local bisection tree per refined leaf (the navigation record's split rule), a
-kind per box (``MISS``, ``VECTOR`` with a recorded ``u``, ``RADIAL`` with a recorded signed
-robot, ``TRIANGLE``), a bound per leaf and the sound side ``sup_R_upper``. Re-proved
-here, independently of the prover's float intervals, for every box ``B`` of every leaf::
+(``NO_CRITICAL``, ``RADIAL`` and ``NO_CRITICAL_HC4``; it must list exactly those: a saddle or
+undecided leaf listed is rejected), a local bisection tree per refined leaf (the navigation
+record's split rule), a kind per box (``MISS``, ``VECTOR`` with a recorded ``u``, ``RADIAL``
+with a recorded signed robot, ``TRIANGLE``), a bound per leaf and the sound side
+``sup_R_upper``. Re-proved here, independently of the prover's float intervals, for every
+box ``B`` of every leaf::
 
     MISS:     sup_B beta'_k < epsilon for some k, sup_B J < delta (one robot) or x outside the
               target disc (the navigation region's constraint);
@@ -39,6 +40,7 @@ from canav_verify.navigation import compose
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     NO_CRITICAL,
+    NO_CRITICAL_HC4,
     RADIAL,
     UNDECIDED,
     NavigationTree,
@@ -357,10 +359,11 @@ def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_flo
         tree = NavigationTree.from_dict(nav_record["tree"])
         claims = tree.claims
         leaves = _unb64(record["leaves"], "<i4", "leaves").astype(np.int64)
-        want = np.flatnonzero((claims == NO_CRITICAL) | (claims == RADIAL))
+        free = (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)  # nf7: the HC4 claim's leaves too
+        want = np.flatnonzero(np.isin(claims, free))
         if leaves.size != want.size or np.any(leaves != want):
             bad = [int(k) for k in leaves if not (0 <= k < claims.size)
-                   or claims[k] not in (NO_CRITICAL, RADIAL)][:MAX_LISTED]
+                   or claims[k] not in free][:MAX_LISTED]
             return (f"leaves {bad} are listed as off-saddle but are not no-critical-point "
                     "leaves of the navigation record" if bad else
                     "the listed leaves are not the navigation record's no-critical-point leaves")

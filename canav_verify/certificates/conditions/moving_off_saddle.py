@@ -1,7 +1,7 @@
 """The moving-target condition on F3 minus the navigation record's saddle boxes (issue 18, item 2).
 
 On a leaf of the navigation record closed by a no-critical-point claim (``NO_CRITICAL``,
-``RADIAL``) the field ``F = kappa grad_q J - J grad_q log beta'`` does not vanish, so there::
+``RADIAL``, ``NO_CRITICAL_HC4``) the field ``F = kappa grad_q J - J grad_q log beta'`` does not vanish, so there::
 
     R = J (grad_x J)^T Phi x / ||grad_q J - (J/kappa) grad log beta'||^2 = kappa^2 J N / ||F||^2
 
@@ -49,6 +49,7 @@ from canav_verify.navigation.evaluators import ClaimEvaluators
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
     NO_CRITICAL,
+    NO_CRITICAL_HC4,
     RADIAL,
     SADDLES,
     NavigationTree,
@@ -327,7 +328,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     q = tree.dim - 2
     is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
     vrow = np.cumsum(is_v) - 1
-    leaves = np.flatnonzero((claims == NO_CRITICAL) | (claims == RADIAL))
+    # nf7: the HC4 claim's leaves hold no critical point either (no recorded u)
+    leaves = np.flatnonzero(np.isin(claims, (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)))
     if leaves.size == 0:
         return None
     urec = np.zeros((leaves.size, q))
