@@ -153,9 +153,11 @@ def test_radial_saddle_closes_a_box_the_natural_form_does_not(centred_leaf):
 
 
 def test_angular_saddle_closes_the_same_box_first(fig3, centred_leaf, monkeypatch):
-    """With the angular claim on (the default) the same box is closed by it, before (c); with
-    the cone claim on too (the default), by that one (robot 1 is 2.4 m from x, inside r_s); with
-    the HC4 claim on too (the default), by that one (Newton from the box leaves it)."""
+    """With the angular claim on (off by default where every robot has a cone plan) the same box
+    is closed by it, before (c); with the cone claim on too (the default), by that one (robot 1
+    is 2.4 m from x, inside r_s); with the HC4 claim on too (the default), by that one (Newton
+    from the box leaves it)."""
+    monkeypatch.setattr(closing, "ANGULAR", True)
     p, region, ev = fig3
     lo, hi = centred_leaf[3], centred_leaf[4]
     cl = close_batch(ev, lo[None], hi[None], p.workspace.navigation.kappa, saddle_width=4.0)

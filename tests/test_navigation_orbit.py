@@ -231,6 +231,7 @@ def test_every_angular_leaf_is_negative_at_sampled_points_at_50_digits(seed, mon
     from canav_verify.navigation.prover import prove_navigation
 
     monkeypatch.setattr(closing, "CONE", False)
+    monkeypatch.setattr(closing, "ANGULAR", True)  # (off by default where cone plans exist)
     prep = _world_with_obstacle(seed)
     r = prove_navigation(prep, kappa=KAPPA, delta=DELTA, budget_s=3600, max_boxes=1_500_000)
     assert recheck_navigation(r.record, prep) == []

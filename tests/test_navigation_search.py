@@ -227,8 +227,9 @@ def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves(monkeypatch):
     tried on boxes whose shell mask is not 0, and was recorded with that mask, which the re-check
     refuses for this claim; it uses no mask, so the record holds 0 and the leaf re-proves (both
     the claim's closing, cone6, and the recording, frontier6, now give it mask 0). The HC4
-    claim, which comes first and would take the box, is off."""
+    claim, which comes first and would take the box, is off, the angular claim on."""
     monkeypatch.setattr(closing, "HC4", False)
+    monkeypatch.setattr(closing, "ANGULAR", True)  # (off by default on paper-fig3)
     ws = load_scenario("paper-fig3")
     region = navigation_region(prepare(ws), delta=ws.certification.delta)
     ev = ClaimEvaluators(region)

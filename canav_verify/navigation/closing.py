@@ -53,7 +53,12 @@ MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
 CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
-ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
+# try claim saddle_angular (:mod:`.angular`) before claim (c): True, False, or None (auto: only
+# where some robot has no cone-point plan, e.g. N >= 3). nf7: with the HC4 and cone claims it is
+# redundant where every robot has a plan: paper-fig3 in 150 s reached the same undecided volume
+# per box without it (3.2e-5 at 3.0 M boxes) at about 20 us a box less; the certified team
+# 186,931 boxes without it, 185,939 with it (7.0 s against 8.8 s); paper-fig2 2,661 / 2,623
+ANGULAR = None
 CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
 # try claim no_critical_hc4 (:mod:`.critical_hc4`) after the radial claims: on 2,000 open boxes of
 # a 120 s paper-fig3 run it emptied 1,651, at about 25 us a box
@@ -395,7 +400,9 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     if CONE:
         _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector,
                      mask)
-    if ANGULAR:
+    angular = ANGULAR if ANGULAR is not None else (
+        ev.cone is None or any(p is None for p in ev.cone.plans))
+    if angular:
         _angular_saddle(ev, idx, np.flatnonzero((code[idx] == OPEN) & (width <= saddle_width)),
                         blo, bhi, C, kappa, code, vector, mask)
     try_c = (code[idx] == OPEN) & (width <= saddle_width)
