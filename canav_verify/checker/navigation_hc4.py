@@ -29,6 +29,7 @@ from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_endpoints import ArbInterval
 from canav_verify.checker.contract import _Arb
 from canav_verify.checker.directed_hc4 import DirectedHC4
+from canav_verify.errors import ArgumentError
 from canav_verify.navigation.critical_hc4 import critical_relations, unit_args_clear
 
 __all__ = ["CriticalCheck"]
@@ -80,7 +81,10 @@ class CriticalCheck:
             g = r[a:a + CHUNK]
             glo, ghi = lo[g], hi[g]
             for rounds in STAGES:
-                glo, ghi, empty = self._directed(glo, ghi, self.ranges, rounds=rounds)
+                try:
+                    glo, ghi, empty = self._directed(glo, ghi, self.ranges, rounds=rounds)
+                except ArgumentError:  # a contracted box the directed HC4 refuses: arb decides
+                    break
                 out[g[empty]] = True
                 g, glo, ghi = g[~empty], glo[~empty], ghi[~empty]
                 if g.size == 0:
