@@ -5,8 +5,9 @@ For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F 
 :mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
 the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
 boxes; (b') the same along ``e_j = (q_j - x)/||q_j - x||`` on boxes within CONE_REACH widths of
-J's cone point ``q_j = x``; (c'') ``E_j < 0``, equal at critical points to the curvature along
-robot j's unit tangent about x (:mod:`.cone`), on boxes where robot j may be inside r_s; (c')
+J's cone point ``q_j = x``; (b'') HC4 over the region's constraints and the critical equations
+empties the box (:mod:`.critical_hc4`, boxes without a cone point); (c'') ``E_j < 0``, equal at
+critical points to the curvature along robot j's unit tangent about x (:mod:`.cone`), on boxes where robot j may be inside r_s; (c')
 ``W W psi < 0`` with ``W`` turning robot j about x with weight ``w_j`` (:mod:`.angular`; ``w`` the eigenvector of the smallest angular curvature at the centre,
 then the rigid orbit ``w = 1``); (c) ``eta^T D_S (kappa J^2 hess psi) D_S eta < 0`` with ``eta``
 the eigenvector of the smallest eigenvalue at the centre: the natural enclosure, then (mask 0) the
@@ -26,9 +27,11 @@ from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.angular import angular_quad
 from canav_verify.navigation.cone import cone_quad
+from canav_verify.navigation.critical_hc4 import unit_args_clear
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
     NO_CRITICAL,
+    NO_CRITICAL_HC4,
     OUTSIDE,
     RADIAL,
     SADDLE,
@@ -50,8 +53,16 @@ MV_WIDTH = 1.0  # the mean-value form is tried on boxes at most this wide (m)
 CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
-ANGULAR = True  # try claim saddle_angular (:mod:`.angular`) before claim (c)
+# try claim saddle_angular (:mod:`.angular`) before claim (c): True, False, or None (auto: only
+# where some robot has no cone-point plan, e.g. N >= 3). nf7: with the HC4 and cone claims it is
+# redundant where every robot has a plan: paper-fig3 in 150 s reached the same undecided volume
+# per box without it (3.2e-5 at 3.0 M boxes) at about 20 us a box less; the certified team
+# 186,931 boxes without it, 185,939 with it (7.0 s against 8.8 s); paper-fig2 2,661 / 2,623
+ANGULAR = None
 CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
+# try claim no_critical_hc4 (:mod:`.critical_hc4`) after the radial claims: on 2,000 open boxes of
+# a 120 s paper-fig3 run it emptied 1,651, at about 25 us a box
+HC4 = True
 # smallest side ratio that smear_dims still bisects: 1/2 (cone6; 1/64 before). On paper-fig3 the
 # field smear at the centre left one robot's side 16x wider than the others where that robot sits
 # on its sensing ring (hess J ~ 2 e e^T there), and the pair term's enclosure over that side then
@@ -344,9 +355,17 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         ok1 = (dot_lower(FLO[t], FHI[t], U1[t]) > 0) & _shells_ok(L, sub, U1[t], m[t], P)
         U[t[ok1]] = U1[t[ok1]]
         ok[t[ok1]] = True
+    code[idx[ok]] = NO_CRITICAL
+    vector[idx[ok]] = U[ok]
+    if HC4:  # before the mean-value form: on paper-fig3's frontier it closes all that form does
+        r = np.flatnonzero(code[idx] == OPEN)
+        r = r[unit_args_clear(blo[r], bhi[r], ev.region)]
+        if r.size:
+            code[idx[r[ev.critical_empty(blo[r], bhi[r], kappa)]]] = NO_CRITICAL_HC4
     # the mean-value form on interior boxes (mask 0), with u the field at the centre
     U1, good = _normalise(Fc)
-    t = np.flatnonzero(~ok & good & (m == 0) & ((bhi - blo).max(axis=1) <= MV_WIDTH))
+    t = np.flatnonzero((code[idx] == OPEN) & good & (m == 0)
+                       & ((bhi - blo).max(axis=1) <= MV_WIDTH))
     if t.size:
         sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
         vc = ev.pieces(C[t], C[t])
@@ -354,10 +373,8 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         mv = compose.mean_value_dot(L, sub, vc, kappa, U1[t].T, dz)
         lo_mv = np.asarray(mv.lo)
         okm = np.where(np.isnan(lo_mv), False, lo_mv > 0)
-        U[t[okm]] = U1[t[okm]]
-        ok[t[okm]] = True
-    code[idx[ok]] = NO_CRITICAL
-    vector[idx[ok]] = U[ok]
+        code[idx[t[okm]]] = NO_CRITICAL
+        vector[idx[t[okm]]] = U1[t[okm]]
     for j in range(ev.region.n_robots):
         a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
         a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
@@ -383,7 +400,9 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     if CONE:
         _cone_saddle(ev, idx, np.flatnonzero(code[idx] == OPEN), blo, bhi, kappa, code, vector,
                      mask)
-    if ANGULAR:
+    angular = ANGULAR if ANGULAR is not None else (
+        ev.cone is None or any(p is None for p in ev.cone.plans))
+    if angular:
         _angular_saddle(ev, idx, np.flatnonzero((code[idx] == OPEN) & (width <= saddle_width)),
                         blo, bhi, C, kappa, code, vector, mask)
     try_c = (code[idx] == OPEN) & (width <= saddle_width)
