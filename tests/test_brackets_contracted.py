@@ -60,7 +60,7 @@ def contracted():
 
 def test_run_kinds_are_known():
     flags = {f for runs in ENGINE_OPTIONS.values() for k in runs for f in k.split("+")}
-    assert flags <= {"original", "centered", "contracted", "smear", "cut", "pattern"}
+    assert flags <= {"original", "centered", "contracted", "smear", "cut", "pattern", "log"}
     assert all("centered" in k.split("+") for runs in ENGINE_OPTIONS.values() for k in runs
                if "smear" in k.split("+"))  # the smear split needs the gradient enclosures
     assert all("contracted" in k.split("+") for runs in ENGINE_OPTIONS.values() for k in runs
@@ -142,16 +142,17 @@ def test_a_contracted_bracket_is_reproduced_byte_for_byte():
     assert texts[0] == texts[1] and '"contractions"' in texts[0]
 
 
-def test_a_centred_contracted_smear_run_is_reproduced_byte_for_byte_and_replays():
-    """certify's run for sup_beta (centred, contracted, smear split), twice, byte for byte; its
-    tree re-proves in the checker (records by the directed HC4, leaves on the fast path)."""
+def test_a_centred_contracted_smear_run_is_reproduced_byte_for_byte_and_replays(monkeypatch):
+    """certify's former run for sup_beta (centred, contracted, smear split), twice, byte for
+    byte; its tree re-proves in the checker (records by the directed HC4, leaves on the fast
+    path)."""
     spec, c = _sup_J()
     ws = load_scenario("ref-one-robot-empty")
     p = prepare(ws)
     (beta,) = [s for s in paper_quantities(p, delta=exact(c.delta, "delta"),
                                            epsilon=exact(c.epsilon, "epsilon"))
                if s.name == "sup_beta"]
-    assert beta.runs == ("centered+contracted+smear",)
+    monkeypatch.setitem(ENGINE_OPTIONS, "sup_beta", ("centered+contracted+smear",))
     opts = SearchOptions(budget_s=3000, max_boxes=600, gap=1e-9, seed=c.seed, split="absolute")
     texts, b = [], None
     for _ in range(2):

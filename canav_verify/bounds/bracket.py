@@ -101,6 +101,9 @@ class Bracket:
         One line on why the engine stopped.
     proof : ProofTree or None
         The bisection tree that proves the sound side (replayable, see ``bounds.replay``).
+    transform : {"log"} or None
+        The monotone transform the sound side was bounded through (:mod:`.transform`): the
+        tree proves ``g = log f <= log(upper)``, not ``f <= upper`` directly.
     """
 
     kind: str
@@ -114,12 +117,15 @@ class Bracket:
     status: str
     message: str = ""
     proof: ProofTree | None = field(default=None, repr=False, compare=False)
+    transform: str | None = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ArgumentError(f"kind: must be one of {KINDS}, got {self.kind!r}")
         if self.status not in STATUSES:
             raise ArgumentError(f"status: must be one of {STATUSES}, got {self.status!r}")
+        if self.transform not in (None, "log"):
+            raise ArgumentError(f"transform: must be None or 'log', got {self.transform!r}")
         lo, hi = float(self.lower), float(self.upper)
         if math.isnan(lo) or math.isnan(hi):
             raise ArgumentError(f"lower/upper: NaN in bracket [{lo!r}, {hi!r}]")
@@ -210,6 +216,7 @@ class Bracket:
             "boxes": int(self.boxes),
             "seconds": float(self.seconds),
             "status": self.status,
+            "transform": self.transform,
         }
 
     @classmethod
@@ -229,6 +236,7 @@ class Bracket:
                        lower=float_from_json(data["lower"]),
                        upper=float_from_json(data["upper"]), witness=witness,
                        method=data["method"], boxes=int(data["boxes"]),
-                       seconds=float(data["seconds"]), status=data["status"])
+                       seconds=float(data["seconds"]), status=data["status"],
+                       transform=data.get("transform"))
         except KeyError as err:
             raise ArgumentError(f"data: missing bracket field {err.args[0]!r}") from err

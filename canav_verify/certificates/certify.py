@@ -34,6 +34,7 @@ from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
+from canav_verify.bounds.transform import from_transformed, log_claim, log_forms
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
 from canav_verify.certificates.conditions import (
@@ -200,7 +201,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         d["grad_floor"] = floor
         quantities[spec.name] = d
         if b.proof is not None and math.isfinite(b.sound):
-            tree = coarsen(b.proof, spec.region, _last(forms), b.sound)
+            # a transformed bracket's tree proves g = log f <= log(upper) (bounds.transform)
+            tree = coarsen(b.proof, spec.region, _last(log_forms(forms)), log_claim(b.sound)) \
+                if b.transform == "log" else coarsen(b.proof, spec.region, _last(forms), b.sound)
             proofs[spec.name] = tree.to_dict()
         timings[spec.name] = b.seconds
         done_w += spec.weight
@@ -309,8 +312,9 @@ def _runs(run, forms, spec, options):
             tuned["cut_gap"] = CUT_GAP
         if contract and "pattern" in flags:
             tuned.update(pattern=True, n_starts=0)
+        run_kind = _transformed(run, "log" in flags)
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
-            b = run(forms, spec.region, options=options.replace(
+            b = run_kind(forms, spec.region, options=options.replace(
                 centered="centered" in flags, contract=contract, split=split, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
                 **tuned))
@@ -324,8 +328,8 @@ def _runs(run, forms, spec, options):
             flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
                 or ["original"]
             tried = b.seconds
-            b = run(forms, spec.region, options=options.replace(centered="centered" in flags,
-                                                                split=split))
+            b = run_kind(forms, spec.region, options=options.replace(
+                centered="centered" in flags, split=split))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
             kind = "+".join(flags)
         runs.append(b)
@@ -340,6 +344,19 @@ def _runs(run, forms, spec, options):
             b, kind = run(forms, spec.region, options=options), "original"
         runs, kinds = [b], [kind]
     return runs, kinds
+
+
+def _transformed(run, log: bool):
+    """The engine run itself, or (``"log"``) a run on ``g = sum log`` of the factors with the
+    gap target in absolute terms on ``g`` (a relative gap of ``f`` is ``1 - exp(-gap of g)``,
+    so ``gap`` on ``g`` meets it), mapped back to ``f`` (:mod:`canav_verify.bounds.transform`)."""
+    if not log:
+        return run
+
+    def run_log(forms, region, *, options):
+        b = run(log_forms(forms), region, options=options.replace(gap=0.0, atol=options.gap))
+        return from_transformed(b, "log")
+    return run_log
 
 
 CUT_GAP = 0.5
@@ -407,6 +424,8 @@ def _source(spec, forms, b) -> str:
             else "original: interval branch and bound")
     if "smear" in run:
         text += "; split by smear (gradient enclosure)"
+    if "log" in run:
+        text += "; bounded through g = log f = sum of the logs of its factors (monotone)"
     if "contracted" in run:
         text += "; HC4 contraction (region constraints and objective cut, recorded)"
     return text

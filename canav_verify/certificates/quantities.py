@@ -41,7 +41,9 @@ ENGINE_OPTIONS = {
     # beta' depends on q only: the smear split never cuts x. paper-fig2 centred 9.9e-4 in 31k
     # boxes -> 5.1e-4 in 613; paper-fig3 centred 0.49, contracted 0.38, centred+contracted 0.24
     # (absolute split) -> 3.9e-2 (smear, replay 4.3 s)
-    "sup_beta": ("centered+contracted+smear",),
+    # + log (bound g = sum log Max(beta'_k, eps), bounds.transform): paper-fig3 0.49 at 20k boxes
+    # -> 9.3e-4 converged in ~170k boxes (2.9 s), no contraction records
+    "sup_beta": ("centered+smear+log",),
     # paper-fig2 8.9e-3 (200k boxes) -> 8.1e-4 in 3.5k; paper-fig3 7.7e-2 -> 8.1e-3 (contracted
     # with the absolute split: 4.8e-2; replay 5.3 s)
     "sup_grad_beta_over_beta": ("centered+contracted+smear",),
@@ -61,12 +63,17 @@ most, never along a dimension it does not depend on, and ``"+contracted"`` narro
 box by HC4 on the region's constraints and the objective cut (``contract=True``; the tree
 records each contraction, which the checker re-proves); with ``"+contracted"``, ``"+cut"``
 raises the objective cut (``certify.CUT_GAP``) and ``"+pattern"`` also swaps the SLSQP polish
-for the compass witness search with boundary restoration and pattern moves. A contracted run
+for the compass witness search with boundary restoration and pattern moves; ``"+log"`` bounds
+``g = log f``, the sum of the logs of the product's factors, with the gap target absolute on
+``g``, and records the transform (:mod:`canav_verify.bounds.transform`). A contracted run
 with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. With
 two runs the tighter sound side and the better witness side are kept."""
 
-ENGINE_BOXES: dict = {}
+ENGINE_BOXES: dict = {
+    # the log form converges at ~170k boxes on paper-fig3 (a 20k-box budget gives 0.86 in g)
+    "sup_beta": 10,
+}
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""
 

@@ -64,6 +64,8 @@ class BracketModel(_Strict):
     expression: str = ""
     grad_floor: float | None = None
     exact_witness: dict[str, Any] | None = None
+    # issues 16, 21: the sound side bounded through g = log f (bounds.transform); the tree is g's
+    transform: Literal["log"] | None = None
 
 
 class DerivedModel(_Strict):

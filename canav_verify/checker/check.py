@@ -60,6 +60,7 @@ from canav_verify.checker.rebuilt_regions import (
     required_emptiness,
     validity_region,
 )
+from canav_verify.checker.transformed import TransformError, transformed
 from canav_verify.checker.tree_reader import TreeError, read_tree
 from canav_verify.errors import CanavError
 from canav_verify.pipeline import prepare
@@ -236,7 +237,14 @@ def _check_sound_side(name, kind, expr, b, region, proof, prec, add):
     if tree.kind not in (kind, "empty"):
         add(f"{name}:sound-side", False, f"tree of kind {tree.kind!r}")
         return
-    res = replay_tree(tree, _forms(expr), region, sound, prec=prec, refine_depth=REFINE_DEPTH)
+    forms = _forms(expr)
+    if b.transform is not None:  # issues 16, 21: the tree is g = log f's (checker.transformed)
+        try:
+            forms, sound = transformed(b.transform, kind, forms, sound)
+        except TransformError as exc:
+            add(f"{name}:sound-side", False, f"transform refused: {exc}")
+            return
+    res = replay_tree(tree, forms, region, sound, prec=prec, refine_depth=REFINE_DEPTH)
     add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved "
         f"({_how(res)})", time.perf_counter() - t)
 

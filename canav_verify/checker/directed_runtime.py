@@ -3,7 +3,9 @@
 The same source the arb ball and arb end-point runtimes run, over :class:`.directed.Batch`
 values (a batch of leaves at once): Max/Min, Abs, Heaviside, sign, Piecewise and the unit
 vectors by exact comparisons and selections, relations as three-valued :class:`.directed.Truth`
-arrays. ``log``, ``erfc``, ``exp``, ``DiracDelta`` and ``pi`` raise :class:`.directed.Unsupported` (arb takes over).
+arrays; ``log`` by :mod:`.directed_log` (frexp and a series in directed rounding, no libm).
+``erfc``, ``exp``, ``DiracDelta`` and ``pi`` raise :class:`.directed.Unsupported` (arb takes
+over).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import math
 
 import numpy as np
 
+from canav_verify.checker import directed_log
 from canav_verify.checker.directed import Batch, Truth, Unsupported, const, rat
 
 __all__ = ["NAMESPACE"]
@@ -162,7 +165,7 @@ NAMESPACE = {
     "_ne": _ne,
     "_TRUE": Truth(True, False),
     "_FALSE": Truth(False, True),
-    "_log": _unsupported("log"),
+    "_log": lambda x: directed_log.log(const(x)),
     "_erfc": _unsupported("erfc"),
     # eq 51's nodes (issue 17): arb decides them
     "_exp": _unsupported("exp"),
