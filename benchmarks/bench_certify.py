@@ -10,10 +10,14 @@ scenario: certify seconds (wall and CPU), how many finite brackets meet the gap 
 seconds and the ratio check/certify (wall). Targets: every finite bracket within the gap target
 (1e-3) or saying why not; paper-fig3 certify <= 120 s; check/certify <= 1; peak memory <= 2 GB.
 
-    python benchmarks/bench_certify.py [--no-check] [--bundled] [--only on|off] [SCENARIO ...]
+    python benchmarks/bench_certify.py [--no-check] [--bundled] [--only on|off]
+        [--before] [SCENARIO ...]
 
 ``--bundled``: the committed certificates' budgets (:mod:`canav_verify.certificates.bundled`)
-instead of each scenario's own; ``--only``: one setting.
+instead of each scenario's own; ``--only``: one setting; ``--before``: the settings ``before``
+(the run lists and box factors of main before this round, :data:`BEFORE`) and ``on`` side by
+side, in one run. The ``runs`` column is the sound side's run (``c`` centred, ``k`` contracted,
+``s`` smear, ``u`` cut, ``p`` pattern, ``L`` log transform, ``o`` original).
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ from pathlib import Path
 from canav_verify.bounds.bracket import float_from_json
 from canav_verify.certificates.bundled import BUDGET_OVERRIDES, BUNDLED_BUDGET
 from canav_verify.certificates.certify import certify
-from canav_verify.certificates.quantities import ENGINE_OPTIONS
+from canav_verify.certificates.quantities import ENGINE_BOXES, ENGINE_OPTIONS
 from canav_verify.scenarios import load_scenario
 
 DEFAULT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty",
@@ -42,6 +46,18 @@ DEFAULT = ["ref-one-robot-certified", "paper-fig2", "ref-one-robot-empty",
            "paper-fig4"]  # eq 51 (issue 17): ~7 min at the default budgets
 _HC4 = re.compile(r"(\d+) contractions \((\d+) by the directed HC4 in ([\d.]+) s, (\d+) by "
                   r"the arb HC4 in ([\d.]+) s\)")
+
+
+BEFORE = {"options": {"sup_beta": ("centered+contracted+smear",)}, "boxes": {"sup_beta": None}}
+"""main f22c2b1's run lists and box factors (None: the default 1) of the quantities this round
+changed (issues 16, 21: sup_beta through the log transform, at 10x boxes)."""
+_LETTERS = {"centered": "c", "contracted": "k", "smear": "s", "cut": "u", "pattern": "p",
+            "log": "L", "original": "o"}
+
+
+def _runs_of(b) -> str:
+    kinds = b["method"].partition("(")[2].partition(";")[0].rstrip(")")
+    return "".join(_LETTERS.get(f, "?") for f in kinds.split("+")) if kinds else "o"
 
 
 def _gap(b) -> float:
@@ -70,10 +86,17 @@ def _check(cert_json: str):
 
 
 @contextmanager
-def _contraction(on: bool):
-    """certify's run list as it is (``on``) or with every ``contracted`` flag dropped."""
-    saved = dict(ENGINE_OPTIONS)
-    if not on:
+def _setting(setting: str):
+    """certify's run list as it is (``on``), with every ``contracted`` flag dropped (``off``),
+    or as before this round (``before``: :data:`BEFORE`)."""
+    saved, boxes = dict(ENGINE_OPTIONS), dict(ENGINE_BOXES)
+    if setting == "before":
+        ENGINE_OPTIONS.update(BEFORE["options"])
+        for name, factor in BEFORE["boxes"].items():
+            ENGINE_BOXES.pop(name, None)
+            if factor is not None:
+                ENGINE_BOXES[name] = factor
+    if setting == "off":
         for name, runs in saved.items():
             kinds = ["+".join(f for f in r.split("+") if f != "contracted") or "original"
                      for r in runs]
@@ -83,12 +106,14 @@ def _contraction(on: bool):
     finally:
         ENGINE_OPTIONS.clear()
         ENGINE_OPTIONS.update(saved)
+        ENGINE_BOXES.clear()
+        ENGINE_BOXES.update(boxes)
 
 
-def _run(name: str, on: bool, bundled: bool, check: bool) -> dict:
+def _run(name: str, setting: str, bundled: bool, check: bool) -> dict:
     ws = load_scenario(name)
     budget = {**BUNDLED_BUDGET, **BUDGET_OVERRIDES.get(name, {})} if bundled else {}
-    with _contraction(on):
+    with _setting(setting):
         t0, c0 = time.perf_counter(), time.process_time()
         cert = certify(ws, **budget)
         t, c = time.perf_counter() - t0, time.process_time() - c0
@@ -104,23 +129,26 @@ def _cells(r, q):
     hc4 = f"{m[2]}/{float(m[3]):.2f}/{m[4]}/{float(m[5]):.2f}" if m else "-"
     chk = f"{item[0]:.2f}" if item else "-"
     return (f"{_gap(b):9.2e} {b['boxes']:8d} {b['seconds']:7.2f} {b['status']:10s} "
+            f"{_runs_of(b):>4s} "
             f"{_n_contractions(r['data']['proof'].get(q)):7d} {chk:>6s} {hc4:>18s}")
 
 
-def main(names, *, check: bool = True, bundled: bool = False, only=None) -> None:
-    settings = [s for s in ("on", "off") if only in (None, s)]
+def main(names, *, check: bool = True, bundled: bool = False, only=None,
+         before: bool = False) -> None:
+    settings = ["before", "on"] if before else [s for s in ("on", "off") if only in (None, s)]
     rows = []
     for name in names:
-        res = {s: _run(name, s == "on", bundled, check) for s in settings}
+        res = {s: _run(name, s, bundled, check) for s in settings}
         first = res[settings[0]]
         target = first["data"]["provenance"]["budgets"]["gap"]
         print(f"\n{name} (max_boxes {first['data']['provenance']['budgets']['max_boxes']}): "
-              + "; ".join(f"contraction {s}: {r['verdict']}, certify {r['t']:.1f} s wall, "
+              + "; ".join(f"[{s}]: {r['verdict']}, certify {r['t']:.1f} s wall, "
                           f"{r['cpu']:.1f} s CPU, {r['mb']:.1f} MB" for s, r in res.items()))
         for s, r in res.items():
             for w in r["warnings"]:
                 print(f"  [{s}] {w}")
-        head = (f"{'gap':>9s} {'boxes':>8s} {'s':>7s} {'status':10s} {'records':>7s} "
+        head = (f"{'gap':>9s} {'boxes':>8s} {'s':>7s} {'status':10s} {'runs':>4s} "
+                f"{'records':>7s} "
                 f"{'chk s':>6s} {'dir n/s/arb n/s':>18s}")
         print(f"  {'quantity':28s} " + " | ".join(f"[{s}] {head}" for s in res))
         for q in first["data"]["quantities"]:
@@ -141,7 +169,7 @@ def main(names, *, check: bool = True, bundled: bool = False, only=None) -> None
         ratio = "" if ck is None else (f"; check {ck['seconds']:.1f} s "
                                        f"{'ok' if ck['ok'] else 'FAILED'}, check/certify "
                                        f"{ck['seconds'] / t:.2f}")
-        print(f"certify {name} [contraction {s}]: {t:.1f} s wall ({c:.1f} s CPU); {met} of "
+        print(f"certify {name} [{s}]: {t:.1f} s wall ({c:.1f} s CPU); {met} of "
               f"{finite} finite brackets within the gap target{ratio}")
     print(f"peak memory {peak_mb:.0f} MB (target <= 2048 MB)")
 
@@ -152,5 +180,8 @@ if __name__ == "__main__":
     ap.add_argument("--no-check", action="store_true")
     ap.add_argument("--bundled", action="store_true", help="the committed certificates' budgets")
     ap.add_argument("--only", choices=("on", "off"), default=None)
+    ap.add_argument("--before", action="store_true",
+                    help="main's run lists before this round and today's, side by side")
     a = ap.parse_args()
-    main(a.names or DEFAULT, check=not a.no_check, bundled=a.bundled, only=a.only)
+    main(a.names or DEFAULT, check=not a.no_check, bundled=a.bundled, only=a.only,
+         before=a.before)

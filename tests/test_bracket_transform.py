@@ -186,3 +186,37 @@ def test_from_transformed_maps_both_sides_outward():
         from_transformed(b, "sqrt")
     with pytest.raises(ArgumentError, match="transform"):
         Bracket("sup", "R", 1.0, 2.0, None, "m", 1, 0.0, "budget", transform="exp")
+
+
+@pytest.mark.slow
+def test_a_certificate_with_a_log_bracket_checks_and_refuses_tampering():
+    """certify records sup_beta through the log transform; check re-proves it and refuses the
+    transform moved to a quantity that is not a product of factors >= 0, an unknown transform,
+    an upper side below the witness and another quantity's tree."""
+    from canav_verify.certificates.certify import certify
+    from canav_verify.checker import check_certificate
+
+    d = json.loads(certify(load_scenario(SCENARIO), max_boxes=300, navigation_max_boxes=300,
+                           budget_s=3000).to_json())
+    q = d["quantities"]["sup_beta"]
+    assert q["transform"] == "log" and "log f" in q["source"]
+    assert all(v["transform"] is None for k, v in d["quantities"].items() if k != "sup_beta")
+
+    def item(data, name):
+        return {i.name: i for i in check_certificate(data).items}[name]
+
+    assert item(d, "sup_beta:sound-side").ok
+    bad = json.loads(json.dumps(d))
+    bad["quantities"]["sup_J"]["transform"] = "log"
+    got = item(bad, "sup_J:sound-side")
+    assert not got.ok and "transform refused" in got.message
+    bad = json.loads(json.dumps(d))
+    bad["quantities"]["sup_beta"]["transform"] = "exp"
+    assert not check_certificate(bad).ok
+    bad = json.loads(json.dumps(d))
+    bad["quantities"]["sup_beta"]["upper"] = q["lower"] * (1 - 1e-9)
+    bad["quantities"]["sup_beta"]["lower"] = q["lower"] * (1 - 2e-9)
+    assert not item(bad, "sup_beta:sound-side").ok
+    bad = json.loads(json.dumps(d))
+    bad["proof"]["sup_beta"] = d["proof"]["sup_J"]
+    assert not item(bad, "sup_beta:sound-side").ok
