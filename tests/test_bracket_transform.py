@@ -220,3 +220,32 @@ def test_a_certificate_with_a_log_bracket_checks_and_refuses_tampering():
     bad = json.loads(json.dumps(d))
     bad["proof"]["sup_beta"] = d["proof"]["sup_J"]
     assert not item(bad, "sup_beta:sound-side").ok
+
+
+def test_the_along_the_wall_seeds_touch_both_walls_and_each_other():
+    """Every robot at ``beta'_iB = epsilon`` and the pair at ``beta'_01 = epsilon`` (each a
+    nudge inside), certainly feasible: the corner where paper-fig3's sup ||grad beta'||/beta'
+    sits; the structured seeds then beat the engine's own witness there."""
+    from canav_verify.bounds.seeds import SeedGeometry, _along_wall, seed_points
+    from canav_verify.certificates.certify import _seeded
+
+    ws = load_scenario("paper-fig3")
+    c, p = ws.certification, prepare(ws)
+    m = p.model
+    g = SeedGeometry.of(p, delta=c.delta, epsilon=c.epsilon)
+    B = m.spec.boundary_index
+    terms = {k: sp.lambdify(m.q, b) for k, b in m.beta_terms.items()}
+    for phase in np.linspace(0, 2 * np.pi, 7):
+        (pos,) = _along_wall(g, phase)
+        q = pos.ravel()
+        for k in ((0, B), (1, B), (0, 1)):
+            v = terms[k](*q)
+            assert c.epsilon < v <= c.epsilon * (1 + 1e-6), (k, v)
+    s = {q.name: q for q in paper_quantities(p, delta=exact(c.delta, "delta"),
+                                             epsilon=exact(c.epsilon, "epsilon"))}[
+        "sup_grad_beta_over_beta"]
+    P = seed_points(g, s.region.names)
+    assert s.region.feasible(P).sum() > 0
+    b = bound_sup(s.expr, s.region, max_boxes=50, budget_s=600, gap=1e-3)
+    w = _seeded(b, s, s.expr, g, 1e-3)
+    assert w.lower > b.lower and "structured seed" in w.message

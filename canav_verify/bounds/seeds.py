@@ -11,7 +11,9 @@ geometry instead, before any random sample:
 * the sweet-spot ring: robots at ``||q_i - x|| = r_s`` and ``r_s +- sqrt(delta / N)``, spread
   in angle (``J`` near ``delta``, where ``||grad J||`` is smallest on F3);
 * touching: one robot at ``beta'_ij = epsilon`` (obstacles) or at the workspace boundary, the
-  others on the ring.
+  others on the ring;
+* along the wall: every robot at the workspace boundary, each touching the next (both walls'
+  and the pair's ``beta' = epsilon``: where paper-fig3's ``sup ||grad beta'|| / beta'`` sits).
 
 Seeds are only start points: the witness search keeps those that are certainly feasible and
 polishes them (:class:`~canav_verify.bounds.witness.WitnessSearch`); a seed never gives a sound
@@ -164,6 +166,25 @@ def _touching(g: SeedGeometry, x: np.ndarray, phase: float) -> list[np.ndarray]:
     return out
 
 
+def _along_wall(g: SeedGeometry, phase: float) -> list[np.ndarray]:
+    """Robot i on the circle ``beta'_iB = epsilon``, robot i + 1 at ``beta'_i,i+1 = epsilon``
+    from it along the circle (law of cosines), from angle ``phase`` on."""
+    eps = g.epsilon or 0.0
+    rho = [(g.R - r) ** 2 - eps for r in g.robot_radii]
+    if min(rho) <= 0:
+        return []
+    rho = [math.sqrt(v) * (1 - _INWARD) for v in rho]
+    angles = [phase]
+    for i in range(g.n_robots - 1):
+        c2 = ((g.robot_radii[i] + g.robot_radii[i + 1]) ** 2 + eps) * (1 + _INWARD)
+        cos_a = (rho[i] ** 2 + rho[i + 1] ** 2 - c2) / (2 * rho[i] * rho[i + 1])
+        if not -1 <= cos_a <= 1:
+            return []
+        angles.append(angles[-1] + math.acos(cos_a))
+    a = np.array(angles)
+    return [np.array(rho)[:, None] * np.stack([np.cos(a), np.sin(a)], axis=1)]
+
+
 def seed_points(g: SeedGeometry, names, *, n_directions: int = 8) -> np.ndarray:
     """Seeds as an array of shape ``(k, len(names))`` in the order of ``names``.
 
@@ -192,7 +213,8 @@ def seed_points(g: SeedGeometry, names, *, n_directions: int = 8) -> np.ndarray:
         for k, u in enumerate(_directions(n_directions)):
             configs += [(p, x) for p in _chains(g, x, u)]
             phase = 2 * np.pi * k / n_directions
-            configs += [(p, x) for p in _ring(g, x, phase) + _touching(g, x, phase)]
+            configs += [(p, x) for p in _ring(g, x, phase) + _touching(g, x, phase)
+                        + _along_wall(g, phase)]
     out = np.empty((len(configs), len(names)))
     for row, (pos, x) in enumerate(configs):
         for col, n in enumerate(names):
