@@ -48,9 +48,11 @@ _HC4 = re.compile(r"(\d+) contractions \((\d+) by the directed HC4 in ([\d.]+) s
                   r"the arb HC4 in ([\d.]+) s\)")
 
 
-BEFORE = {"options": {"sup_beta": ("centered+contracted+smear",)}, "boxes": {"sup_beta": None}}
+BEFORE = {"options": {"sup_beta": ("centered+contracted+smear",), "sup_J": ("contracted+pattern",)},
+          "boxes": {"sup_beta": None, "sup_J": None}}
 """main f22c2b1's run lists and box factors (None: the default 1) of the quantities this round
-changed (issues 16, 21: sup_beta through the log transform, at 10x boxes)."""
+changed (issues 16, 21: sup_beta through the log transform at 10x boxes; sup_J with a second,
+centred contracted run at 4x boxes)."""
 _LETTERS = {"centered": "c", "contracted": "k", "smear": "s", "cut": "u", "pattern": "p",
             "log": "L", "original": "o"}
 

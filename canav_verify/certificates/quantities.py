@@ -32,7 +32,12 @@ ENGINE_OPTIONS = {
     # 9.1e-4 converged in 40k boxes (30,255 records, replay 0.9 s)
     # + pattern: paper-fig3 6.0e-3 (box budget, 20k) -> 5.0e-4 converged in 18,653 boxes;
     # paper-fig2 111 -> 75 boxes; ref-three-robots (box budget either way) witness 5264 -> 5213
-    "sup_J": ("contracted+pattern",),
+    # + a centred contracted run (logsup7): on the two-robot worlds the sup sits where both
+    # robots touch the wall and each other; the pattern witness misses it (ref-two-robots-
+    # certified 132.8 against 141.1) and the relaxation needs the centred forms. At 4x boxes:
+    # ref-two-robots-certified 0.135 -> 9.4e-4, ref-two-robots-one-obstacle 2.0e-2 -> 4.9e-4,
+    # paper-fig5 converged (5.0e-4); paper-fig3 unchanged (pattern converges first, 2.9 s)
+    "sup_J": ("contracted+pattern", "centered+contracted"),
     # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes; the checker's replay 2.2 s)
     "sup_ratio_eq32": ("contracted",),
     # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes; replay 6.6 s)
@@ -73,6 +78,8 @@ two runs the tighter sound side and the better witness side are kept."""
 ENGINE_BOXES: dict = {
     # the log form converges at ~170k boxes on paper-fig3 (a 20k-box budget gives 0.86 in g)
     "sup_beta": 10,
+    # the centred contracted run converges at 58-77k boxes on the two-robot worlds
+    "sup_J": 4,
 }
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""
