@@ -57,7 +57,8 @@ def test_bracket_json_infinities_and_offset():
     assert d["upper"] == "inf" and d["lower"] == 1.0
     assert d["witness"] == {"q": [[11.0, 22.0], [13.0, 24.0]], "x": [15.0, 26.0]}
     assert set(d) == {"kind", "region", "lower", "upper", "witness", "method", "boxes",
-                      "seconds", "status"}
+                      "seconds", "status", "transform"}
+    assert d["transform"] is None
     text = json.dumps(d, allow_nan=False)
     back = Bracket.from_dict(json.loads(text), offset=(10.0, 20.0))
     assert back == b
