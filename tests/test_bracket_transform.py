@@ -182,7 +182,8 @@ def test_from_transformed_maps_both_sides_outward():
     assert f.transform == "log" and f.lower <= math.e <= f.upper and f.upper >= math.exp(2.0)
     assert math.exp(2.0) <= f.upper <= math.exp(2.0) * (1 + 1e-14)
     assert f.lower <= math.exp(1.0)
-    assert Bracket.from_dict(json.loads(json.dumps(f.to_dict()))) == f  # transform round trip
+    back = Bracket.from_dict(json.loads(json.dumps(f.to_dict())))  # transform round trip
+    assert (back.transform, back.lower, back.upper) == ("log", f.lower, f.upper)
     with pytest.raises(ArgumentError, match="transform"):
         from_transformed(b, "sqrt")
     with pytest.raises(ArgumentError, match="transform"):
