@@ -23,9 +23,12 @@ from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_sup
 from canav_verify.bounds.options import SearchOptions
+from canav_verify.bounds.seeds import SeedGeometry, _along_wall, seed_points
 from canav_verify.bounds.transform import from_transformed, log_claim, log_of_factors
 from canav_verify.certificates import certify as certify_module
+from canav_verify.certificates.certify import _seeded, certify
 from canav_verify.certificates.quantities import paper_quantities
+from canav_verify.checker import check_certificate
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import from_floats
 from canav_verify.checker.directed_log import log as directed_log
@@ -195,9 +198,6 @@ def test_a_certificate_with_a_log_bracket_checks_and_refuses_tampering():
     """certify records sup_beta through the log transform; check re-proves it and refuses the
     transform moved to a quantity that is not a product of factors >= 0, an unknown transform,
     an upper side below the witness and another quantity's tree."""
-    from canav_verify.certificates.certify import certify
-    from canav_verify.checker import check_certificate
-
     d = json.loads(certify(load_scenario(SCENARIO), max_boxes=300, navigation_max_boxes=300,
                            budget_s=3000).to_json())
     q = d["quantities"]["sup_beta"]
@@ -228,9 +228,6 @@ def test_the_along_the_wall_seeds_touch_both_walls_and_each_other():
     """Every robot at ``beta'_iB = epsilon`` and the pair at ``beta'_01 = epsilon`` (each a
     nudge inside), certainly feasible: the corner where paper-fig3's sup ||grad beta'||/beta'
     sits; the structured seeds then beat the engine's own witness there."""
-    from canav_verify.bounds.seeds import SeedGeometry, _along_wall, seed_points
-    from canav_verify.certificates.certify import _seeded
-
     ws = load_scenario("paper-fig3")
     c, p = ws.certification, prepare(ws)
     m = p.model
