@@ -1,0 +1,174 @@
+"""Vertex enclosure of a norm of affine vectors weighted by scalar factors (issues 16, 21).
+
+The form is ``f = sqrt(sum_c G_c^2)`` with every component ``G_c = sum_k a_kc(z) u_k(z)``, each
+coefficient ``a_kc`` affine in the box dimensions ``z`` and each factor ``u_k`` any expression
+(eq 34's ``||grad beta'|| / beta' = ||sum_k grad beta'_k u_k||`` with ``u_k = 1/Max(beta'_k,
+epsilon)`` and ``grad beta'_k`` affine in ``q``). Let ``U`` be a box enclosing every
+``u(z)``, ``z`` in the box ``Z``. For a fixed ``u``, ``f`` is the norm of an affine map of ``z``
+(convex in ``z``); for a fixed ``z`` it is the norm of a linear map of ``u`` (convex in ``u``).
+So the max of ``f`` over ``Z`` is at most the max over the vertices ``z_v`` of ``Z`` (in the
+dimensions the coefficients depend on) and ``u_v`` of ``U`` of ``||sum_k a_k(z_v) u_v,k||``: fix
+``u``, a convex function on a box is largest at a vertex; the max over the ``z_v`` of convex
+functions of ``u`` is convex, largest at a vertex of ``U``.
+
+The natural interval extension loses the correlation of the components (each ``|G_c|`` at its
+own worst point) and of the terms inside a component. Here only the ``active`` factors whose
+interval contributes most are taken at their vertices; the others stay intervals, which
+encloses their vertices too, so any choice is sound. Every product and sum is outward rounded
+(:mod:`canav_verify.intervals.arith`). Measured on paper-fig3's ``sup ||grad beta'||/beta'`` at
+its sup (both robots on the wall, touching each other), a box of width 0.004 m: natural
+enclosure f* + 0.0187, vertex enclosure f* + 0.0019, the true max of ``f`` on the box.
+
+Engine-side only so far: the checker has no re-proof of such a bound yet, so certify does not
+use it (see the round-7 report of helper "corner").
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from canav_verify.errors import ArgumentError
+from canav_verify.intervals.arith import Interval, sqr, sqrt
+from canav_verify.intervals.printer import interval_lambdify
+
+__all__ = ["VertexParts", "vertex_evaluator", "vertex_parts"]
+
+
+@dataclass(frozen=True)
+class VertexParts:
+    """``f = sqrt(sum_c (sum_k coeffs[c][k] factors[k])^2)``, coefficients affine.
+
+    Attributes
+    ----------
+    factors : tuple of sympy.Expr
+        The ``u_k`` (``1`` for the terms without a non-polynomial factor).
+    coeffs : tuple of tuple of sympy.Expr
+        ``coeffs[c][k]``: the affine coefficient of ``factors[k]`` in component ``c``.
+    dims : tuple of int
+        The box dimensions the coefficients depend on (their vertices are enumerated).
+    """
+
+    factors: tuple
+    coeffs: tuple
+    dims: tuple
+
+
+def _affine(a, symbols) -> bool:
+    return a.is_polynomial(*symbols) and sp.Poly(a, *symbols).total_degree() <= 1
+
+
+def vertex_parts(form, symbols: Sequence[sp.Symbol]) -> VertexParts | None:
+    """The :class:`VertexParts` of ``form``, or None when it is not of that shape.
+
+    ``form`` must be ``sqrt`` of a sum of squares; each squared component is split into terms,
+    each term into its polynomial factors (the coefficient, affine in ``symbols``) and the rest
+    (the factor), terms with equal factors grouped. The split only regroups the terms, so the
+    parts are ``form`` itself.
+    """
+    symbols = list(symbols)
+    form = sp.sympify(form)
+    if not (isinstance(form, sp.Pow) and form.exp == sp.Rational(1, 2)):
+        return None
+    squares = sp.Add.make_args(form.base)
+    if not all(isinstance(s, sp.Pow) and s.exp == 2 for s in squares):
+        return None
+    factors: list = []
+    rows = []
+    for s in squares:
+        row: dict = {}
+        for term in sp.Add.make_args(s.base):
+            parts = sp.Mul.make_args(term)
+            a = sp.Mul(*(p for p in parts if p.is_polynomial(*symbols)))
+            u = sp.Mul(*(p for p in parts if not p.is_polynomial(*symbols)))
+            row[u] = row.get(u, sp.Integer(0)) + a
+            if u not in factors:
+                factors.append(u)
+        rows.append(row)
+    coeffs = tuple(tuple(sp.expand(row.get(u, sp.Integer(0))) for u in factors) for row in rows)
+    if not all(_affine(a, symbols) for row in coeffs for a in row):
+        return None
+    dims = tuple(sorted({symbols.index(v) for row in coeffs for a in row
+                         for v in a.free_symbols}))
+    return VertexParts(tuple(factors), coeffs, dims)
+
+
+def _column(x, n):
+    return Interval(np.broadcast_to(x.lo, (n,)), np.broadcast_to(x.hi, (n,)))
+
+
+def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active: int = 3):
+    """``upper(lo, hi) -> hi_f``: the vertex bound of ``f`` on each box (shape ``(n,)``).
+
+    Parameters
+    ----------
+    symbols : sequence of sympy.Symbol
+        The box dimensions, in order.
+    parts : VertexParts
+    active : int, keyword-only
+        How many factors (per box, those whose interval contributes most at the box's first
+        vertex) are taken at their vertices; the others enter as intervals.
+    """
+    if isinstance(active, bool) or not isinstance(active, int) or not 0 <= active <= 8:
+        raise ArgumentError(f"active: must be an integer in [0, 8], got {active!r}")
+    symbols = list(symbols)
+    d, K, C = len(symbols), len(parts.factors), len(parts.coeffs)
+    u_fn = interval_lambdify(symbols, list(parts.factors), name="vertex_factors")
+    a_fn = interval_lambdify(symbols, [a for row in parts.coeffs for a in row],
+                             name="vertex_coeffs")
+    m = min(active, K)
+
+    def upper(lo, hi):
+        lo = np.asarray(lo, dtype=np.float64)
+        hi = np.asarray(hi, dtype=np.float64)
+        n = lo.shape[0]
+        box = [Interval(lo[:, j], hi[:, j]) for j in range(d)]
+        U = [_column(u, n) for u in u_fn(*box)]
+        ulo = np.stack([u.lo for u in U], 1)
+        uhi = np.stack([u.hi for u in U], 1)
+        best = np.full(n, -np.inf)
+        act = None
+        for bits in itertools.product((0, 1), repeat=len(parts.dims)):
+            z = list(box)
+            for j, b in zip(parts.dims, bits, strict=True):
+                end = hi[:, j] if b else lo[:, j]
+                z[j] = Interval(end, end)
+            A = [_column(a, n) for a in a_fn(*z)]  # A[c * K + k]
+            alo = np.stack([a.lo for a in A], 1).reshape(n, C, K)
+            ahi = np.stack([a.hi for a in A], 1).reshape(n, C, K)
+            if act is None:  # the factors whose intervals weigh most, at the first vertex
+                mag = np.maximum(np.abs(alo), np.abs(ahi)).max(axis=1)
+                with np.errstate(invalid="ignore"):
+                    score = np.nan_to_num((uhi - ulo) * mag, nan=np.inf)
+                act = np.argsort(-score, axis=1, kind="stable")[:, :m]
+                free = np.ones((n, K), dtype=bool)
+                np.put_along_axis(free, act, False, axis=1)
+            rest = []
+            for c in range(C):
+                g = Interval(np.zeros(n), np.zeros(n))
+                for k in range(K):
+                    uk = Interval(np.where(free[:, k], ulo[:, k], 0.0),
+                                  np.where(free[:, k], uhi[:, k], 0.0))
+                    g = g + Interval(alo[:, c, k], ahi[:, c, k]) * uk
+                rest.append(g)
+            a_act = [[Interval(np.take_along_axis(alo[:, c], act[:, [i]], 1)[:, 0],
+                               np.take_along_axis(ahi[:, c], act[:, [i]], 1)[:, 0])
+                      for i in range(m)] for c in range(C)]
+            u_ends = [(np.take_along_axis(ulo, act[:, [i]], 1)[:, 0],
+                       np.take_along_axis(uhi, act[:, [i]], 1)[:, 0]) for i in range(m)]
+            for ubits in itertools.product((0, 1), repeat=m):
+                u = [Interval(e[b], e[b]) for e, b in zip(u_ends, ubits, strict=True)]
+                s = Interval(np.zeros(n), np.zeros(n))
+                for c in range(C):
+                    g = rest[c]
+                    for i in range(m):
+                        g = g + a_act[c][i] * u[i]
+                    s = s + sqr(g)
+                best = np.maximum(best, sqrt(s).hi)
+        return best
+
+    return upper
