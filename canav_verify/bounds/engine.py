@@ -50,6 +50,7 @@ from canav_verify.bounds.contractor import box_contractor, relations
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
+from canav_verify.bounds.vertex import vertex_evaluator, vertex_parts
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.errors import ArgumentError
 
@@ -646,7 +647,8 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
            max_open, n_samples, n_starts, split, centered=False, contract=False,
-           cut_gap=0.0, split_levels=1, pattern=False, contract_rounds=2) -> Bracket:
+           cut_gap=0.0, split_levels=1, pattern=False, contract_rounds=2,
+           vertex=False) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -669,6 +671,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
             or not 1 <= contract_rounds <= 16:
         raise ArgumentError(f"contract_rounds: must be an integer in [1, 16], got "
                             f"{contract_rounds!r}")
+    if not isinstance(vertex, bool):
+        raise ArgumentError(f"vertex: must be True or False, got {vertex!r}")
     if split == "smear" and not centered:
         raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
@@ -694,6 +698,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
         def g_box(lo, hi):
             a, b = E(lo, hi)
             return (a, b, None) if kind == "sup" else (-b, -a, None)
+    if vertex:
+        g_box = _with_vertex(g_box, forms, region, kind)
     search = WitnessSearch(forms, region, "max" if kind == "sup" else "min", interval=E)
     rep = None if progress is None else (
         lambda b, lo_g, up_g, s: progress(b, *sorted((sign * lo_g, sign * up_g)), s))
@@ -726,6 +732,23 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
     return Bracket(kind=kind, region=region.name, lower=lower, upper=upper, witness=witness,
                    method=METHOD, boxes=run.boxes, seconds=run.seconds, status=run.status,
                    message=run.message, proof=tree)
+
+
+def _with_vertex(g_box, forms, region: Region, kind: str):
+    """``g_box`` with its upper end lowered to the vertex enclosure of each form (sup only)."""
+    parts = [vertex_parts(f, region.symbols) for f in forms]
+    if kind != "sup" or not any(p is not None for p in parts):
+        raise ArgumentError("vertex: needs a sup of a norm of affine vectors times factors "
+                            "(bounds.vertex)")
+    ups = [vertex_evaluator(region.symbols, p) for p in parts if p is not None]
+
+    def boxed(lo, hi):
+        a, b, sm = g_box(lo, hi)
+        with np.errstate(all="ignore"):
+            for up in ups:
+                b = np.minimum(b, np.where(np.isnan(v := up(lo, hi)), np.inf, v))
+        return a, b, sm
+    return boxed
 
 
 def _relations(region: Region) -> tuple[Callable | None, bool]:
@@ -817,6 +840,11 @@ _DOC_PARAMS = """
         With ``contract=True``: forward-backward rounds per contraction (default 2; fewer when
         a round shrinks no side by 1 %). ``1`` is cheaper per box and, with multisection,
         measured faster overall on bench_contractors' two-robot ``sup J``.
+    vertex : bool, keyword-only
+        Sup only, for an objective ``||sum_k a_k(z) u_k(z)||`` with affine ``a_k``: also bound
+        it by the vertex enclosure (:mod:`.vertex`: its max over a box is at a vertex) and keep
+        the lower of the two upper ends. The checker re-proves such leaves by its own vertex
+        test (:mod:`canav_verify.checker.vertex`).
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 
@@ -833,14 +861,14 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
               split_levels: int = 1, pattern: bool = False, contract_rounds: int = 2,
-              options: SearchOptions | None = None) -> Bracket:
+              vertex: bool = False, options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("sup", f, region, **options.keywords())
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
                   contract=contract, cut_gap=cut_gap, split_levels=split_levels,
-                  pattern=pattern, contract_rounds=contract_rounds)
+                  pattern=pattern, contract_rounds=contract_rounds, vertex=vertex)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
@@ -849,14 +877,14 @@ def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
               split_levels: int = 1, pattern: bool = False, contract_rounds: int = 2,
-              options: SearchOptions | None = None) -> Bracket:
+              vertex: bool = False, options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("inf", f, region, **options.keywords())
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
                   contract=contract, cut_gap=cut_gap, split_levels=split_levels,
-                  pattern=pattern, contract_rounds=contract_rounds)
+                  pattern=pattern, contract_rounds=contract_rounds, vertex=vertex)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"

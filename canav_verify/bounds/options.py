@@ -49,6 +49,9 @@ class SearchOptions:
         With ``contract``: boundary restoration and pattern moves in the compass witness search.
     contract_rounds : int
         With ``contract``: forward-backward rounds per contraction.
+    vertex : bool
+        For a sup of a norm of affine vectors times factors: also the vertex enclosure
+        (:mod:`.vertex`).
     """
 
     budget_s: float = 60.0
@@ -68,6 +71,7 @@ class SearchOptions:
     split_levels: int = 1
     pattern: bool = False
     contract_rounds: int = 2
+    vertex: bool = False
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""

@@ -126,49 +126,51 @@ def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active
         lo = np.asarray(lo, dtype=np.float64)
         hi = np.asarray(hi, dtype=np.float64)
         n = lo.shape[0]
-        box = [Interval(lo[:, j], hi[:, j]) for j in range(d)]
-        U = [_column(u, n) for u in u_fn(*box)]
+        U = [_column(u, n) for u in u_fn(*(Interval(lo[:, j], hi[:, j]) for j in range(d)))]
         ulo = np.stack([u.lo for u in U], 1)
         uhi = np.stack([u.hi for u in U], 1)
-        best = np.full(n, -np.inf)
-        act = None
-        for bits in itertools.product((0, 1), repeat=len(parts.dims)):
-            z = list(box)
-            for j, b in zip(parts.dims, bits, strict=True):
-                end = hi[:, j] if b else lo[:, j]
-                z[j] = Interval(end, end)
-            A = [_column(a, n) for a in a_fn(*z)]  # A[c * K + k]
-            alo = np.stack([a.lo for a in A], 1).reshape(n, C, K)
-            ahi = np.stack([a.hi for a in A], 1).reshape(n, C, K)
-            if act is None:  # the factors whose intervals weigh most, at the first vertex
-                mag = np.maximum(np.abs(alo), np.abs(ahi)).max(axis=1)
-                with np.errstate(invalid="ignore"):
-                    score = np.nan_to_num((uhi - ulo) * mag, nan=np.inf)
-                act = np.argsort(-score, axis=1, kind="stable")[:, :m]
-                free = np.ones((n, K), dtype=bool)
-                np.put_along_axis(free, act, False, axis=1)
-            rest = []
+        # every vertex of every box at once: rows v * n + i (box i, vertex v)
+        bits = np.array(list(itertools.product((0, 1), repeat=len(parts.dims))), dtype=bool)
+        V = len(bits)
+        zlo, zhi = np.tile(lo, (V, 1)), np.tile(hi, (V, 1))
+        for col, j in enumerate(parts.dims):
+            end = np.where(np.repeat(bits[:, col], n), zhi[:, j], zlo[:, j])
+            zlo[:, j] = zhi[:, j] = end
+        A = [_column(a, V * n) for a in a_fn(*(Interval(zlo[:, j], zhi[:, j])
+                                               for j in range(d)))]  # A[c * K + k]
+        alo = np.stack([a.lo for a in A], 1).reshape(V * n, C, K)
+        ahi = np.stack([a.hi for a in A], 1).reshape(V * n, C, K)
+        # the factors whose intervals weigh most, at the first vertex
+        mag = np.maximum(np.abs(alo[:n]), np.abs(ahi[:n])).max(axis=1)
+        with np.errstate(invalid="ignore"):
+            score = np.nan_to_num((uhi - ulo) * mag, nan=np.inf)
+        act = np.argsort(-score, axis=1, kind="stable")[:, :m]
+        free = np.ones((n, K), dtype=bool)
+        np.put_along_axis(free, act, False, axis=1)
+        flo, fhi = np.tile(np.where(free, ulo, 0.0), (V, 1)), np.tile(np.where(free, uhi, 0.0),
+                                                                       (V, 1))
+        actV = np.tile(act, (V, 1))
+        rest, a_act = [], []
+        for c in range(C):
+            g = Interval(np.zeros(V * n), np.zeros(V * n))
+            for k in range(K):
+                g = g + Interval(alo[:, c, k], ahi[:, c, k]) * Interval(flo[:, k], fhi[:, k])
+            rest.append(g)
+            a_act.append([Interval(np.take_along_axis(alo[:, c], actV[:, [i]], 1)[:, 0],
+                                   np.take_along_axis(ahi[:, c], actV[:, [i]], 1)[:, 0])
+                          for i in range(m)])
+        u_ends = [(np.tile(np.take_along_axis(ulo, act[:, [i]], 1)[:, 0], V),
+                   np.tile(np.take_along_axis(uhi, act[:, [i]], 1)[:, 0], V)) for i in range(m)]
+        best = np.full(V * n, -np.inf)
+        for ubits in itertools.product((0, 1), repeat=m):
+            u = [Interval(e[b], e[b]) for e, b in zip(u_ends, ubits, strict=True)]
+            s = Interval(np.zeros(V * n), np.zeros(V * n))
             for c in range(C):
-                g = Interval(np.zeros(n), np.zeros(n))
-                for k in range(K):
-                    uk = Interval(np.where(free[:, k], ulo[:, k], 0.0),
-                                  np.where(free[:, k], uhi[:, k], 0.0))
-                    g = g + Interval(alo[:, c, k], ahi[:, c, k]) * uk
-                rest.append(g)
-            a_act = [[Interval(np.take_along_axis(alo[:, c], act[:, [i]], 1)[:, 0],
-                               np.take_along_axis(ahi[:, c], act[:, [i]], 1)[:, 0])
-                      for i in range(m)] for c in range(C)]
-            u_ends = [(np.take_along_axis(ulo, act[:, [i]], 1)[:, 0],
-                       np.take_along_axis(uhi, act[:, [i]], 1)[:, 0]) for i in range(m)]
-            for ubits in itertools.product((0, 1), repeat=m):
-                u = [Interval(e[b], e[b]) for e, b in zip(u_ends, ubits, strict=True)]
-                s = Interval(np.zeros(n), np.zeros(n))
-                for c in range(C):
-                    g = rest[c]
-                    for i in range(m):
-                        g = g + a_act[c][i] * u[i]
-                    s = s + sqr(g)
-                best = np.maximum(best, sqrt(s).hi)
-        return best
+                g = rest[c]
+                for i in range(m):
+                    g = g + a_act[c][i] * u[i]
+                s = s + sqr(g)
+            best = np.maximum(best, sqrt(s).hi)
+        return best.reshape(V, n).max(axis=0)
 
     return upper

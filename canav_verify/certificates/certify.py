@@ -315,7 +315,8 @@ def _runs(run, forms, spec, options):
         run_kind = _transformed(run, "log" in flags)
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run_kind(forms, spec.region, options=options.replace(
-                centered="centered" in flags, contract=contract, split=split, max_boxes=min(
+                centered="centered" in flags, contract=contract, split=split,
+                vertex="vertex" in flags, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
                 **tuned))
         except ArgumentError as exc:
@@ -329,7 +330,7 @@ def _runs(run, forms, spec, options):
                 or ["original"]
             tried = b.seconds
             b = run_kind(forms, spec.region, options=options.replace(
-                centered="centered" in flags, split=split))
+                centered="centered" in flags, split=split, vertex="vertex" in flags))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
             kind = "+".join(flags)
         runs.append(b)

@@ -7,7 +7,8 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   outside the region, or a one-sided relaxed form ``outer(inner + s sum lambda_k g_k)`` built
   from the tree's multipliers proves it on the box's part of the region (``g_k <= 0`` are the
   constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
-  enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``.
+  enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``; a sup of
+  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path).
 
 Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
 constraint, then the mean-value forms, are evaluated for all leaves at once in the checker's
@@ -42,6 +43,7 @@ from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
 from canav_verify.checker.directed import Unsupported, const, from_floats
 from canav_verify.checker.tree_reader import OUTSIDE
+from canav_verify.checker.vertex import VertexTest
 from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["Replay", "replay_tree"]
@@ -124,6 +126,7 @@ class _Leaves:
         self.trivial = kind == "empty" or claim == (math.inf if kind == "sup" else -math.inf)
         self.F = self.R = None
         self.mv = None  # mean-value code, compiled on first need
+        self.vertex = None  # vertex tests (.vertex), built on first need
         if not self.trivial:
             self.F = arb_code(self.syms, forms, name="objective")
             self.relaxed = _relaxed(forms, c, kind, multipliers)
@@ -223,6 +226,15 @@ class _Leaves:
                 ok[todo] = self._mean_value_fast(lo[todo], hi[todo])
             except Unsupported:
                 pass  # an operation outside the fast arithmetic: arb decides these
+        todo = bounded & ~ok
+        if not self.trivial and self.kind == "sup" and todo.any():
+            if self.vertex is None:
+                self.vertex = [VertexTest(f, self.syms, self.claim) for f in self.forms]
+            try:
+                for v in self.vertex:
+                    ok[todo] |= v.proves(lo[todo], hi[todo])
+            except Unsupported:
+                pass
         return ok & ~np.isnan(lo).any(axis=1) & ~np.isnan(hi).any(axis=1)
 
     def _mean_value_fast(self, lo, hi) -> np.ndarray:
