@@ -19,8 +19,8 @@ encloses their vertices too, so any choice is sound. Every product and sum is ou
 its sup (both robots on the wall, touching each other), a box of width 0.004 m: natural
 enclosure f* + 0.0187, vertex enclosure f* + 0.0019, the true max of ``f`` on the box.
 
-Engine-side only so far: the checker has no re-proof of such a bound yet, so certify does not
-use it (see the round-7 report of helper "corner").
+The engine takes it with ``vertex=True`` (run flag ``+vertex``); the checker re-proves such
+leaves by its own vertex test in directed rounding (:mod:`canav_verify.checker.vertex`).
 """
 
 from __future__ import annotations
