@@ -17,7 +17,7 @@ seconds and the ratio check/certify (wall). Targets: every finite bracket within
 instead of each scenario's own; ``--only``: one setting; ``--before``: the settings ``before``
 (the run lists and box factors of main before this round, :data:`BEFORE`) and ``on`` side by
 side, in one run. The ``runs`` column is the sound side's run (``c`` centred, ``k`` contracted,
-``s`` smear, ``u`` cut, ``p`` pattern, ``L`` log transform, ``o`` original).
+``s`` smear, ``u`` cut, ``p`` pattern, ``L`` log transform, ``v`` vertex, ``o`` original).
 """
 
 from __future__ import annotations
@@ -48,13 +48,14 @@ _HC4 = re.compile(r"(\d+) contractions \((\d+) by the directed HC4 in ([\d.]+) s
                   r"the arb HC4 in ([\d.]+) s\)")
 
 
-BEFORE = {"options": {"sup_beta": ("centered+contracted+smear",), "sup_J": ("contracted+pattern",)},
+BEFORE = {"options": {"sup_beta": ("centered+contracted+smear",), "sup_J": ("contracted+pattern",),
+                      "sup_grad_beta_over_beta": ("centered+contracted+smear",)},
           "boxes": {"sup_beta": None, "sup_J": None}}
 """main f22c2b1's run lists and box factors (None: the default 1) of the quantities this round
 changed (issues 16, 21: sup_beta through the log transform at 10x boxes; sup_J with a second,
-centred contracted run at 4x boxes)."""
+centred contracted run at 4x boxes; sup_grad_beta_over_beta with the vertex bound)."""
 _LETTERS = {"centered": "c", "contracted": "k", "smear": "s", "cut": "u", "pattern": "p",
-            "log": "L", "original": "o"}
+            "log": "L", "vertex": "v", "original": "o"}
 
 
 def _runs_of(b) -> str:

@@ -51,7 +51,11 @@ ENGINE_OPTIONS = {
     "sup_beta": ("centered+smear+log",),
     # paper-fig2 8.9e-3 (200k boxes) -> 8.1e-4 in 3.5k; paper-fig3 7.7e-2 -> 8.1e-3 (contracted
     # with the absolute split: 4.8e-2; replay 5.3 s)
-    "sup_grad_beta_over_beta": ("centered+contracted+smear",),
+    # + vertex (corner7: the max of ||sum_k u_k grad beta'_k|| over a box is at a vertex,
+    # bounds.vertex; the checker's own vertex test re-proves the leaves): paper-fig3 20k boxes
+    # 7.8e-2 -> 2.9e-2 (+3 s), 200k 8.1e-3 -> 4.4e-3 (66 s wall loaded, 199k records, +26 MB
+    # certificate: not taken); ref-three-robots 20k 0.42 -> 0.26 (3.9 -> 17.5 s: 64 vertices)
+    "sup_grad_beta_over_beta": ("centered+contracted+smear+vertex",),
     # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes; centred+contracted 9.0e-4 in 23k, but
     # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
     # moving-target "fails" became "inconclusive")
@@ -70,7 +74,9 @@ records each contraction, which the checker re-proves); with ``"+contracted"``, 
 raises the objective cut (``certify.CUT_GAP``) and ``"+pattern"`` also swaps the SLSQP polish
 for the compass witness search with boundary restoration and pattern moves; ``"+log"`` bounds
 ``g = log f``, the sum of the logs of the product's factors, with the gap target absolute on
-``g``, and records the transform (:mod:`canav_verify.bounds.transform`). A contracted run
+``g``, and records the transform (:mod:`canav_verify.bounds.transform`); ``"+vertex"``
+also bounds a sup of a norm of affine vectors times factors at the box's vertices
+(:mod:`canav_verify.bounds.vertex`). A contracted run
 with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. With
 two runs the tighter sound side and the better witness side are kept."""
