@@ -1,6 +1,7 @@
 """The vertex enclosure of a norm of affine vectors times factors (bounds.vertex)."""
 
 import itertools
+from types import SimpleNamespace
 
 import mpmath
 import numpy as np
@@ -9,6 +10,7 @@ import sympy as sp
 
 from canav_verify.bounds import _compile
 from canav_verify.bounds.vertex import vertex_evaluator, vertex_parts
+from canav_verify.certificates import certify as certify_module
 from canav_verify.errors import ArgumentError
 
 x, y = sp.symbols("x y")
@@ -80,3 +82,16 @@ def test_never_below_the_form_at_50_digits(active):
             pts += list(rng.uniform(lo[i], hi[i], (30, 4)))
             worst = max(exact(*[mpmath.mpf(float(t)) for t in pt]) for pt in pts)
             assert mpmath.mpf(float(up[i])) >= worst, (i, lo[i], hi[i])
+
+
+def test_a_one_term_component_is_folded_by_sympy_and_certify_drops_vertex():
+    # one robot, one wall: SymPy writes (2 q / M)^2 as 4 q^2 / M^2, no square of a sum
+    M = sp.Max(2, 361 - Q[0]**2 - Q[1]**2)
+    f = sp.sqrt((-2 * Q[0] / M)**2 + (-2 * Q[1] / M)**2)
+    assert vertex_parts(f, Q[:2]) is None
+    spec = SimpleNamespace(kind="sup", region=SimpleNamespace(symbols=Q[:2]))
+    assert not certify_module._vertex_fits(f, spec)
+    assert certify_module._vertex_fits((f, _eq34_form()), SimpleNamespace(
+        kind="sup", region=SimpleNamespace(symbols=Q)))
+    assert not certify_module._vertex_fits(_eq34_form(), SimpleNamespace(
+        kind="inf", region=SimpleNamespace(symbols=Q)))

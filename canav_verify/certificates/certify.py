@@ -35,6 +35,7 @@ from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
 from canav_verify.bounds.transform import from_transformed, log_claim, log_forms
+from canav_verify.bounds.vertex import vertex_parts
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
 from canav_verify.certificates.conditions import (
@@ -303,6 +304,11 @@ def _runs(run, forms, spec, options):
             flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
                 or ["original"]
             kind = "+".join(flags)
+        if "vertex" in flags and not _vertex_fits(forms, spec):
+            # the vertex bound needs sqrt(sum of squares of affine-times-factor sums); SymPy
+            # folds a one-term component into a product (one robot's 4 q^2/Max(..)^2)
+            flags = [f for f in flags if f != "vertex"]
+            kind = "+".join(flags)
         contract = "contracted" in flags
         # "smear" (with "centered"): bisect where the gradient enclosure says the objective
         # varies most, never along a dimension it does not depend on (x for sup_beta)
@@ -345,6 +351,13 @@ def _runs(run, forms, spec, options):
             b, kind = run(forms, spec.region, options=options), "original"
         runs, kinds = [b], [kind]
     return runs, kinds
+
+
+def _vertex_fits(forms, spec) -> bool:
+    """Whether some form of a sup has the shape of :mod:`canav_verify.bounds.vertex`."""
+    forms = forms if isinstance(forms, tuple | list) else (forms,)
+    return spec.kind == "sup" and any(vertex_parts(f, spec.region.symbols) is not None
+                                      for f in forms)
 
 
 def _transformed(run, log: bool):
