@@ -34,6 +34,8 @@ from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
+from canav_verify.bounds.transform import from_transformed, log_claim, log_forms
+from canav_verify.bounds.vertex import vertex_parts
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.certificates.collinear_family import find_collinear_critical_point
 from canav_verify.certificates.conditions import (
@@ -205,7 +207,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         d["grad_floor"] = floor
         quantities[spec.name] = d
         if b.proof is not None and math.isfinite(b.sound):
-            tree = coarsen(b.proof, spec.region, _last(forms), b.sound)
+            # a transformed bracket's tree proves g = log f <= log(upper) (bounds.transform)
+            tree = coarsen(b.proof, spec.region, _last(log_forms(forms)), log_claim(b.sound)) \
+                if b.transform == "log" else coarsen(b.proof, spec.region, _last(forms), b.sound)
             proofs[spec.name] = tree.to_dict()
         timings[spec.name] = b.seconds
         done_w += spec.weight
@@ -316,6 +320,11 @@ def _runs(run, forms, spec, options):
             flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
                 or ["original"]
             kind = "+".join(flags)
+        if "vertex" in flags and not _vertex_fits(forms, spec):
+            # the vertex bound needs sqrt(sum of squares of affine-times-factor sums); SymPy
+            # folds a one-term component into a product (one robot's 4 q^2/Max(..)^2)
+            flags = [f for f in flags if f != "vertex"]
+            kind = "+".join(flags)
         contract = "contracted" in flags
         # "smear" (with "centered"): bisect where the gradient enclosure says the objective
         # varies most, never along a dimension it does not depend on (x for sup_beta)
@@ -325,9 +334,11 @@ def _runs(run, forms, spec, options):
             tuned["cut_gap"] = CUT_GAP
         if contract and "pattern" in flags:
             tuned.update(pattern=True, n_starts=0)
+        run_kind = _transformed(run, "log" in flags)
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
-            b = run(forms, spec.region, options=options.replace(
-                centered="centered" in flags, contract=contract, split=split, max_boxes=min(
+            b = run_kind(forms, spec.region, options=options.replace(
+                centered="centered" in flags, contract=contract, split=split,
+                vertex="vertex" in flags, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
                 **tuned))
         except ArgumentError as exc:
@@ -340,8 +351,8 @@ def _runs(run, forms, spec, options):
             flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
                 or ["original"]
             tried = b.seconds
-            b = run(forms, spec.region, options=options.replace(centered="centered" in flags,
-                                                                split=split))
+            b = run_kind(forms, spec.region, options=options.replace(
+                centered="centered" in flags, split=split, vertex="vertex" in flags))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
             kind = "+".join(flags)
         runs.append(b)
@@ -356,6 +367,26 @@ def _runs(run, forms, spec, options):
             b, kind = run(forms, spec.region, options=options), "original"
         runs, kinds = [b], [kind]
     return runs, kinds
+
+
+def _vertex_fits(forms, spec) -> bool:
+    """Whether some form of a sup has the shape of :mod:`canav_verify.bounds.vertex`."""
+    forms = forms if isinstance(forms, tuple | list) else (forms,)
+    return spec.kind == "sup" and any(vertex_parts(f, spec.region.symbols) is not None
+                                      for f in forms)
+
+
+def _transformed(run, log: bool):
+    """The engine run itself, or (``"log"``) a run on ``g = sum log`` of the factors with the
+    gap target in absolute terms on ``g`` (a relative gap of ``f`` is ``1 - exp(-gap of g)``,
+    so ``gap`` on ``g`` meets it), mapped back to ``f`` (:mod:`canav_verify.bounds.transform`)."""
+    if not log:
+        return run
+
+    def run_log(forms, region, *, options):
+        b = run(log_forms(forms), region, options=options.replace(gap=0.0, atol=options.gap))
+        return from_transformed(b, "log")
+    return run_log
 
 
 CUT_GAP = 0.5
@@ -424,6 +455,8 @@ def _source(spec, forms, b) -> str:
             else "original: interval branch and bound")
     if "smear" in run:
         text += "; split by smear (gradient enclosure)"
+    if "log" in run:
+        text += "; bounded through g = log f = sum of the logs of its factors (monotone)"
     if "contracted" in run:
         text += "; HC4 contraction (region constraints and objective cut, recorded)"
     return text

@@ -32,7 +32,12 @@ ENGINE_OPTIONS = {
     # 9.1e-4 converged in 40k boxes (30,255 records, replay 0.9 s)
     # + pattern: paper-fig3 6.0e-3 (box budget, 20k) -> 5.0e-4 converged in 18,653 boxes;
     # paper-fig2 111 -> 75 boxes; ref-three-robots (box budget either way) witness 5264 -> 5213
-    "sup_J": ("contracted+pattern",),
+    # + a centred contracted run (logsup7): on the two-robot worlds the sup sits where both
+    # robots touch the wall and each other; the pattern witness misses it (ref-two-robots-
+    # certified 132.8 against 141.1) and the relaxation needs the centred forms. At 4x boxes:
+    # ref-two-robots-certified 0.135 -> 9.4e-4, ref-two-robots-one-obstacle 2.0e-2 -> 4.9e-4,
+    # paper-fig5 converged (5.0e-4); paper-fig3 unchanged (pattern converges first, 2.9 s)
+    "sup_J": ("contracted+pattern", "centered+contracted"),
     # paper-fig2 1.8e-3 -> 8.8e-4 (30k boxes; the checker's replay 2.2 s)
     "sup_ratio_eq32": ("contracted",),
     # paper-fig2 1.4e-3 -> 7.9e-4 (25k boxes; replay 6.6 s)
@@ -41,10 +46,16 @@ ENGINE_OPTIONS = {
     # beta' depends on q only: the smear split never cuts x. paper-fig2 centred 9.9e-4 in 31k
     # boxes -> 5.1e-4 in 613; paper-fig3 centred 0.49, contracted 0.38, centred+contracted 0.24
     # (absolute split) -> 3.9e-2 (smear, replay 4.3 s)
-    "sup_beta": ("centered+contracted+smear",),
+    # + log (bound g = sum log Max(beta'_k, eps), bounds.transform): paper-fig3 0.49 at 20k boxes
+    # -> 9.3e-4 converged in ~170k boxes (2.9 s), no contraction records
+    "sup_beta": ("centered+smear+log",),
     # paper-fig2 8.9e-3 (200k boxes) -> 8.1e-4 in 3.5k; paper-fig3 7.7e-2 -> 8.1e-3 (contracted
     # with the absolute split: 4.8e-2; replay 5.3 s)
-    "sup_grad_beta_over_beta": ("centered+contracted+smear",),
+    # + vertex (corner7: the max of ||sum_k u_k grad beta'_k|| over a box is at a vertex,
+    # bounds.vertex; the checker's own vertex test re-proves the leaves): paper-fig3 20k boxes
+    # 7.8e-2 -> 2.9e-2 (+3 s), 200k 8.1e-3 -> 4.4e-3 (66 s wall loaded, 199k records, +26 MB
+    # certificate: not taken); ref-three-robots 20k 0.42 -> 0.26 (3.9 -> 17.5 s: 64 vertices)
+    "sup_grad_beta_over_beta": ("centered+contracted+smear+vertex",),
     # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes; centred+contracted 9.0e-4 in 23k, but
     # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
     # moving-target "fails" became "inconclusive")
@@ -70,12 +81,21 @@ most, never along a dimension it does not depend on, and ``"+contracted"`` narro
 box by HC4 on the region's constraints and the objective cut (``contract=True``; the tree
 records each contraction, which the checker re-proves); with ``"+contracted"``, ``"+cut"``
 raises the objective cut (``certify.CUT_GAP``) and ``"+pattern"`` also swaps the SLSQP polish
-for the compass witness search with boundary restoration and pattern moves. A contracted run
+for the compass witness search with boundary restoration and pattern moves; ``"+log"`` bounds
+``g = log f``, the sum of the logs of the product's factors, with the gap target absolute on
+``g``, and records the transform (:mod:`canav_verify.bounds.transform`); ``"+vertex"``
+also bounds a sup of a norm of affine vectors times factors at the box's vertices
+(:mod:`canav_verify.bounds.vertex`). A contracted run
 with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. With
 two runs the tighter sound side and the better witness side are kept."""
 
-ENGINE_BOXES: dict = {}
+ENGINE_BOXES: dict = {
+    # the log form converges at ~170k boxes on paper-fig3 (a 20k-box budget gives 0.86 in g)
+    "sup_beta": 10,
+    # the centred contracted run converges at 58-77k boxes on the two-robot worlds
+    "sup_J": 4,
+}
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""
 
