@@ -305,9 +305,10 @@ def _last(forms):
 
 
 def _runs(run, forms, spec, options):
-    """The quantity's engine runs (``spec.runs``); a centred run the engine refuses (a jump the
-    mean-value form cannot see, e.g. eq 51's shadow chords, or a derivative it cannot enclose,
-    e.g. Lemma 5's atan2) is left out, the natural enclosure kept (contracted if asked)."""
+    """The quantity's engine runs (``spec.runs``, in order, until one converges); a centred run
+    the engine refuses (a jump the mean-value form cannot see, e.g. eq 51's shadow chords, or a
+    derivative it cannot enclose, e.g. Lemma 5's atan2) is left out, the natural enclosure kept
+    (contracted if asked)."""
     runs, kinds = [], []
     options = options.replace(max_boxes=spec.max_boxes(options.max_boxes))
     exact_form = isinstance(forms, tuple | list) and len(forms) > 1
@@ -357,6 +358,8 @@ def _runs(run, forms, spec, options):
             kind = "+".join(flags)
         runs.append(b)
         kinds.append(kind)
+        if b.status in ("converged", "empty-region"):
+            break  # the gap is met: a later run could move either side by less than the gap
     if not runs:  # only refused centred runs were asked for: the natural enclosure
         kind = "contracted" if any("contracted" in k.split("+") for k in spec.runs) \
             else "original"

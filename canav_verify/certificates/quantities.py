@@ -87,8 +87,9 @@ for the compass witness search with boundary restoration and pattern moves; ``"+
 also bounds a sup of a norm of affine vectors times factors at the box's vertices
 (:mod:`canav_verify.bounds.vertex`). A contracted run
 with more than
-``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. With
-two runs the tighter sound side and the better witness side are kept."""
+``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. A run that
+converges ends the list; of several runs the tighter sound side and the better witness side
+are kept."""
 
 ENGINE_BOXES: dict = {
     # the log form converges at ~170k boxes on paper-fig3 (a 20k-box budget gives 0.86 in g)
