@@ -42,8 +42,8 @@ BUDGET_OVERRIDES = {
     # these budgets certify takes ~7 min and the check ~1.5 min on 2 busy cores (NF closes no
     # box of its 5,000: inconclusive, as for the packet-dropping team of paper-fig3)
     "paper-fig4": {"max_boxes": 2_000, "navigation_max_boxes": 5_000},
-    # the certified team (frontier6): NF needs about 8.2 M boxes; format 2 keeps its record at
-    # about 7 MB of JSON (180 MB in format 1, when it was skipped)
+    # the certified team: NF needed 8.2 M boxes in round 5, 790k with the cone claim, and 187k
+    # with no_critical_hc4 (round 7); the budget is a cap, the proof decides
     "ref-two-robots-certified": {"navigation_max_boxes": 20_000_000},
 }
 
