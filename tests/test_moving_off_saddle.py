@@ -93,7 +93,7 @@ def test_sound_side_above_R_at_points_of_the_region(one):
     c = ws.certification
     tree = NavigationTree.from_dict(nav["tree"])
     lo, hi, _ = tree.boxes()
-    leaves = np.flatnonzero((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
+    leaves = np.flatnonzero(np.isin(tree.claims, (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)))
     k = sp.Rational(repr(ws.navigation.kappa))
     off = [sp.Rational(repr(float(v))) for v in p.dynamics_offset]
     Phi = [[sp.Rational(repr(float(v))) for v in row] for row in ws.target.Phi]

@@ -32,7 +32,7 @@ BUDGET_OVERRIDES = {
     # the same world at kappa = 4: 200,000 boxes bring every bracket within the 1e-3 gap
     "ref-one-robot-empty": {"max_boxes": 200_000},
     # one robot, two obstacles: Lemma 5's eps_ij needs ~1e5 boxes for a sound side above 0
-    # NF needs ~250k boxes there (every critical point closed as a saddle)
+    # NF needed ~25k boxes there in round 6, 2.7k with no_critical_hc4 (the budget is a cap)
     "paper-fig2": {"max_boxes": 200_000, "navigation_max_boxes": 1_000_000},
     # the moving-target variants (issue 18): as their static worlds
     "ref-one-robot-certified-moving": {"max_boxes": 200_000},

@@ -70,7 +70,10 @@ BUDGET_S = 300.0
 """A safety cap only (issue 16: the box budget decides, not the clock): the bundled teams reach
 MAX_BOXES in 4-8 s on the 2-core machine; a 20 s cap bound under load and made a regeneration
 differ from the committed certificate."""
-MAX_BOXES = 50_000
+MAX_BOXES = 150_000
+"""Boxes the refinement may add to the navigation record's leaves (round 7: the leaves closed by
+``no_critical_hc4`` are larger and nearer the critical set than claim (b)'s, and paper-fig3's
+sound side stayed +inf at 50,000 boxes in all; 150,000 added boxes make it finite in ~12 s)."""
 GAP = 0.25
 """Refine until the sound side is within 25% of the witness side (0.1 in log10 mu)."""
 SAMPLES = 4
@@ -303,8 +306,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         The witness sampler's seed.
     budget_s, max_boxes, gap : float, int, float, optional
         The refinement stops when every box bound is within ``1 + gap`` of the witness side,
-        after ``budget_s`` seconds, or at ``max_boxes`` boxes (default: :data:`BUDGET_S`,
-        :data:`MAX_BOXES`, :data:`GAP`).
+        after ``budget_s`` seconds, or when it has added ``max_boxes`` boxes to the leaves
+        (default: :data:`BUDGET_S`, :data:`MAX_BOXES`, :data:`GAP`).
 
     Returns
     -------
@@ -375,7 +378,7 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     while True:
         target = max(best_R, 0.0) * (1 + gap)
         open_ = np.flatnonzero((kind != MISS) & (bound > target))
-        room = min(BATCH, max_boxes - blo.shape[0])  # each split adds one box
+        room = min(BATCH, max_boxes - (blo.shape[0] - leaves.size))  # each split adds one box
         if not open_.size or time.perf_counter() - t0 > budget_s or room <= 0:
             break
         rounds += 1
