@@ -26,8 +26,7 @@ import numpy as np
 from flint import arb
 
 from canav_verify.checker import fpu_mode
-from canav_verify.checker.arb_endpoints import ArbInterval
-from canav_verify.checker.contract import _Arb
+from canav_verify.checker.contract import _Arb, _empty_on
 from canav_verify.checker.directed_hc4 import DirectedHC4
 from canav_verify.errors import ArgumentError
 from canav_verify.navigation.critical_hc4 import critical_relations, unit_args_clear
@@ -100,20 +99,6 @@ class CriticalCheck:
         if self._arb is None:
             self._arb = _Arb(self.syms)
         scale = np.where(hi > lo, hi - lo, 1.0)
-        return (self._arb_empty(lo, hi, scale, BISECT)
+        return (_empty_on(self._arb, self.arb_relations, lo, hi, scale, BISECT)
                 or bool(self.prove_batch(lo[None, :], hi[None, :])[0]))
 
-    def _arb_empty(self, lo, hi, scale, depth: int) -> bool:
-        box = [ArbInterval.from_floats(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
-        if self._arb.contract(box, self.arb_relations) is None:
-            return True
-        if depth <= 0:
-            return False
-        j = int(np.argmax((hi - lo) / scale))
-        m = lo[j] + (hi[j] - lo[j]) / 2.0
-        if not lo[j] < m < hi[j]:
-            return False
-        a_hi, b_lo = hi.copy(), lo.copy()
-        a_hi[j] = b_lo[j] = m
-        return (self._arb_empty(lo, a_hi, scale, depth - 1)
-                and self._arb_empty(b_lo, hi, scale, depth - 1))
