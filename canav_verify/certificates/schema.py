@@ -172,6 +172,8 @@ class MovingTargetModel(_Strict):
     speed_cap: dict[str, Any] | None = None
     # issue 18 item 2 (moving): the condition on F3 minus NF's saddle (and undecided) boxes
     off_saddle: dict[str, Any] | None = None
+    # rays (issue 16): the scheduled and paper laws' required gain >= c/t along a proved ray
+    law_ray: dict[str, Any] | None = None
 
 
 class NoiseGoalModel(_Strict):

@@ -53,6 +53,7 @@ from canav_verify.certificates.schema import CertificateModel
 from canav_verify.certificates.verdicts import HOLDS
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.exact_witness import verify_exact_witness
+from canav_verify.checker.law_ray_replay import recheck_law_ray
 from canav_verify.checker.leaf_replay import replay_tree
 from canav_verify.checker.moving_off_saddle_replay import recheck_off_saddle
 from canav_verify.checker.moving_replay import recheck_moving_witness
@@ -359,6 +360,10 @@ class _Tools:
     def recheck_moving_witness(self, witness) -> str:
         """Re-prove the moving-target condition's critical point (:mod:`.moving_replay`)."""
         return recheck_moving_witness(witness, self.prepared)
+
+    def recheck_law_ray(self, record) -> str:
+        """rays (issue 16): re-prove a law's unbounded gain (:mod:`.law_ray_replay`)."""
+        return recheck_law_ray(self.prepared, record, epsilon=self.epsilon)
 
     def moving_law_pieces(self, witness) -> list | None:
         """laws (issue 16): ``[J, N, D2, beta']`` (:func:`~canav_verify.certificates.conditions.

@@ -405,10 +405,12 @@ def derive(ctx: Context) -> Derived:
     if unmeetable is not None:
         R = (math.inf, math.inf)  # R -> +inf at the proved critical point
     sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
+    ray = None if unmeetable is not None else getattr(own, "law_ray", None)
+    unbounded = set(ray["laws"]) if ray is not None else set()  # rays (issue 16): R/c >= c/t
     laws = {}
     for name in LAWS:
         w, lo = points[name]
-        mm = (math.inf, math.inf) if unmeetable is not None else _log10_mu_min(
+        mm = (math.inf, math.inf) if unmeetable is not None or name in unbounded else _log10_mu_min(
             prepared, name, R, w, delta=J_floor(prepared, c.delta), epsilon=c.epsilon,
             sup_J=sup_J, sup_beta=sup_beta, lower=lo)
         if mm[0] > mm[1]:
@@ -440,7 +442,7 @@ def derive(ctx: Context) -> Derived:
                   unmeetable=unmeetable, nf_saddle=_nf_saddle(own), speed_cap=cap,
                   off_saddle=_off_saddle(ctx, own, sup_J=sup_J, sup_beta=sup_beta),
                   critical_evidence=None if own is None or unmeetable is not None
-                  else own.evidence)
+                  else own.evidence, law_ray=ray)
     return Derived(model, findings(ctx, model))
 
 
@@ -584,9 +586,11 @@ def findings(ctx, model) -> tuple:
         out += (FindingModel(kind="moving-target-unmeetable-unproved",
                              text=_unproved_text(model.critical_evidence), witness=None,
                              quantities=[RATIO]),)
+    if model.law_ray is not None:
+        out += (_law_ray_finding(model.law_ray),)
     p = model.laws["paper"]
     lo = pair(p.log10_mu_min)[0]
-    if lo <= UNREALISTIC_LOG10_MU:
+    if lo <= UNREALISTIC_LOG10_MU or lo == math.inf:
         return out
     psi_hi = pair(model.laws["psi"].log10_mu_min)[1]
     psi = f"; the psi law needs log10 mu > {psi_hi:.4g} (sound side)" if math.isfinite(
@@ -597,6 +601,19 @@ def findings(ctx, model) -> tuple:
              f"to decrease at a point of F3 (witness): grad phi = phi (1 - w) grad psi, and "
              f"1 - w = beta'/(J^kappa + beta') is astronomically small away from the goal{psi}",
         witness=p.witness or ctx.quantities[RATIO].witness, quantities=[RATIO]),)
+
+
+def _law_ray_finding(ray) -> FindingModel:
+    """rays (issue 16): the laws whose required gain is proved unbounded on F3."""
+    names = " and ".join(ray["laws"])
+    return FindingModel(
+        kind="moving-target-law-unbounded",
+        text=f"no gain works for the {names} law(s) (proved): along a ray from two robots on the "
+             f"sensing ring exactly d_ij apart (J = 0, grad J = 0 there, in F_d) into F3 (the pair "
+             f"d_ij - 2 sigma t apart), R / c >= {ray['c_lower']:.4g} / t for every t in (0, "
+             f"{float.fromhex(ray['t0']):.3g}]: c = phi -> 0 faster than R, so psi increases "
+             "near the ray's origin whatever mu (log10 mu_min = +inf; moving_target.law_ray, "
+             "re-proved by the checker)", witness=None, quantities=[RATIO])
 
 
 def _unproved_text(ev) -> str:
@@ -669,14 +686,15 @@ def recheck(ctx, model) -> list[Check]:
     out.append(Check("moving_target:sup_R", ok_R, f"recorded sound side {R[1]!r}"))
     out += _recheck_witness_sides(ctx, model)
     sJ, sb = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
+    unbounded = _recheck_law_ray(ctx, model, out)
     for name in LAWS:
         rec = model.laws.get(name)
         if rec is None:
             out.append(Check(f"moving_target:{name}", False, "missing"))
             continue
         lo, hi = pair(rec.log10_mu_min)
-        if lo == math.inf:
-            ok = False  # +inf on the witness side needs the proved critical point
+        if lo == math.inf:  # +inf on the witness side needs a proof: the law's ray
+            ok = hi == math.inf and name in unbounded
         elif R[1] <= 0:
             ok = hi == -math.inf
         elif hi == math.inf:
@@ -698,6 +716,20 @@ def recheck(ctx, model) -> list[Check]:
                          f"{v})"))
     out += _recheck_cap(ctx, model, T, kappa)
     return out + _recheck_off_saddle(ctx, model)
+
+
+def _recheck_law_ray(ctx, model, out) -> set:
+    """rays (issue 16): the laws whose unbounded gain the checker re-proves
+    (``ctx.tools.recheck_law_ray``); appends the check when a ray is recorded."""
+    ray = model.law_ray
+    if ray is None:
+        return set()
+    tool = getattr(ctx.tools, "recheck_law_ray", None)
+    why = "no checker tools to re-prove it" if tool is None else tool(ray)
+    out.append(Check("moving_target:law_ray", not why, why or "R / c >= c_lower / t on the "
+                     "recorded ray re-proved in arb (no gain works for "
+                     f"{', '.join(map(str, ray.get('laws', [])))})"))
+    return set() if why else set(ray["laws"])
 
 
 def _recheck_witness_sides(ctx, model) -> list[Check]:
@@ -860,12 +892,17 @@ def advice(model, quantities, fmt, *, n_robots: int, epsilon: float) -> Advice:
                       f"{STATIC_TEXT} (every law, every μ > 0)")
     rec = model.laws[model.law]
     lo, hi = pair(rec.log10_mu_min)
+    ray_laws = (model.law_ray or {}).get("laws", [])
     others = ", ".join(f"{n}: log10 μ > {fmt.up(pair(r.log10_mu_min)[1])}"
                        if math.isfinite(pair(r.log10_mu_min)[1])  # report (issue 19): no "> inf"
+                       else f"{n}: no gain works" if n in ray_laws
                        else f"{n}: no finite gain proved" for n, r in model.laws.items())
     if model.unmeetable is not None:
         hint = ("no gain works: F3 holds a proved critical point of ψ where the target moves "
                 "away (d ψ/dt > 0 for every μ and every law)")
+    elif model.law_ray is not None and model.law in model.law_ray["laws"]:
+        hint = (f"no gain works for the {model.law} law: R / c >= "
+                f"{model.law_ray['c_lower']:.4g} / t along a proved ray into F3 ({others})")
     elif rec.verdict == HOLDS:
         hint = f"holds for the {model.law} law ({others})"
     elif hi == math.inf:

@@ -33,6 +33,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from canav_verify.certificates.conditions.law_ray import prove_law_ray
 from canav_verify.certificates.conditions.law_witness import search_laws
 from canav_verify.certificates.conditions.moving_off_saddle import KEY as OFF_SADDLE_KEY
 from canav_verify.certificates.conditions.moving_off_saddle import off_saddle
@@ -89,6 +90,9 @@ class MovingWitness:
     law_points : dict
         Each law's best point of F3 from its own witness search (file frame, or None;
         :mod:`.law_witness`); empty when a critical point was proved.
+    law_ray : dict or None
+        rays (issue 16): the proof that the scheduled and paper laws' required gain is
+        unbounded on F3 (:func:`.law_ray.prove_law_ray`), None when none was proved.
     """
 
     witness: dict | None
@@ -100,6 +104,7 @@ class MovingWitness:
     off_saddle: dict | None = None
     records: dict = field(default_factory=dict)
     law_points: dict = field(default_factory=dict)
+    law_ray: dict | None = None
 
 
 def _b64(a) -> str:
@@ -266,7 +271,8 @@ def prove(prepared, *, delta, epsilon, budget_s, seed, records=None, brackets=No
     crit = tuple(getattr(getattr(nav, "result", nav), "critical_points", ()) or ())
     return dataclasses.replace(out, law_points=search_laws(
         prepared, delta=delta, epsilon=epsilon, seed=seed,
-        starts=_law_starts(prepared, r0_witness, crit)))
+        starts=_law_starts(prepared, r0_witness, crit)),
+        law_ray=prove_law_ray(prepared, epsilon=epsilon))
 
 
 def _law_starts(prepared, r0_witness, crit) -> list:
