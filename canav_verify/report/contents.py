@@ -76,12 +76,12 @@ KIND_CONDITION = {
     "spurious-local-minimum": "navigation", "critical-point-candidate": "navigation",
     "gain-unrealistic": "moving_target", "moving-target-unmeetable": "moving_target",
     "moving-target-unmeetable-unproved": "moving_target", "static-target": "moving_target",
-    "objective-not-C1": "noise_goal",
+    "objective-not-C1": "noise_goal", "moving-target-law-unbounded": "moving_target",
 }
 """The condition of a finding that names no quantity (or whose kind decides it)."""
 
 IMPOSSIBLE_KINDS = ("condition-unmeetable", "gain-unrealistic", "spurious-local-minimum",
-                    "moving-target-unmeetable")
+                    "moving-target-unmeetable", "moving-target-law-unbounded")
 """Findings that prove a condition (or a law's gain) cannot be met, whatever the budget."""
 
 _STATUS = {"budget": "budget", "empty-region": "empty region", "converged": "converged"}

@@ -611,9 +611,9 @@ def _law_ray_finding(ray) -> FindingModel:
         text=f"no gain works for the {names} law(s) (proved): along a ray from two robots on the "
              f"sensing ring exactly d_ij apart (J = 0, grad J = 0 there, in F_d) into F3 (the pair "
              f"d_ij - 2 sigma t apart), R / c >= {ray['c_lower']:.4g} / t for every t in (0, "
-             f"{float.fromhex(ray['t0']):.3g}]: c = phi -> 0 faster than R, so psi increases "
-             "near the ray's origin whatever mu (log10 mu_min = +inf; moving_target.law_ray, "
-             "re-proved by the checker)", witness=None, quantities=[RATIO])
+             f"{float.fromhex(ray['t0']):.3g}] (exponent 1): c = phi -> 0 faster than R, so for "
+             "every mu, d psi/dt > 0 at the ray's points with t < c_lower / mu (log10 mu_min = "
+             "+inf; moving_target.law_ray, re-proved by the checker)", witness=None, quantities=[RATIO])
 
 
 def _unproved_text(ev) -> str:
