@@ -31,6 +31,7 @@ from canav_verify.certificates.conditions.moving_target import _numerator
 from canav_verify.certificates.conditions.noise_goal import is_noise
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
+from canav_verify.symbolic.spec import exact
 
 __all__ = ["recheck_law_ray"]
 
@@ -151,7 +152,8 @@ def _enclosed(prepared, exprs, H, v, n, c, epsilon, kappa) -> str:
     if any(g.whole or not (g.lo.is_finite() and g.hi.is_finite()) for g in out):
         return "an enclosure on the law ray's hull is unbounded"
     B, betas, rest = out[0], out[1:1 + len(m.beta_terms)], out[1 + len(m.beta_terms):]
-    if not (B.lo > 0 and all(b.lo >= arb(float(epsilon)) for b in betas)):
+    eps = exact(epsilon, "epsilon")  # the decimal's rational, not its double
+    if not (B.lo > 0 and all(b.lo >= arb(int(eps.p)) / int(eps.q) for b in betas)):
         return "the law ray's hull is not certainly in F3 (some beta'_ij < epsilon)"
     dN = _along(v, rest[:n])[0]
     dD = [_along(v, rest[n * (1 + r):n * (2 + r)]) for r in range(n)]

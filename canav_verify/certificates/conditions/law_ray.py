@@ -52,6 +52,7 @@ import sympy as sp
 from canav_verify.bounds import _compile
 from canav_verify.certificates.conditions.moving_target import _numerator, static
 from canav_verify.certificates.conditions.noise_goal import is_noise
+from canav_verify.symbolic.spec import exact
 
 __all__ = ["LAWS", "RAY_T0", "ROTATIONS", "SIGMA", "law_ray_exprs", "law_ray_hull", "prove_law_ray"]
 
@@ -141,7 +142,9 @@ def _bound(prepared, LO, HI, v, epsilon) -> float | None:
     if not np.all(np.isfinite(vals)):
         return None
     b_lo = LO[0]
-    if not (b_lo > 0 and all(LO[1 + k] >= float(epsilon) for k in range(n_beta))):
+    eps = exact(epsilon, "epsilon")  # the decimal's rational, not its double
+    if not (b_lo > 0 and all(Fraction(float(LO[1 + k])) >= Fraction(int(eps.p), int(eps.q))
+                             for k in range(n_beta))):
         return None
     off = 1 + n_beta
     dN = _dot(v, LO[off:off + n], HI[off:off + n])
