@@ -53,6 +53,11 @@ prover (:data:`PROVER`, :mod:`.moving_witness`) proves such a point in F3 with
 interval enclosures); then every law's ``log10 mu_min`` is ``[+inf, +inf]`` and fails, with an
 ``unmeetable`` finding, and the checker re-proves the box in arb. Without a proof the sound side
 stays what it is (``+inf`` for a team: T is infinite) and the finding says inconclusive.
+
+For a team the scheduled and paper laws can fail without a critical point (rays, issue 16):
+near two robots on the sensing ring exactly ``d_ij`` apart (``J = 0``, in F_d) F3 holds points
+where ``R / c >= c_lower / t`` (:mod:`.law_ray`, re-proved by the checker); those laws' ``log10
+mu_min`` is then ``[+inf, +inf]`` and fails, with a ``moving-target-law-unbounded`` finding.
 """
 
 from __future__ import annotations
