@@ -132,7 +132,8 @@ def test_recheck_accepts_and_rejects_a_lowered_gain(moving):
     mt = cm.conditions.moving_target.model_copy(update={"off_saddle": None})
     assert all(c.ok for c in MT.recheck(_ctx(p, cm, mt), mt))
     psi = mt.laws["psi"]
-    lowered = psi.log10_mu_min.model_copy(update={"upper": float(psi.log10_mu_min.upper) - 0.5})
+    lo, hi = float(psi.log10_mu_min.lower), float(psi.log10_mu_min.upper)
+    lowered = psi.log10_mu_min.model_copy(update={"upper": (lo + hi) / 2})  # still >= lower
     bad = mt.model_copy(update={"laws": {**mt.laws, "psi": psi.model_copy(
         update={"log10_mu_min": lowered})}})
     assert not all(c.ok for c in MT.recheck(_ctx(p, cm, bad), bad))

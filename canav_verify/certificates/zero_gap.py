@@ -82,8 +82,9 @@ def at_zero(b, scale: float | None, gap: float):
     if width == 0.0:
         why = "both sides are 0 (width 0)"
     elif scale is not None and math.isfinite(width) and scale > 0 and width <= gap * scale:
+        shown = f"{width:.3g}" if width >= 1e-300 else "below 1e-300"  # no subnormal in text
         why = (f"the bracket contains 0, so its relative gap is meaningless; its width "
-               f"{width:.3g} <= gap {gap:g} x the natural scale {scale:.6g}")
+               f"{shown} <= gap {gap:g} x the natural scale {scale:.6g}")
     else:
         return b
     return dataclasses.replace(
