@@ -219,7 +219,10 @@ class _Leaves:
                 ok |= bounded & ((v.hi <= self.claim) if self.kind == "sup"
                                  else (v.lo >= self.claim))
         if self.T is not None and not ok.all():
-            ok |= np.broadcast_to(self.T.directed(*X)[0].no, ok.shape)
+            try:
+                ok |= np.broadcast_to(self.T.directed(*X)[0].no, ok.shape)
+            except Unsupported:
+                pass  # the region's test needs arb (eq 51's log, erfc); the others still run
         todo = bounded & ~ok
         if not self.trivial and todo.any():
             try:
