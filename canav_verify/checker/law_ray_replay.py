@@ -31,16 +31,10 @@ from canav_verify.certificates.conditions.moving_target import _numerator
 from canav_verify.certificates.conditions.noise_goal import is_noise
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
+from canav_verify.checker.unbounded_replay import _outward
 from canav_verify.symbolic.spec import exact
 
 __all__ = ["recheck_law_ray"]
-
-
-def _outward(lo: Fraction, hi: Fraction) -> tuple[float, float]:
-    a, b = float(lo), float(hi)
-    a = a if Fraction(a) <= lo else math.nextafter(a, -math.inf)
-    b = b if Fraction(b) >= hi else math.nextafter(b, math.inf)
-    return a, b
 
 
 def _parse(record):
