@@ -106,7 +106,7 @@ def test_psi_decreases_on_F3_at_the_certified_gain(moving):
     assert -math.inf < lo <= hi < math.inf
     z = _f3_samples(p, 3000, seed=2)
     assert np.all(_psi_dot(p, 10.0**hi * (1 + 1e-9))(z) < 0)
-    w = psi.witness or cm.quantities[MT.RATIO].witness  # laws (issue 16): the law's own point
+    w = psi.witness or cm.quantities[MT.RATIO].witness  # issue 16: the law's own point
     zw = np.array([[*np.ravel(np.asarray(w.q) - p.center), *(np.asarray(w.x) - p.center)]])
     assert _psi_dot(p, 10.0**lo * 0.99)(zw)[0] > 0
 

@@ -191,7 +191,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         if b is None:
             b = _best_of(*_runs(run, forms, spec, options))
             b = _seeded(b, spec, forms, geometry, gap)
-            if spec.name.startswith("inf_eps_ij:"):  # gaps (issue 16): its inf is interior
+            if spec.name.startswith("inf_eps_ij:"):  # issue 16: its inf is interior
                 b = widened(b, spec, _first(forms), seed=seed, gap=gap)
         b = _widen_sound_side(b)
         if spec.name == noise_goal.INF_J:  # issue 17 (noise): later regions use J < goal level
@@ -221,12 +221,12 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
     # issue 17: the collinear critical point is eq 14's; sigma^2 (eq 51) breaks its symmetry
     critical = None if noise_goal.is_noise(prepared) else _exact_critical_point(prepared, specs,
                                                                                  brackets)
-    # gaps (issue 16): sup R0 = +inf proved along a ray from that critical point
+    # issue 16: sup R0 = +inf proved along a ray from that critical point
     ray = unbounded_ratio.settle(prepared, specs, brackets, critical, grad_floor)
     unbounded_ratio.explain_speed(prepared, specs, brackets, ray)
     for spec in specs:
         name = spec.name
-        # gaps (issue 16): a bracket at 0 converges by the absolute test of zero_gap
+        # issue 16: a bracket at 0 converges by the absolute test of zero_gap
         b = brackets[name] = at_zero(brackets[name], natural_scale(
             name, delta=delta, epsilon=eps, n_factors=len(prepared.model.pair_keys)), gap)
         d = b.to_dict(offset=tuple(prepared.center))
@@ -247,7 +247,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
             if cond.KEY == "navigation" else {}
         if cond.KEY == "moving_target":  # issue 18: its prover reads the navigation record
             extra = {"records": dict(records), "brackets": brackets_pairs(brackets)}
-            # laws (issue 16): R0's witness starts each law's own witness search
+            # issue 16: R0's witness starts each law's own witness search
             r0 = brackets.get(unbounded_ratio.RATIO)
             extra["r0_witness"] = None if r0 is None else r0.witness
         rec = getattr(importlib.import_module(module), func)(  # eq 51: F_d at the goal level
@@ -318,14 +318,11 @@ def _runs(run, forms, spec, options):
             # a proved exact form (exact_forms) equals the original on the region only: HC4 may
             # leave a box off the region where the two forms' enclosures are disjoint, which the
             # engine refuses; the exact form needs no contraction (it converges at the root)
-            flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
-                or ["original"]
-            kind = "+".join(flags)
+            flags, kind = _without(flags, UNCONTRACTED)
         if "vertex" in flags and not _vertex_fits(forms, spec):
             # the vertex bound needs sqrt(sum of squares of affine-times-factor sums); SymPy
             # folds a one-term component into a product (one robot's 4 q^2/Max(..)^2)
-            flags = [f for f in flags if f != "vertex"]
-            kind = "+".join(flags)
+            flags, kind = _without(flags, ("vertex",))
         contract = "contracted" in flags
         # "smear" (with "centered"): bisect where the gradient enclosure says the objective
         # varies most, never along a dimension it does not depend on (x for sup_beta)
@@ -349,13 +346,11 @@ def _runs(run, forms, spec, options):
         if "contracted" in flags and not _replayable(b):
             why = (f"contracted run: {b.status}, {_n_records(b)} contraction records (the "
                    f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
-            flags = [f for f in flags if f not in ("contracted", "cut", "pattern")] \
-                or ["original"]
+            flags, kind = _without(flags, UNCONTRACTED)
             tried = b.seconds
             b = run_kind(forms, spec.region, options=options.replace(
                 centered="centered" in flags, split=split, vertex="vertex" in flags))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
-            kind = "+".join(flags)
         runs.append(b)
         kinds.append(kind)
         if b.status in ("converged", "empty-region"):
@@ -370,6 +365,16 @@ def _runs(run, forms, spec, options):
             b, kind = run(forms, spec.region, options=options), "original"
         runs, kinds = [b], [kind]
     return runs, kinds
+
+
+UNCONTRACTED = ("contracted", "cut", "pattern")
+"""The run flags that need the contractor (dropped together when a run goes without it)."""
+
+
+def _without(flags, drop) -> tuple[list, str]:
+    """``flags`` without those in ``drop`` (``["original"]`` if none is left), and its kind."""
+    kept = [f for f in flags if f not in drop] or ["original"]
+    return kept, "+".join(kept)
 
 
 def _vertex_fits(forms, spec) -> bool:
@@ -449,7 +454,7 @@ def _source(spec, forms, b) -> str:
     """Where the sound side comes from (issue 16's "sound-side source")."""
     if not math.isfinite(b.sound):
         return "none"
-    name = spec.name.partition(":")[0]  # gaps (issue 16): inf_eps_ij:<pair> by its prefix
+    name = spec.name.partition(":")[0]  # issue 16: inf_eps_ij:<pair> by its prefix
     exact_form = isinstance(forms, tuple | list) and name in SOURCES
     if exact_form:
         return SOURCES[name]

@@ -32,7 +32,7 @@ ENGINE_OPTIONS = {
     # 9.1e-4 converged in 40k boxes (30,255 records, replay 0.9 s)
     # + pattern: paper-fig3 6.0e-3 (box budget, 20k) -> 5.0e-4 converged in 18,653 boxes;
     # paper-fig2 111 -> 75 boxes; ref-three-robots (box budget either way) witness 5264 -> 5213
-    # + a centred contracted run (logsup7): on the two-robot worlds the sup sits where both
+    # + a centred contracted run: on the two-robot worlds the sup sits where both
     # robots touch the wall and each other; the pattern witness misses it (ref-two-robots-
     # certified 132.8 against 141.1) and the relaxation needs the centred forms. At 4x boxes:
     # ref-two-robots-certified 0.135 -> 9.4e-4, ref-two-robots-one-obstacle 2.0e-2 -> 4.9e-4,
@@ -60,11 +60,11 @@ ENGINE_OPTIONS = {
     # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
     # moving-target "fails" became "inconclusive")
     "sup_moving_target_R0": ("centered",),
-    # gaps (issue 16): one robot's exact form Min(||Phi x||, V0) (exact_forms); the smear split
+    # issue 16: one robot's exact form Min(||Phi x||, V0) (exact_forms); the smear split
     # then cuts x, where ||Phi x|| varies: paper-fig2 0.31 (200k boxes) -> 9.7e-4 in 58k,
     # ref-one-robot-certified-moving 0.22 -> 7.0e-4 in 142k (the absolute split: 1.03e-3 at 200k)
     "sup_moving_target_V0": ("centered+smear",),
-    # gaps (issue 16): one robot's proved form of -Gamma/|Xi| (conditions.lemma5), at 200k
+    # issue 16: one robot's proved form of -Gamma/|Xi| (conditions.lemma5), at 200k
     # boxes: obstacle 0 original 0.43 -> form 0.12 -> centred 1.2e-3 (the original run keeps
     # the better witness); a team's eps_ij have no form, its centred run is refused and the
     # natural enclosure is kept

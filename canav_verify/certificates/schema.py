@@ -151,7 +151,7 @@ class LawGainModel(_Strict):
     log10_mu: float
     log10_mu_min: DerivedModel
     verdict: Verdict
-    # laws (issue 16): the point of F3 the witness side is evaluated at (re-checked in arb)
+    # issue 16: the point of F3 the witness side is evaluated at (re-checked in arb)
     witness: WitnessModel | None = None
 
 
@@ -172,7 +172,7 @@ class MovingTargetModel(_Strict):
     speed_cap: dict[str, Any] | None = None
     # issue 18 item 2 (moving): the condition on F3 minus NF's saddle (and undecided) boxes
     off_saddle: dict[str, Any] | None = None
-    # rays (issue 16): the scheduled and paper laws' required gain >= c/t along a proved ray
+    # issue 16: the scheduled and paper laws' required gain >= c/t along a proved ray
     law_ray: dict[str, Any] | None = None
 
 

@@ -306,7 +306,7 @@ def _check_witness(name, kind, expr, b, region, prepared, add):
             return
         ok, msg = verify_exact_witness(prepared, region, b.exact_witness)
         weaker = side >= EXACT_SIDES[name] if kind == "inf" else side <= EXACT_SIDES[name]
-        if name == RATIO:  # gaps (issue 16): sup R0 = +inf needs its ray re-proved, and the
+        if name == RATIO:  # issue 16: sup R0 = +inf needs its ray re-proved, and the
             # point the moving-target laws evaluate R at must still be certainly in F3
             ok, msg = verify_ray(prepared, region, b.exact_witness, _numerator(prepared),
                                  floor=b.grad_floor)
@@ -362,11 +362,11 @@ class _Tools:
         return recheck_moving_witness(witness, self.prepared)
 
     def recheck_law_ray(self, record) -> str:
-        """rays (issue 16): re-prove a law's unbounded gain (:mod:`.law_ray_replay`)."""
+        """issue 16: re-prove a law's unbounded gain (:mod:`.law_ray_replay`)."""
         return recheck_law_ray(self.prepared, record, epsilon=self.epsilon)
 
     def moving_law_pieces(self, witness) -> list | None:
-        """laws (issue 16): ``[J, N, D2, beta']`` (:func:`~canav_verify.certificates.conditions.
+        """issue 16: ``[J, N, D2, beta']`` (:func:`~canav_verify.certificates.conditions.
         moving_target.law_pieces`) as arb balls at a file-frame witness (the exact point
         ``w - c``, 128 bits), None unless the point is certainly in F3."""
         region = quantity_region(self.prepared, F3.name, delta=self.delta, epsilon=self.epsilon)

@@ -359,7 +359,7 @@ def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_flo
         tree = NavigationTree.from_dict(nav_record["tree"])
         claims = tree.claims
         leaves = _unb64(record["leaves"], "<i4", "leaves").astype(np.int64)
-        free = (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)  # nf7: the HC4 claim's leaves too
+        free = (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)  # the HC4 claim's leaves too
         want = np.flatnonzero(np.isin(claims, free))
         if leaves.size != want.size or np.any(leaves != want):
             bad = [int(k) for k in leaves if not (0 <= k < claims.size)

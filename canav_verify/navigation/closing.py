@@ -54,7 +54,7 @@ CENTRED_WIDTH = 0.0
 CONE_REACH = 8.0  # the radial claims are tried on boxes this many widths from a cone point
 OPEN = 255
 # try claim saddle_angular (:mod:`.angular`) before claim (c): True, False, or None (auto: only
-# where some robot has no cone-point plan, e.g. N >= 3). nf7: with the HC4 and cone claims it is
+# where some robot has no cone-point plan, e.g. N >= 3). Round 7: with the HC4 and cone claims it is
 # redundant where every robot has a plan: paper-fig3 in 150 s reached the same undecided volume
 # per box without it (3.2e-5 at 3.0 M boxes) at about 20 us a box less; the certified team
 # 186,931 boxes without it, 185,939 with it (7.0 s against 8.8 s); paper-fig2 2,661 / 2,623

@@ -69,7 +69,7 @@ FORMATS = ("canav-navigation/1", FORMAT)  # the formats from_dict reads
 OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED, SADDLE_RADIAL = range(7)
 SADDLE_ANGULAR = 7  # orbit5: the angular saddle claim (navigation/angular.py)
 SADDLE_CONE = 8  # cone6: the cone-point saddle claim (navigation/cone.py)
-NO_CRITICAL_HC4 = 9  # nf7: the critical equations contract the box to empty (critical_hc4.py)
+NO_CRITICAL_HC4 = 9  # round 7: the critical equations contract the box to empty (critical_hc4.py)
 CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
                "saddle_radial", "saddle_angular", "saddle_cone", "no_critical_hc4")
 SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR, SADDLE_CONE)

@@ -331,7 +331,7 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     q = tree.dim - 2
     is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
     vrow = np.cumsum(is_v) - 1
-    # nf7: the HC4 claim's leaves hold no critical point either (no recorded u)
+    # the HC4 claim's leaves hold no critical point either (no recorded u)
     leaves = np.flatnonzero(np.isin(claims, (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)))
     if leaves.size == 0:
         return None

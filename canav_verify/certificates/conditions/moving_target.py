@@ -401,7 +401,7 @@ def derive(ctx: Context) -> Derived:
     own = ctx.own
     unmeetable = None if own is None else own.witness
     witness = ctx.quantities[RATIO].witness
-    # laws (issue 16): each law's witness side at the better of R0's witness and its own search
+    # issue 16: each law's witness side at the better of R0's witness and its own search
     points = {name: law_point(prepared, name, witness, (getattr(own, "law_points", None)
                                                         or {}).get(name), epsilon=c.epsilon)
               for name in LAWS}
@@ -411,7 +411,7 @@ def derive(ctx: Context) -> Derived:
         R = (math.inf, math.inf)  # R -> +inf at the proved critical point
     sup_J, sup_beta = ctx.bracket("sup_J")[1], ctx.bracket("sup_beta")[1]
     ray = None if unmeetable is not None else getattr(own, "law_ray", None)
-    unbounded = set(ray["laws"]) if ray is not None else set()  # rays (issue 16): R/c >= c/t
+    unbounded = set(ray["laws"]) if ray is not None else set()  # issue 16: R/c >= c/t
     laws = {}
     for name in LAWS:
         w, lo = points[name]
@@ -609,7 +609,7 @@ def findings(ctx, model) -> tuple:
 
 
 def _law_ray_finding(ray) -> FindingModel:
-    """rays (issue 16): the laws whose required gain is proved unbounded on F3."""
+    """issue 16: the laws whose required gain is proved unbounded on F3."""
     names = " and ".join(ray["laws"])
     return FindingModel(
         kind="moving-target-law-unbounded",
@@ -724,7 +724,7 @@ def recheck(ctx, model) -> list[Check]:
 
 
 def _recheck_law_ray(ctx, model, out) -> set:
-    """rays (issue 16): the laws whose unbounded gain the checker re-proves
+    """issue 16: the laws whose unbounded gain the checker re-proves
     (``ctx.tools.recheck_law_ray``); appends the check when a ray is recorded."""
     ray = model.law_ray
     if ray is None:
@@ -738,7 +738,7 @@ def _recheck_law_ray(ctx, model, out) -> set:
 
 
 def _recheck_witness_sides(ctx, model) -> list[Check]:
-    """laws (issue 16): each law's witness side of ``log10 mu_min`` and ``sup R``'s re-derived in
+    """issue 16: each law's witness side of ``log10 mu_min`` and ``sup R``'s re-derived in
     arb at the law's recorded point (R0's witness when none is recorded), which must be
     certainly in F3 (``ctx.tools.moving_law_pieces``)."""
     r0 = ctx.quantities[RATIO].witness

@@ -91,7 +91,7 @@ class MovingWitness:
         Each law's best point of F3 from its own witness search (file frame, or None;
         :mod:`.law_witness`); empty when a critical point was proved.
     law_ray : dict or None
-        rays (issue 16): the proof that the scheduled and paper laws' required gain is
+        issue 16: the proof that the scheduled and paper laws' required gain is
         unbounded on F3 (:func:`.law_ray.prove_law_ray`), None when none was proved.
     """
 

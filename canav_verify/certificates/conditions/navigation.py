@@ -111,7 +111,7 @@ def advice(model: NavigationModel, quantities, fmt, *, n_robots: int, epsilon: f
     c = model.leaf_counts
     if model.verdict == "holds":
         saddles = sum(c.get(CLAIM_NAMES[k], 0) for k in SADDLES)  # every saddle claim form
-        free = c.get("no_critical_point", 0) + c.get("no_critical_hc4", 0)  # nf7: both claims
+        free = c.get("no_critical_point", 0) + c.get("no_critical_hc4", 0)  # both no-critical-point claims
         hint = (f"certified: {saddles} saddle, {free} "
                 f"no-critical-point, {c.get('radial', 0)} radial and {c.get('outside', 0)} "
                 "outside leaves")
