@@ -44,9 +44,7 @@ def _specs(name, condition=lemma4):
     out = {}
     for q in condition.quantities(p, delta=delta, epsilon=eps):
         q = with_exact_forms(p, q, delta=delta, epsilon=eps)
-        out[q.name] = QuantitySpec(q.name, q.kind, region_of(p, q.region, delta=delta,
-                                                             epsilon=eps), q.expr, q.weight,
-                                   q.description)
+        out[q.name] = QuantitySpec.built(q, region_of(p, q.region, delta=delta, epsilon=eps))
     return p, out, c
 
 

@@ -10,10 +10,11 @@ expression comes from the SymPy model and the regions are the paper's, exactly a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from canav_verify.certificates import conditions
 from canav_verify.certificates.conditions import lemma1, lemma4, lemma5
+from canav_verify.certificates.conditions._base import Quantity
 from canav_verify.certificates.conditions.lemma5 import eps_s_of
 from canav_verify.certificates.paper_regions import region_of
 
@@ -102,32 +103,21 @@ deterministic, sized where a quantity measured close to its gap target."""
 
 
 @dataclass(frozen=True)
-class QuantitySpec:
-    """One bounded quantity.
+class QuantitySpec(Quantity):
+    """One bounded quantity with its region built: a condition's
+    :class:`~canav_verify.certificates.conditions._base.Quantity` whose ``region`` is the
+    engine's :class:`~canav_verify.bounds.region.Region` (built from the ``RegionRef`` by
+    :func:`~canav_verify.certificates.paper_regions.region_of`) instead of its name.
 
-    Attributes
-    ----------
-    name : str
-        Canonical name.
-    kind : {"sup", "inf"}
-    region : Region
-    expr : sympy.Expr, tuple of sympy.Expr or callable
-        The bounded expression, or ``floor -> expr`` for quantities that use the proved
-        ``inf ||grad J||`` (its sound lower side) as a floor of ``||grad J||``. A tuple is the
-        original expression followed by a proved exact form on the region
-        (:mod:`canav_verify.certificates.exact_forms`); the witness side uses the first.
-    weight : float
-        Share of the time budget.
-    description : str
-        What it is, with the paper's equation numbers.
+    ``expr`` may also be a tuple: the original expression followed by a proved exact form on the
+    region (:mod:`canav_verify.certificates.exact_forms`); the witness side uses the first.
     """
 
-    name: str
-    kind: str
-    region: object
-    expr: object
-    weight: float
-    description: str
+    @classmethod
+    def built(cls, quantity: Quantity, region) -> QuantitySpec:
+        """``quantity`` over the built ``region`` (every other field kept)."""
+        return cls(**{f.name: getattr(quantity, f.name) for f in fields(Quantity)}
+                   | {"region": region})
 
     @property
     def runs(self) -> tuple:
@@ -158,8 +148,7 @@ def _built(prepared, defs, *, delta, epsilon, goal=None) -> list[QuantitySpec]:
         if q.region.name not in regions:
             regions[q.region.name] = region_of(prepared, q.region, delta=delta,
                                                epsilon=epsilon, eps_s_upper=eps_hi, goal=goal)
-        out.append(QuantitySpec(q.name, q.kind, regions[q.region.name], q.expr, q.weight,
-                                q.description))
+        out.append(QuantitySpec.built(q, regions[q.region.name]))
     return out
 
 
