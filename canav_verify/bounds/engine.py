@@ -50,6 +50,7 @@ from canav_verify.bounds.contractor import box_contractor, relations
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
+from canav_verify.bounds.taylor import with_taylor
 from canav_verify.bounds.vertex import vertex_evaluator, vertex_parts
 from canav_verify.bounds.witness import WitnessSearch
 from canav_verify.errors import ArgumentError
@@ -548,6 +549,8 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
             clo, chi, cid, cin = contracted(clo, chi, cid, cin, truth=fused)
         if cid.size == 0:
             continue
+        if hasattr(g_box, "level"):  # bounds.taylor: its tests only where they can matter
+            g_box.level = cut_level() if contract is not None else inc
         glo, ghi, sm = g_box(clo, chi)
         # prune against the incumbent (strict: the box holding the incumbent always survives),
         # or against the raised cut level (then the sound side is at least that level)
@@ -648,7 +651,7 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
            max_open, n_samples, n_starts, split, centered=False, contract=False,
            cut_gap=0.0, split_levels=1, pattern=False, contract_rounds=2,
-           vertex=False) -> Bracket:
+           vertex=False, taylor=False) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -673,6 +676,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             f"{contract_rounds!r}")
     if not isinstance(vertex, bool):
         raise ArgumentError(f"vertex: must be True or False, got {vertex!r}")
+    if not isinstance(taylor, bool):
+        raise ArgumentError(f"taylor: must be True or False, got {taylor!r}")
     if split == "smear" and not centered:
         raise ArgumentError("split: 'smear' needs the gradient enclosures of centered=True")
     forms = _compile.as_forms(f, region.symbols)
@@ -700,6 +705,8 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
             return (a, b, None) if kind == "sup" else (-b, -a, None)
     if vertex:
         g_box = _with_vertex(g_box, forms, region, kind)
+    if taylor:  # issues 16, 21: second-order bound and monotonicity test (bounds.taylor)
+        g_box = with_taylor(g_box, forms, region, kind)
     search = WitnessSearch(forms, region, "max" if kind == "sup" else "min", interval=E)
     rep = None if progress is None else (
         lambda b, lo_g, up_g, s: progress(b, *sorted((sign * lo_g, sign * up_g)), s))
@@ -845,6 +852,11 @@ _DOC_PARAMS = """
         it by the vertex enclosure (:mod:`.vertex`: its max over a box is at a vertex) and keep
         the lower of the two upper ends. The checker re-proves such leaves by its own vertex
         test (:mod:`canav_verify.checker.vertex`).
+    taylor : bool, keyword-only
+        Sup only, for a product of clamps ``Max(e, beta)`` the region implies and square roots:
+        also bound ``log f`` by its second-order Taylor form and drop the boxes the
+        monotonicity test proves hold no maximiser (:mod:`.taylor`, :mod:`.monotone`). The
+        checker re-proves such leaves by its own tests (:mod:`canav_verify.checker.taylor`).
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 
@@ -861,14 +873,16 @@ def bound_sup(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
               split_levels: int = 1, pattern: bool = False, contract_rounds: int = 2,
-              vertex: bool = False, options: SearchOptions | None = None) -> Bracket:
+              vertex: bool = False, taylor: bool = False,
+              options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("sup", f, region, **options.keywords())
     return _bound("sup", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
                   contract=contract, cut_gap=cut_gap, split_levels=split_levels,
-                  pattern=pattern, contract_rounds=contract_rounds, vertex=vertex)
+                  pattern=pattern, contract_rounds=contract_rounds, vertex=vertex,
+                  taylor=taylor)
 
 
 def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_000_000,
@@ -877,14 +891,16 @@ def bound_inf(f, region: Region, *, budget_s: float = 60.0, max_boxes: int = 2_0
               n_samples: int = 2048, n_starts: int = 8, split: str = "scaled",
               centered: bool = False, contract: bool = False, cut_gap: float = 0.0,
               split_levels: int = 1, pattern: bool = False, contract_rounds: int = 2,
-              vertex: bool = False, options: SearchOptions | None = None) -> Bracket:
+              vertex: bool = False, taylor: bool = False,
+              options: SearchOptions | None = None) -> Bracket:
     if options is not None:  # the options object replaces the keywords (bounds.options)
         return _bound("inf", f, region, **options.keywords())
     return _bound("inf", f, region, budget_s=budget_s, max_boxes=max_boxes, gap=gap, atol=atol,
                   seed=seed, progress=progress, batch=batch, max_open=max_open,
                   n_samples=n_samples, n_starts=n_starts, split=split, centered=centered,
                   contract=contract, cut_gap=cut_gap, split_levels=split_levels,
-                  pattern=pattern, contract_rounds=contract_rounds, vertex=vertex)
+                  pattern=pattern, contract_rounds=contract_rounds, vertex=vertex,
+                  taylor=taylor)
 
 
 bound_sup.__doc__ = ("Sound upper bound and witness lower bound of ``sup f`` over ``region``.\n"

@@ -52,6 +52,9 @@ class SearchOptions:
     vertex : bool
         For a sup of a norm of affine vectors times factors: also the vertex enclosure
         (:mod:`.vertex`).
+    taylor : bool
+        For a sup of a product of clamps and square roots: the second-order Taylor bound of
+        ``log f`` and the monotonicity test (:mod:`.taylor`).
     """
 
     budget_s: float = 60.0
@@ -72,6 +75,7 @@ class SearchOptions:
     pattern: bool = False
     contract_rounds: int = 2
     vertex: bool = False
+    taylor: bool = False
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""

@@ -34,6 +34,7 @@ from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
+from canav_verify.bounds.taylor import log_parts
 from canav_verify.bounds.transform import from_transformed, log_claim, log_forms
 from canav_verify.bounds.vertex import vertex_parts
 from canav_verify.bounds.witness import WitnessSearch
@@ -323,6 +324,8 @@ def _runs(run, forms, spec, options):
             # the vertex bound needs sqrt(sum of squares of affine-times-factor sums); SymPy
             # folds a one-term component into a product (one robot's 4 q^2/Max(..)^2)
             flags, kind = _without(flags, ("vertex",))
+        if "taylor" in flags and not _taylor_fits(forms, spec):  # issues 16, 21 (bounds.taylor)
+            flags, kind = _without(flags, ("taylor",))
         contract = "contracted" in flags
         # "smear" (with "centered"): bisect where the gradient enclosure says the objective
         # varies most, never along a dimension it does not depend on (x for sup_beta)
@@ -336,7 +339,7 @@ def _runs(run, forms, spec, options):
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run_kind(forms, spec.region, options=options.replace(
                 centered="centered" in flags, contract=contract, split=split,
-                vertex="vertex" in flags, max_boxes=min(
+                vertex="vertex" in flags, taylor="taylor" in flags, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
                 **tuned))
         except ArgumentError as exc:
@@ -349,7 +352,8 @@ def _runs(run, forms, spec, options):
             flags, kind = _without(flags, UNCONTRACTED)
             tried = b.seconds
             b = run_kind(forms, spec.region, options=options.replace(
-                centered="centered" in flags, split=split, vertex="vertex" in flags))
+                centered="centered" in flags, split=split, vertex="vertex" in flags,
+                taylor="taylor" in flags))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
         runs.append(b)
         kinds.append(kind)
@@ -382,6 +386,15 @@ def _vertex_fits(forms, spec) -> bool:
     forms = forms if isinstance(forms, tuple | list) else (forms,)
     return spec.kind == "sup" and any(vertex_parts(f, spec.region.symbols) is not None
                                       for f in forms)
+
+
+def _taylor_fits(forms, spec) -> bool:
+    """Whether a sup's first form is a product :mod:`canav_verify.bounds.taylor` takes."""
+    try:
+        log_parts(_first(forms), spec.region.constraint)
+    except ArgumentError:
+        return False
+    return spec.kind == "sup"
 
 
 def _transformed(run, log: bool):

@@ -8,7 +8,9 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   from the tree's multipliers proves it on the box's part of the region (``g_k <= 0`` are the
   constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``; a sup of
-  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path).
+  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path),
+  and a sup of a product of clamps and square roots by its second-order Taylor bound or its
+  monotonicity test (:mod:`.taylor`, fast path).
 
 Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
 constraint, then the mean-value forms, are evaluated for all leaves at once in the checker's
@@ -42,6 +44,7 @@ from canav_verify.checker import contraction_replay, fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
 from canav_verify.checker.directed import Unsupported, const, from_floats
+from canav_verify.checker.taylor import TaylorTest
 from canav_verify.checker.tree_reader import OUTSIDE
 from canav_verify.checker.vertex import VertexTest
 from canav_verify.symbolic.functions import UnitX, UnitY
@@ -127,6 +130,7 @@ class _Leaves:
         self.F = self.R = None
         self.mv = None  # mean-value code, compiled on first need
         self.vertex = None  # vertex tests (.vertex), built on first need
+        self.taylor, self.region = None, region  # Taylor / monotone test (.taylor), likewise
         if not self.trivial:
             self.F = arb_code(self.syms, forms, name="objective")
             self.relaxed = _relaxed(forms, c, kind, multipliers)
@@ -236,6 +240,14 @@ class _Leaves:
             try:
                 for v in self.vertex:
                     ok[todo] |= v.proves(lo[todo], hi[todo])
+            except Unsupported:
+                pass
+        todo = bounded & ~ok
+        if not self.trivial and self.kind == "sup" and todo.any():  # issues 16, 21 (.taylor)
+            if self.taylor is None:
+                self.taylor = TaylorTest(self.forms[0], self.syms, self.region, self.claim)
+            try:
+                ok[todo] |= self.taylor.proves(lo[todo], hi[todo])
             except Unsupported:
                 pass
         return ok & ~np.isnan(lo).any(axis=1) & ~np.isnan(hi).any(axis=1)
