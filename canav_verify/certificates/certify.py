@@ -388,13 +388,22 @@ def _vertex_fits(forms, spec) -> bool:
                                       for f in forms)
 
 
+TAYLOR_MAX_DIM = 6
+"""The ``"+taylor"`` flag is dropped above this many dimensions: ref-three-robots' 8-D ``sup
+beta' ||grad_x J|| ||x||`` at 20k boxes had the same sides with it, in 12.5 s instead of 3.6 s
+(its Hessian has 36 entries)."""
+
+
 def _taylor_fits(forms, spec) -> bool:
-    """Whether a sup's first form is a product :mod:`canav_verify.bounds.taylor` takes."""
+    """Whether a sup's first form is a product :mod:`canav_verify.bounds.taylor` takes, in at
+    most :data:`TAYLOR_MAX_DIM` dimensions."""
+    if spec.kind != "sup" or spec.region.dim > TAYLOR_MAX_DIM:
+        return False
     try:
         log_parts(_first(forms), spec.region.constraint)
     except ArgumentError:
         return False
-    return spec.kind == "sup"
+    return True
 
 
 def _transformed(run, log: bool):

@@ -71,7 +71,13 @@ ENGINE_OPTIONS = {
     "inf_eps_ij": ("original", "centered"),
     # paper-fig2 (original, centered) 2.3e-3 in 2 x 200k boxes -> 9.9e-4 in 6.4k; paper-fig3
     # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
-    "sup_beta_grad_x_J_norm_x": ("centered+contracted",),
+    # + taylor (issues 16, 21; bounds.taylor: second-order bound of log f and the monotonicity
+    # test; one robot's form has an Abs, so it stays centred+contracted): paper-fig3 0.71 (20k
+    # boxes) / 0.37 (200k) -> 8.8e-4 converged in 157k boxes (14.5 s, replay 8.8 s); paper-fig5
+    # 0.85 (20k) -> 5.5e-4 in 84k; ref-two-robots-certified 0.29 -> 7.8e-2 (200k: its sup is
+    # where a robot sits on the target, grad_x J's singular set); ref-two-robots-one-obstacle
+    # 0.61 -> 0.26 (300k)
+    "sup_beta_grad_x_J_norm_x": ("centered+contracted+taylor",),
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
 ``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
@@ -85,7 +91,10 @@ for the compass witness search with boundary restoration and pattern moves; ``"+
 ``g = log f``, the sum of the logs of the product's factors, with the gap target absolute on
 ``g``, and records the transform (:mod:`canav_verify.bounds.transform`); ``"+vertex"``
 also bounds a sup of a norm of affine vectors times factors at the box's vertices
-(:mod:`canav_verify.bounds.vertex`). A contracted run
+(:mod:`canav_verify.bounds.vertex`); ``"+taylor"`` also bounds a sup of a product of clamps and
+norms by the second-order Taylor form of its log and drops the boxes the monotonicity test
+proves hold no maximiser (:mod:`canav_verify.bounds.taylor`, at most
+``certify.TAYLOR_MAX_DIM`` dimensions). A contracted run
 with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. A run that
 converges ends the list; of several runs the tighter sound side and the better witness side
@@ -96,6 +105,8 @@ ENGINE_BOXES: dict = {
     "sup_beta": 10,
     # the centred contracted run converges at 58-77k boxes on the two-robot worlds
     "sup_J": 4,
+    # with +taylor it converges at 157k boxes on paper-fig3 and 84k on paper-fig5
+    "sup_beta_grad_x_J_norm_x": 10,
 }
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""
