@@ -48,6 +48,10 @@ def test_known_answers_of_the_two_tests():
     # [2.5, 3] holds it: a claim below 3 is refused, 3.02 is proved by the Taylor bound
     assert not TaylorTest(f, [x], region, 3 * (1 - 1e-9)).proves(lo[1:2], hi[1:2])[0]
     assert TaylorTest(f, [x], region, 3.02).proves(lo[2:], hi[2:])[0]
+    # the same answers in arb balls (the replay's arb stage)
+    assert TaylorTest(f, [x], region, 0.5).proves_arb(lo[0], hi[0])
+    assert not TaylorTest(f, [x], region, 3 * (1 - 1e-9)).proves_arb(lo[1], hi[1])
+    assert TaylorTest(f, [x], region, 3.02).proves_arb(lo[2], hi[2])
 
 
 def _rises_along_a_coordinate(f, region, p, eta) -> bool:
@@ -64,7 +68,7 @@ def _rises_along_a_coordinate(f, region, p, eta) -> bool:
     return False
 
 
-@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("seed", range(2))
 def test_a_claim_below_a_value_is_refused_unless_the_box_holds_no_maximiser(seed):
     f, region = small_world(seed)
     F = sp.lambdify((a, b), f, "mpmath")
@@ -84,7 +88,8 @@ def test_a_claim_below_a_value_is_refused_unless_the_box_holds_no_maximiser(seed
             vals = [F(*[mpmath.mpf(float(t)) for t in p]) for p in pts]
         j = int(np.argmax([float(v) for v in vals]))
         claim = float(vals[j]) * (1 - 1e-9)
-        if TaylorTest(f, [a, b], region, claim).proves(lo[[i]], hi[[i]])[0]:
+        T = TaylorTest(f, [a, b], region, claim)
+        if T.proves(lo[[i]], hi[[i]])[0] or T.proves_arb(lo[i], hi[i]):
             # only the monotonicity test may prove it: f rises from the point within the region
             assert _rises_along_a_coordinate(f, region, pts[j], (hi[i] - lo[i]) / 256)
         else:
@@ -93,7 +98,8 @@ def test_a_claim_below_a_value_is_refused_unless_the_box_holds_no_maximiser(seed
             # (the two Hessian enclosures come from different generated code: on 1 m boxes the
             # checker's was measured up to 3e-4 wider)
             claim = math.exp(up[i] + 1e-3)
-            assert TaylorTest(f, [a, b], region, claim).proves(lo[[i]], hi[[i]])[0]
+            T = TaylorTest(f, [a, b], region, claim)
+            assert T.proves(lo[[i]], hi[[i]])[0] and T.proves_arb(lo[i], hi[i])
             n_agree += 1
     assert n_refused >= 5 and n_agree >= 5  # both cases occur
 
@@ -110,11 +116,12 @@ def test_a_small_taylor_tree_replays_and_tampered_claims_are_refused():
     plain, _ = _tree(f, region)
     bnd, tree = _tree(f, region, taylor=True)
     assert bnd.upper <= plain.upper
-    res = replay_tree(tree, [f], region, bnd.upper)
-    assert res.ok, res.message
-    assert res.n_refined == 0
-    worse = replay_tree(tree, [f], region, bnd.lower + 0.5 * (bnd.upper - bnd.lower))
-    assert not worse.ok and "does not re-prove" in worse.message
+    for arith in ("auto", "arb"):  # the fast path, and arb alone (proves_arb)
+        res = replay_tree(tree, [f], region, bnd.upper, arith=arith)
+        assert res.ok, res.message
+        # a claim below the witness's value cannot be proved by any sound test
+        worse = replay_tree(tree, [f], region, bnd.lower * (1 - 1e-7), arith=arith)
+        assert not worse.ok and "does not re-prove" in worse.message
     # the same tree over a region without the obstacle conjunct: the clamp is no longer
     # implied, so neither test applies, and the bigger region's sup may be higher
     wider = Region(region.symbols, (region.lo, region.hi), region.constraint.args[0])

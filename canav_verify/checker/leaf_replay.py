@@ -10,7 +10,7 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``; a sup of
   a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path),
   and a sup of a product of clamps and square roots by its second-order Taylor bound or its
-  monotonicity test (:mod:`.taylor`, fast path).
+  monotonicity test (:mod:`.taylor`, fast path and arb).
 
 Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
 constraint, then the mean-value forms, are evaluated for all leaves at once in the checker's
@@ -196,7 +196,16 @@ class _Leaves:
                 return True
             if self._outside(arith, args):
                 return True
-        return code != OUTSIDE and any(self._mean_value(a, lo, hi) for a in _SIDES)
+        return code != OUTSIDE and (any(self._mean_value(a, lo, hi) for a in _SIDES)
+                                    or self._taylor_arb(lo, hi))
+
+    def _taylor_arb(self, lo, hi) -> bool:
+        """The Taylor and monotonicity tests in arb (:mod:`.taylor`; a sup only)."""
+        if self.trivial or self.kind != "sup":
+            return False
+        if self.taylor is None:
+            self.taylor = TaylorTest(self.forms[0], self.syms, self.region, self.claim)
+        return self.taylor.proves_arb(lo, hi)
 
     def fast(self, lo, hi, codes, chunk: int = 32768) -> np.ndarray:
         """Which boxes the directed-rounding natural enclosures decide (a boolean array)."""

@@ -23,9 +23,10 @@ box; the domain, ``H`` and ``G`` are enclosed on ``B+``, in directed rounding
   in :mod:`canav_verify.bounds.monotone`), so the leaf needs no bound; every other leaf is
   proved by the replay.
 
-Fast path only (like :mod:`.vertex`): a leaf neither test decides goes on to arb (natural,
-mean-value, refinement), which may fail a check but never passes a false one. Nothing of the
-engine is imported.
+:meth:`TaylorTest.proves` runs both in the fast directed-rounding arithmetic on a batch of
+leaves; :meth:`TaylorTest.proves_arb` runs the same tests in arb on one leaf (the box values in
+intervals with exact arb ends, the rest in balls): the replay's arb stage, and the whole replay
+where the fast arithmetic is off. Nothing of the engine is imported.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from flint import arb, ctx
 
 from canav_verify.checker import directed_log
 from canav_verify.checker.arb_code import arb_code
+from canav_verify.checker.arb_endpoints import ArbInterval
 from canav_verify.checker.directed import Batch, from_floats
 from canav_verify.symbolic.functions import UnitX, UnitY
 
@@ -208,3 +210,71 @@ class TaylorTest:
             down = (ghi < 0) & (lo[:, k] > self.root_lo[k]) & (plo[:, k] < lo[:, k])
             out |= feasible & (up | down)
         return out & around
+
+    def proves_arb(self, lo, hi) -> bool:
+        """Both tests on one leaf ``(lo, hi)`` (sequences of floats) in arb."""
+        if not self.ok:
+            return False
+        d = self.d
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        if np.isnan(lo).any() or np.isnan(hi).any():
+            return False
+        eta = (hi - lo) / _WIDEN
+        plo, phi = np.maximum(lo - eta, self.root_lo), np.minimum(hi + eta, self.root_hi)
+        X = [arb(float(u)).union(arb(float(v))) for u, v in zip(plo, phi, strict=True)]
+        # the box values in intervals with exact arb ends (far tighter than balls on a box),
+        # each then as a ball around it
+        V = self.box.interval(*(ArbInterval.from_floats(float(u), float(v))
+                                for u, v in zip(plo, phi, strict=True)))
+        if any(v.whole or not (v.lo.is_finite() and v.hi.is_finite()) for v in V):
+            return False
+        V = [v.lo.union(v.hi) for v in V]
+        Hs, dom, Gn = V[:self.n_h], V[self.n_h:self.n_h + self.n_dom], V[self.n_h + self.n_dom:]
+        if not all(bool(v > 0) for v in dom):
+            return False
+        c = np.minimum(np.maximum(lo + (hi - lo) / 2.0, lo), hi)
+        C = [arb(float(v)) for v in c]
+        P = self.point.ball(*C)
+        H = {}
+        for m, (j, k) in enumerate(self.pairs):
+            H[j, k] = H[k, j] = Hs[m]
+        Gc = P[self.n_f:]
+        t = arb(0)
+        for v in P[:self.n_f]:
+            if not v > 0:
+                t = arb.nan()
+                break
+            t += v.log()
+        r = [max((arb(float(hi[j])) - C[j]).abs_upper(), (C[j] - arb(float(lo[j]))).abs_upper())
+             for j in range(d)]
+        for j in range(d):
+            A, h = Gc[j].abs_upper(), H[j, j].upper()
+            if h >= 0 or A >= -h * r[j]:
+                t += A * r[j] + h * r[j] * r[j] / 2
+            else:
+                t += A * A / (-2 * h)
+            for k in range(j + 1, d):
+                t += H[j, k].abs_upper() * r[j] * r[k]
+        if bool(t <= self.L):
+            return True
+        return self._monotone_arb(lo, hi, plo, phi, X, C, H, Gc, Gn)
+
+    def _monotone_arb(self, lo, hi, plo, phi, X, C, H, Gc, Gn) -> bool:
+        d = self.d
+        around = all(((plo[j] < lo[j]) or (lo[j] <= self.root_lo[j]))
+                     and ((phi[j] > hi[j]) or (hi[j] >= self.root_hi[j])) for j in range(d))
+        if not around:
+            return False
+        yes = [t.yes for t in self.conj.ball(*X)] if self.conj is not None else []
+        for k in range(d):
+            if not all(y for y, dep in zip(yes, self.dep[:, k], strict=True) if dep):
+                continue
+            g = Gc[k]
+            for j in range(d):
+                g = g + H[k, j] * (X[j] - C[j])
+            glo, ghi = max(g.lower(), Gn[k].lower()), min(g.upper(), Gn[k].upper())
+            if glo > 0 and hi[k] < self.root_hi[k] and phi[k] > hi[k]:
+                return True
+            if ghi < 0 and lo[k] > self.root_lo[k] and plo[k] < lo[k]:
+                return True
+        return False
