@@ -52,10 +52,17 @@ def test_a_centred_tree_replays_on_the_fast_path_and_a_stronger_claim_is_refused
                   for a in ("auto", "arb"))
     assert fast.ok and slow.ok, (fast.message, slow.message)
     assert fast.n_fast == tree.n_leaves  # every leaf decided in directed rounding
-    claim = b.lower + 0.5 * (b.upper - b.lower)  # above the witness, below the sound side
+    # below the witness's value: no sound test proves it (a claim inside the gap may be true,
+    # and the checker's Taylor and monotonicity tests, checker.taylor, prove one here)
+    claim = b.lower * (1 - 1e-9)
     for arith in ("auto", "arb"):
         res = replay_tree(tree, [spec.expr], spec.region, claim, arith=arith)
         assert not res.ok and "does not re-prove" in res.message
+
+
+class _Nothing:
+    def proves(self, lo, hi):
+        return np.zeros(len(lo), bool)
 
 
 def test_every_leaf_the_directed_mean_value_test_proves_arb_proves_too(centred, monkeypatch):
@@ -66,6 +73,7 @@ def test_every_leaf_the_directed_mean_value_test_proves_arb_proves_too(centred, 
     by_mv = leaves._mean_value_fast(lo[live], hi[live])
     with monkeypatch.context() as m:  # the natural enclosures alone
         m.setattr(leaves, "_mean_value_fast", lambda lo, hi: np.zeros(len(lo), bool))
+        m.setattr(leaves, "taylor", _Nothing())  # nor the Taylor test (checker.taylor)
         natural = leaves.fast(lo, hi, np.where(live, BOUNDED, -1)) & live
     only_mv = np.flatnonzero(live)[by_mv & ~natural[live]]
     assert only_mv.size > 20  # the mean-value form decides leaves the natural one cannot
