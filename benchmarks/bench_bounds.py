@@ -18,6 +18,10 @@ A. the brief's 6-dimensional problem: inf ||grad_q J|| for N = 2 robots, no obst
 B. a converging reference: one robot, target fixed at (4, 0), inf ||grad_q J|| = 2 |n - r_s|
    over {J >= delta} in the workspace; known answer 2 sqrt(delta); gaps 1e-2 .. 1e-4.
 C. enclosure throughput of the compiled evaluators (boxes per second).
+D. paper-fig3's ``sup beta' ||grad_x J|| ||x||`` over F3 (Lemma 6, eq 49; 6-D): the centred
+   contracted run against the same with ``taylor=True`` (second-order Taylor bound of ``log f``
+   and the monotonicity test, ``bounds.taylor``), at equal box budgets, gap 1e-3; CPU seconds,
+   and the checker's replay of the coarsened ``taylor`` tree (its own tests, ``checker.taylor``).
 
 Every figure is measured in this run; peak memory is the process's peak resident set size.
 """
@@ -25,6 +29,7 @@ Every figure is measured in this run; peak memory is the process's peak resident
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import resource
 import sys
@@ -37,13 +42,20 @@ import sympy as sp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from canav_verify.bounds import _compile  # noqa: E402
-from canav_verify.bounds.engine import bound_inf  # noqa: E402
+from canav_verify.bounds.coarsen import coarsen  # noqa: E402
+from canav_verify.bounds.engine import bound_inf, bound_sup  # noqa: E402
 from canav_verify.bounds.frames import reduce_rotation, relative_to_target  # noqa: E402
+from canav_verify.bounds.options import SearchOptions  # noqa: E402
 from canav_verify.bounds.region import Region  # noqa: E402
 from canav_verify.bounds.replay import replay  # noqa: E402
 from canav_verify.certificates import paper_regions as pr  # noqa: E402
+from canav_verify.certificates.quantities import paper_quantities  # noqa: E402
+from canav_verify.checker.leaf_replay import replay_tree  # noqa: E402
+from canav_verify.checker.tree_reader import read_tree  # noqa: E402
+from canav_verify.pipeline import prepare  # noqa: E402
+from canav_verify.scenarios import load_scenario  # noqa: E402
 from canav_verify.symbolic.model import build_model  # noqa: E402
-from canav_verify.symbolic.spec import ModelSpec  # noqa: E402
+from canav_verify.symbolic.spec import ModelSpec, exact  # noqa: E402
 
 
 def peak_mb() -> float:
@@ -83,6 +95,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=float, default=10.0, help="seconds per run of problem A")
     ap.add_argument("--no-replay", action="store_true", help="skip the replay of problem A")
+    ap.add_argument("--taylor-boxes", type=int, default=200_000,
+                    help="box budget of each run of problem D (0: skip it)")
     args = ap.parse_args(argv)
 
     print("== A. inf ||grad_q J||, N = 2, 6 dimensions, target gap 1e-3 ==")
@@ -162,7 +176,35 @@ def main(argv=None):
             dt = (time.perf_counter() - t) / 3
             row.append(f"{label} {n / dt:,.0f}/s")
         print(f"  batch {n:>6,d}: " + "; ".join(row))
+    if args.taylor_boxes:
+        problem_d(args.taylor_boxes)
     print(f"\npeak RSS of the whole run: {peak_mb():.0f} MB")
+
+
+def problem_d(max_boxes: int):
+    """paper-fig3's sup beta' ||grad_x J|| ||x||: centred contracted runs with and without the
+    Taylor bound and monotonicity test, and the checker's replay of the Taylor tree."""
+    print(f"\n== D. paper-fig3 sup beta' ||grad_x J|| ||x|| (eq 49), {max_boxes:,d} boxes, "
+          "gap 1e-3 ==")
+    ws = load_scenario("paper-fig3")
+    c = ws.certification
+    (spec,) = [q for q in paper_quantities(prepare(ws), delta=exact(c.delta, "delta"),
+                                           epsilon=exact(c.epsilon, "epsilon"))
+               if q.name == "sup_beta_grad_x_J_norm_x"]
+    opts = SearchOptions(budget_s=1800, max_boxes=max_boxes, gap=1e-3, seed=c.seed,
+                         split="absolute", centered=True, contract=True)
+    for label, o in (("centred+contracted", opts),
+                     ("+taylor (batch 4096)", opts.replace(taylor=True, batch=4096))):
+        t = time.process_time()
+        b = bound_sup(spec.expr, spec.region, options=o)
+        print(f"  {label:22s} {fmt_bracket(b)}; CPU {time.process_time() - t:.1f} s")
+    tree = coarsen(b.proof, spec.region, spec.expr, b.upper)
+    t = time.process_time()
+    r = replay_tree(read_tree(json.loads(json.dumps(tree.to_dict()))), [spec.expr],
+                    spec.region, b.upper)
+    print(f"  checker replay of the taylor tree: ok={r.ok} {r.n_leaves:,d} leaves and "
+          f"{r.n_contractions:,d} contraction records in {time.process_time() - t:.1f} s CPU "
+          f"(fast path {r.n_fast:,d}, refined {r.n_refined})")
 
 
 if __name__ == "__main__":

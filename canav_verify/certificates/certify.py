@@ -335,13 +335,16 @@ def _runs(run, forms, spec, options):
             tuned["cut_gap"] = CUT_GAP
         if contract and "pattern" in flags:
             tuned.update(pattern=True, n_starts=0)
+        boxes = options.max_boxes
+        if "taylor" in flags:  # issues 16, 21: its Hessians pay numpy's per-call cost per batch
+            tuned["batch"] = TAYLOR_BATCH
+            boxes = max(boxes, TAYLOR_MIN_BOXES)
         run_kind = _transformed(run, "log" in flags)
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run_kind(forms, spec.region, options=options.replace(
                 centered="centered" in flags, contract=contract, split=split,
-                vertex="vertex" in flags, taylor="taylor" in flags, max_boxes=min(
-                    options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
-                **tuned))
+                vertex="vertex" in flags, taylor="taylor" in flags,
+                max_boxes=min(boxes, MAX_CONTRACTIONS) if contract else boxes, **tuned))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
                 raise  # only a refused centred form (a jump, an underivable atan2) is left out
@@ -353,7 +356,7 @@ def _runs(run, forms, spec, options):
             tried = b.seconds
             b = run_kind(forms, spec.region, options=options.replace(
                 centered="centered" in flags, split=split, vertex="vertex" in flags,
-                taylor="taylor" in flags))
+                taylor="taylor" in flags, max_boxes=boxes))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
         runs.append(b)
         kinds.append(kind)
@@ -387,6 +390,16 @@ def _vertex_fits(forms, spec) -> bool:
     return spec.kind == "sup" and any(vertex_parts(f, spec.region.symbols) is not None
                                       for f in forms)
 
+
+TAYLOR_MIN_BOXES = 200_000
+"""A ``"+taylor"`` run's box budget is at least this (the bundled budget is 20,000): paper-fig3's
+``sup beta' ||grad_x J|| ||x||`` converges at 156,203 boxes, paper-fig5's at 83,693. A floor,
+not a factor: only the runs that keep the flag pay (not ref-three-robots, one robot, paper-fig4),
+and the CLI's default 200,000 is unchanged."""
+
+TAYLOR_BATCH = 4096
+"""Boxes bisected per step in a ``"+taylor"`` run: paper-fig3's ``sup beta' ||grad_x J|| ||x||``
+converges in 156,203 boxes and 8.2 s of CPU, against 157,103 and 11.0 s at the default 1024."""
 
 TAYLOR_MAX_DIM = 6
 """The ``"+taylor"`` flag is dropped above this many dimensions: ref-three-robots' 8-D ``sup

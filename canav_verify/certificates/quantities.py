@@ -73,10 +73,11 @@ ENGINE_OPTIONS = {
     # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
     # + taylor (issues 16, 21; bounds.taylor: second-order bound of log f and the monotonicity
     # test; one robot's form has an Abs, so it stays centred+contracted): paper-fig3 0.71 (20k
-    # boxes) / 0.37 (200k) -> 8.8e-4 converged in 157k boxes (14.5 s, replay 8.8 s); paper-fig5
-    # 0.85 (20k) -> 5.5e-4 in 84k; ref-two-robots-certified 0.29 -> 7.8e-2 (200k: its sup is
-    # where a robot sits on the target, grad_x J's singular set); ref-two-robots-one-obstacle
-    # 0.61 -> 0.26 (300k)
+    # boxes, 1.3 s CPU) / 0.37 (200k) -> 8.8e-4 converged in 156k boxes (8.3 s CPU, replay 4.1 s);
+    # paper-fig5 0.85 -> 5.5e-4 in 84k (8.0 s); at 200k boxes ref-two-robots-certified 0.29 ->
+    # 8.0e-2 (its sup is where a robot sits on the target, grad_x J's singular set) and
+    # ref-two-robots-one-obstacle 0.61 -> 0.32 (its x-gradient at the sup is 2.5x paper-fig3's:
+    # the Taylor bound is first order in x on the target disc's edge)
     "sup_beta_grad_x_J_norm_x": ("centered+contracted+taylor",),
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
@@ -94,7 +95,8 @@ also bounds a sup of a norm of affine vectors times factors at the box's vertice
 (:mod:`canav_verify.bounds.vertex`); ``"+taylor"`` also bounds a sup of a product of clamps and
 norms by the second-order Taylor form of its log and drops the boxes the monotonicity test
 proves hold no maximiser (:mod:`canav_verify.bounds.taylor`, at most
-``certify.TAYLOR_MAX_DIM`` dimensions). A contracted run
+``certify.TAYLOR_MAX_DIM`` dimensions, at least ``certify.TAYLOR_MIN_BOXES`` boxes). A
+contracted run
 with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. A run that
 converges ends the list; of several runs the tighter sound side and the better witness side
@@ -105,8 +107,6 @@ ENGINE_BOXES: dict = {
     "sup_beta": 10,
     # the centred contracted run converges at 58-77k boxes on the two-robot worlds
     "sup_J": 4,
-    # with +taylor it converges at 157k boxes on paper-fig3 and 84k on paper-fig5
-    "sup_beta_grad_x_J_norm_x": 10,
 }
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""
