@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import mpmath
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.monotone import MonotoneTest
 from canav_verify.bounds.region import Region
 from canav_verify.bounds.taylor import SecondOrder, domain_terms, log_parts
+from canav_verify.certificates import certify as certify_module
 from canav_verify.errors import ArgumentError
 
 a, b = sp.symbols("a b")
@@ -112,3 +115,13 @@ def test_taylor_is_refused_for_an_inf_and_a_bad_shape():
         bound_sup(a + b, region, max_boxes=10, taylor=True)
     with pytest.raises(ArgumentError, match="taylor"):
         bound_sup(f, region, max_boxes=10, taylor=1)
+
+
+def test_certify_keeps_taylor_only_where_it_fits():
+    f, region = small_world(0)
+    spec = SimpleNamespace(kind="sup", region=region)
+    assert certify_module._taylor_fits(f, spec)
+    assert not certify_module._taylor_fits(f, SimpleNamespace(kind="inf", region=region))
+    assert not certify_module._taylor_fits(sp.Abs(a) * f, spec)  # one robot's Abs form
+    noisy = region.with_constraint(sp.erfc(a) <= 2)  # eq 51's erfc: outside the fast arithmetic
+    assert not certify_module._taylor_fits(f, SimpleNamespace(kind="sup", region=noisy))

@@ -56,6 +56,7 @@ from canav_verify.certificates.zero_gap import at_zero, natural_scale
 from canav_verify.checker.check import UNCHECKED
 from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.pipeline import prepare
+from canav_verify.symbolic.functions import UnitX, UnitY
 from canav_verify.symbolic.spec import exact
 from canav_verify.workspace import Workspace
 
@@ -407,10 +408,18 @@ beta' ||grad_x J|| ||x||`` at 20k boxes had the same sides with it, in 12.5 s in
 (its Hessian has 36 entries)."""
 
 
+_TAYLOR_REGION_HEADS = (sympy.Max, sympy.Min, sympy.Abs, UnitX, UnitY)
+
+
 def _taylor_fits(forms, spec) -> bool:
     """Whether a sup's first form is a product :mod:`canav_verify.bounds.taylor` takes, in at
-    most :data:`TAYLOR_MAX_DIM` dimensions."""
+    most :data:`TAYLOR_MAX_DIM` dimensions, over a region without eq 51's ``erfc`` or ``log``
+    (paper-fig4: its J costs 17x per box, and the checker's fast arithmetic cannot evaluate the
+    conjuncts the monotonicity test needs)."""
     if spec.kind != "sup" or spec.region.dim > TAYLOR_MAX_DIM:
+        return False
+    heads = sympy.sympify(spec.region.constraint).atoms(sympy.Function)
+    if not all(isinstance(h, _TAYLOR_REGION_HEADS) for h in heads):
         return False
     try:
         log_parts(_first(forms), spec.region.constraint)

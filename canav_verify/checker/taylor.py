@@ -40,7 +40,7 @@ from flint import arb, ctx
 from canav_verify.checker import directed_log
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import ArbInterval
-from canav_verify.checker.directed import Batch, from_floats
+from canav_verify.checker.directed import Batch, Unsupported, from_floats
 from canav_verify.symbolic.functions import UnitX, UnitY
 
 __all__ = ["TaylorTest", "log_form"]
@@ -191,7 +191,10 @@ class TaylorTest:
     def _monotone(self, lo, hi, plo, phi, c, H, Gc, Gn, analytic) -> np.ndarray:
         n, d = lo.shape
         if self.conj is not None:
-            T = self.conj.directed(*(from_floats(plo[:, j], phi[:, j]) for j in range(d)))
+            try:
+                T = self.conj.directed(*(from_floats(plo[:, j], phi[:, j]) for j in range(d)))
+            except Unsupported:  # a conjunct outside the fast arithmetic: arb decides
+                return np.zeros(n, dtype=bool)
             yes = np.stack([np.broadcast_to(v.yes, (n,)) for v in T], 1)
         else:
             yes = np.ones((n, 0), dtype=bool)
