@@ -34,6 +34,7 @@ from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
+from canav_verify.bounds.taylor import log_parts
 from canav_verify.bounds.transform import from_transformed, log_claim, log_forms
 from canav_verify.bounds.vertex import vertex_parts
 from canav_verify.bounds.witness import WitnessSearch
@@ -55,6 +56,7 @@ from canav_verify.certificates.zero_gap import at_zero, natural_scale
 from canav_verify.checker.check import UNCHECKED
 from canav_verify.errors import ArgumentError, CanavError
 from canav_verify.pipeline import prepare
+from canav_verify.symbolic.functions import UnitX, UnitY
 from canav_verify.symbolic.spec import exact
 from canav_verify.workspace import Workspace
 
@@ -323,6 +325,8 @@ def _runs(run, forms, spec, options):
             # the vertex bound needs sqrt(sum of squares of affine-times-factor sums); SymPy
             # folds a one-term component into a product (one robot's 4 q^2/Max(..)^2)
             flags, kind = _without(flags, ("vertex",))
+        if "taylor" in flags and not _taylor_fits(forms, spec):  # issues 16, 21 (bounds.taylor)
+            flags, kind = _without(flags, ("taylor",))
         contract = "contracted" in flags
         # "smear" (with "centered"): bisect where the gradient enclosure says the objective
         # varies most, never along a dimension it does not depend on (x for sup_beta)
@@ -332,13 +336,16 @@ def _runs(run, forms, spec, options):
             tuned["cut_gap"] = CUT_GAP
         if contract and "pattern" in flags:
             tuned.update(pattern=True, n_starts=0)
+        boxes = options.max_boxes
+        if "taylor" in flags:  # issues 16, 21: its Hessians pay numpy's per-call cost per batch
+            tuned["batch"] = TAYLOR_BATCH
+            boxes = max(boxes, TAYLOR_MIN_BOXES)
         run_kind = _transformed(run, "log" in flags)
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
             b = run_kind(forms, spec.region, options=options.replace(
                 centered="centered" in flags, contract=contract, split=split,
-                vertex="vertex" in flags, max_boxes=min(
-                    options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
-                **tuned))
+                vertex="vertex" in flags, taylor="taylor" in flags,
+                max_boxes=min(boxes, MAX_CONTRACTIONS) if contract else boxes, **tuned))
         except ArgumentError as exc:
             if "centered" not in flags or not str(exc).startswith("centered: the "):
                 raise  # only a refused centred form (a jump, an underivable atan2) is left out
@@ -349,7 +356,8 @@ def _runs(run, forms, spec, options):
             flags, kind = _without(flags, UNCONTRACTED)
             tried = b.seconds
             b = run_kind(forms, spec.region, options=options.replace(
-                centered="centered" in flags, split=split, vertex="vertex" in flags))
+                centered="centered" in flags, split=split, vertex="vertex" in flags,
+                taylor="taylor" in flags, max_boxes=boxes))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
         runs.append(b)
         kinds.append(kind)
@@ -382,6 +390,42 @@ def _vertex_fits(forms, spec) -> bool:
     forms = forms if isinstance(forms, tuple | list) else (forms,)
     return spec.kind == "sup" and any(vertex_parts(f, spec.region.symbols) is not None
                                       for f in forms)
+
+
+TAYLOR_MIN_BOXES = 200_000
+"""A ``"+taylor"`` run's box budget is at least this (the bundled budget is 20,000): paper-fig3's
+``sup beta' ||grad_x J|| ||x||`` converges at 156,203 boxes, paper-fig5's at 83,693. A floor,
+not a factor: only the runs that keep the flag pay (not ref-three-robots, one robot, paper-fig4),
+and the CLI's default 200,000 is unchanged."""
+
+TAYLOR_BATCH = 4096
+"""Boxes bisected per step in a ``"+taylor"`` run: paper-fig3's ``sup beta' ||grad_x J|| ||x||``
+converges in 156,203 boxes and 8.2 s of CPU, against 157,103 and 11.0 s at the default 1024."""
+
+TAYLOR_MAX_DIM = 6
+"""The ``"+taylor"`` flag is dropped above this many dimensions: ref-three-robots' 8-D ``sup
+beta' ||grad_x J|| ||x||`` at 20k boxes had the same sides with it, in 12.5 s instead of 3.6 s
+(its Hessian has 36 entries)."""
+
+
+_TAYLOR_REGION_HEADS = (sympy.Max, sympy.Min, sympy.Abs, UnitX, UnitY)
+
+
+def _taylor_fits(forms, spec) -> bool:
+    """Whether a sup's first form is a product :mod:`canav_verify.bounds.taylor` takes, in at
+    most :data:`TAYLOR_MAX_DIM` dimensions, over a region without eq 51's ``erfc`` or ``log``
+    (paper-fig4: its J costs 17x per box, and the checker's fast arithmetic cannot evaluate the
+    conjuncts the monotonicity test needs)."""
+    if spec.kind != "sup" or spec.region.dim > TAYLOR_MAX_DIM:
+        return False
+    heads = sympy.sympify(spec.region.constraint).atoms(sympy.Function)
+    if not all(isinstance(h, _TAYLOR_REGION_HEADS) for h in heads):
+        return False
+    try:
+        log_parts(_first(forms), spec.region.constraint)
+    except ArgumentError:
+        return False
+    return True
 
 
 def _transformed(run, log: bool):

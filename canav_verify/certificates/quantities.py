@@ -72,7 +72,14 @@ ENGINE_OPTIONS = {
     "inf_eps_ij": ("original", "centered"),
     # paper-fig2 (original, centered) 2.3e-3 in 2 x 200k boxes -> 9.9e-4 in 6.4k; paper-fig3
     # 0.53 -> 0.37 (smear: 0.91, the objective depends on every dimension)
-    "sup_beta_grad_x_J_norm_x": ("centered+contracted",),
+    # + taylor (issues 16, 21; bounds.taylor: second-order bound of log f and the monotonicity
+    # test; one robot's form has an Abs, so it stays centred+contracted): paper-fig3 0.71 (20k
+    # boxes, 1.3 s CPU) / 0.37 (200k) -> 8.8e-4 converged in 156k boxes (8.3 s CPU, replay 4.1 s);
+    # paper-fig5 0.85 -> 5.5e-4 in 84k (8.0 s); at 200k boxes ref-two-robots-certified 0.29 ->
+    # 8.0e-2 (its sup is where a robot sits on the target, grad_x J's singular set) and
+    # ref-two-robots-one-obstacle 0.61 -> 0.32 (its x-gradient at the sup is 2.5x paper-fig3's:
+    # the Taylor bound is first order in x on the target disc's edge)
+    "sup_beta_grad_x_J_norm_x": ("centered+contracted+taylor",),
 }
 """Per quantity, the engine runs ``certify`` makes, in order (default: ``("original",)``):
 ``"original"`` is the natural interval enclosure, ``"centered"`` adds the mean-value forms and the
@@ -86,7 +93,11 @@ for the compass witness search with boundary restoration and pattern moves; ``"+
 ``g = log f``, the sum of the logs of the product's factors, with the gap target absolute on
 ``g``, and records the transform (:mod:`canav_verify.bounds.transform`); ``"+vertex"``
 also bounds a sup of a norm of affine vectors times factors at the box's vertices
-(:mod:`canav_verify.bounds.vertex`). A contracted run
+(:mod:`canav_verify.bounds.vertex`); ``"+taylor"`` also bounds a sup of a product of clamps and
+norms by the second-order Taylor form of its log and drops the boxes the monotonicity test
+proves hold no maximiser (:mod:`canav_verify.bounds.taylor`, at most
+``certify.TAYLOR_MAX_DIM`` dimensions, at least ``certify.TAYLOR_MIN_BOXES`` boxes). A
+contracted run
 with more than
 ``certify.MAX_CONTRACTIONS`` records is replaced by the same run without contraction. A run that
 converges ends the list; of several runs the tighter sound side and the better witness side
