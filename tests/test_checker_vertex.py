@@ -78,7 +78,9 @@ def test_inf_or_another_shape_is_refused_by_the_engine():
 def _replays_and_refuses(spec_expr, region, b, tree):
     res = replay_tree(tree, [spec_expr], region, b.upper)
     assert res.ok, res.message
-    claim = b.lower + 0.5 * (b.upper - b.lower)
+    # a claim below the witness value (a value f takes in the region) is false: refused, even
+    # with the replay's refinement and the disc-cut vertex test
+    claim = b.lower * (1 - 1e-9)
     worse = replay_tree(tree, [spec_expr], region, claim)
     assert not worse.ok and "does not re-prove" in worse.message
     return res

@@ -47,6 +47,7 @@ from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
 from canav_verify.bounds.compass import compass_search
 from canav_verify.bounds.contractor import box_contractor, relations
+from canav_verify.bounds.disc_clip import discs_of
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
@@ -740,7 +741,8 @@ def _with_vertex(g_box, forms, region: Region, kind: str):
     if kind != "sup" or not any(p is not None for p in parts):
         raise ArgumentError("vertex: needs a sup of a norm of affine vectors times factors "
                             "(bounds.vertex)")
-    ups = [vertex_evaluator(region.symbols, p) for p in parts if p is not None]
+    discs = discs_of(region.constraint, region.symbols)  # issues 16, 21: the wall's disc
+    ups = [vertex_evaluator(region.symbols, p, discs=discs) for p in parts if p is not None]
 
     def boxed(lo, hi):
         a, b, sm = g_box(lo, hi)

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from canav_verify.bounds.disc_clip import Disc, clipped_vertices
 from canav_verify.errors import ArgumentError
 from canav_verify.intervals.arith import Interval, sqr, sqrt
 from canav_verify.intervals.printer import interval_lambdify
@@ -101,7 +102,50 @@ def _column(x, n):
     return Interval(np.broadcast_to(x.lo, (n,)), np.broadcast_to(x.hi, (n,)))
 
 
-def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active: int = 3):
+def _candidates(lo, hi, dims, discs):
+    """The candidate points of every box: ``(zlo, zhi)`` of shape ``(V * n, d)`` (rows
+    ``v * n + i``: box ``i``, candidate ``v``), the boxes shrunk to their candidates' hull
+    (``slo, shi``) and the boxes that miss a disc (``dead``).
+
+    A dimension of ``dims`` in no disc is taken at both ends; a pair in a disc at the vertices
+    of :func:`.disc_clip.clipped_vertices` (intervals), padded by repeating the first one."""
+    n, d = lo.shape
+    slo, shi = lo.copy(), hi.copy()
+    dead = np.zeros(n, dtype=bool)
+    axes = []  # per factor of the product: (columns, [(lo_k, hi_k) arrays of shape (n, cols)])
+    in_disc = set()
+    for disc in discs:
+        vlo, vhi, valid = clipped_vertices(lo, hi, disc)
+        dead |= ~valid.any(axis=1)
+        order = np.argsort(~valid, axis=1, kind="stable")
+        m = max(int(valid.sum(axis=1).max()), 1)
+        take = order[:, :m]
+        ok = np.take_along_axis(valid, take, 1)
+        first = take[:, :1]
+        take = np.where(ok, take, first)
+        plo = np.take_along_axis(vlo, take[:, :, None], 1)
+        phi = np.take_along_axis(vhi, take[:, :, None], 1)
+        live = ~dead
+        cols = list(disc.dims)
+        for c, j in enumerate(cols):
+            slo[live, j] = np.maximum(lo[live, j], plo[live, :, c].min(axis=1))
+            shi[live, j] = np.minimum(hi[live, j], phi[live, :, c].max(axis=1))
+        axes.append((cols, [(plo[:, k], phi[:, k]) for k in range(m)]))
+        in_disc |= set(cols)
+    for j in dims:
+        if j not in in_disc:
+            axes.append(([j], [(lo[:, [j]], lo[:, [j]]), (hi[:, [j]], hi[:, [j]])]))
+    V = int(np.prod([len(a[1]) for a in axes])) if axes else 1
+    zlo, zhi = np.tile(lo, (V, 1)), np.tile(hi, (V, 1))
+    for v, pick in enumerate(itertools.product(*(range(len(a[1])) for a in axes))):
+        rows = slice(v * n, (v + 1) * n)
+        for (cols, pts), k in zip(axes, pick, strict=True):
+            zlo[rows, cols], zhi[rows, cols] = pts[k]
+    return zlo, zhi, V, slo, shi, dead
+
+
+def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active: int = 3,
+                     discs: Sequence[Disc] = ()):
     """``upper(lo, hi) -> hi_f``: the vertex bound of ``f`` on each box (shape ``(n,)``).
 
     Parameters
@@ -112,11 +156,17 @@ def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active
     active : int, keyword-only
         How many factors (per box, those whose interval contributes most at the box's first
         vertex) are taken at their vertices; the others enter as intervals.
+    discs : sequence of Disc, keyword-only
+        Disc constraints of the region (:func:`.disc_clip.discs_of`): a pair of ``parts.dims``
+        in one is taken at the vertices of a polygon holding the box's part of the disc
+        instead of the box's corners (the bound then holds on the box's part of the region
+        only, which is all a sup over the region needs).
     """
     if isinstance(active, bool) or not isinstance(active, int) or not 0 <= active <= 8:
         raise ArgumentError(f"active: must be an integer in [0, 8], got {active!r}")
     symbols = list(symbols)
     d, K, C = len(symbols), len(parts.factors), len(parts.coeffs)
+    discs = tuple(c for c in discs if set(c.dims) <= set(parts.dims))
     u_fn = interval_lambdify(symbols, list(parts.factors), name="vertex_factors")
     a_fn = interval_lambdify(symbols, [a for row in parts.coeffs for a in row],
                              name="vertex_coeffs")
@@ -126,16 +176,10 @@ def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active
         lo = np.asarray(lo, dtype=np.float64)
         hi = np.asarray(hi, dtype=np.float64)
         n = lo.shape[0]
-        U = [_column(u, n) for u in u_fn(*(Interval(lo[:, j], hi[:, j]) for j in range(d)))]
+        zlo, zhi, V, slo, shi, dead = _candidates(lo, hi, parts.dims, discs)
+        U = [_column(u, n) for u in u_fn(*(Interval(slo[:, j], shi[:, j]) for j in range(d)))]
         ulo = np.stack([u.lo for u in U], 1)
         uhi = np.stack([u.hi for u in U], 1)
-        # every vertex of every box at once: rows v * n + i (box i, vertex v)
-        bits = np.array(list(itertools.product((0, 1), repeat=len(parts.dims))), dtype=bool)
-        V = len(bits)
-        zlo, zhi = np.tile(lo, (V, 1)), np.tile(hi, (V, 1))
-        for col, j in enumerate(parts.dims):
-            end = np.where(np.repeat(bits[:, col], n), zhi[:, j], zlo[:, j])
-            zlo[:, j] = zhi[:, j] = end
         A = [_column(a, V * n) for a in a_fn(*(Interval(zlo[:, j], zhi[:, j])
                                                for j in range(d)))]  # A[c * K + k]
         alo = np.stack([a.lo for a in A], 1).reshape(V * n, C, K)
@@ -171,6 +215,6 @@ def vertex_evaluator(symbols: Sequence[sp.Symbol], parts: VertexParts, *, active
                     g = g + a_act[c][i] * u[i]
                 s = s + sqr(g)
             best = np.maximum(best, sqrt(s).hi)
-        return best.reshape(V, n).max(axis=0)
+        return np.where(dead, -np.inf, best.reshape(V, n).max(axis=0))
 
     return upper

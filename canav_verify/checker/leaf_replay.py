@@ -8,7 +8,7 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   from the tree's multipliers proves it on the box's part of the region (``g_k <= 0`` are the
   constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``; a sup of
-  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path).
+  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`).
 
 Fast path first (``arith="auto"``): the natural enclosures of the objective forms and of the
 constraint, then the mean-value forms, are evaluated for all leaves at once in the checker's
@@ -127,6 +127,7 @@ class _Leaves:
         self.F = self.R = None
         self.mv = None  # mean-value code, compiled on first need
         self.vertex = None  # vertex tests (.vertex), built on first need
+        self.constraint = c  # issues 16, 21: the vertex test cuts off the wall's discs
         if not self.trivial:
             self.F = arb_code(self.syms, forms, name="objective")
             self.relaxed = _relaxed(forms, c, kind, multipliers)
@@ -192,7 +193,19 @@ class _Leaves:
                 return True
             if self._outside(arith, args):
                 return True
-        return code != OUTSIDE and any(self._mean_value(a, lo, hi) for a in _SIDES)
+        return code != OUTSIDE and (any(self._mean_value(a, lo, hi) for a in _SIDES)
+                                    or self._vertex_arb(lo, hi))
+
+    def _vertex_tests(self) -> list:
+        if self.vertex is None:
+            self.vertex = [VertexTest(f, self.syms, self.claim, self.constraint)
+                           for f in self.forms]
+        return self.vertex
+
+    def _vertex_arb(self, lo, hi) -> bool:
+        """The vertex test in arb (issues 16, 21: the arb-only path had none)."""
+        return not self.trivial and self.kind == "sup" and any(
+            v.proves_arb(lo, hi) for v in self._vertex_tests())
 
     def fast(self, lo, hi, codes, chunk: int = 32768) -> np.ndarray:
         """Which boxes the directed-rounding natural enclosures decide (a boolean array)."""
@@ -231,10 +244,8 @@ class _Leaves:
                 pass  # an operation outside the fast arithmetic: arb decides these
         todo = bounded & ~ok
         if not self.trivial and self.kind == "sup" and todo.any():
-            if self.vertex is None:
-                self.vertex = [VertexTest(f, self.syms, self.claim) for f in self.forms]
             try:
-                for v in self.vertex:
+                for v in self._vertex_tests():
                     ok[todo] |= v.proves(lo[todo], hi[todo])
             except Unsupported:
                 pass
