@@ -185,6 +185,55 @@ def _along_wall(g: SeedGeometry, phase: float) -> list[np.ndarray]:
     return [np.array(rho)[:, None] * np.stack([np.cos(a), np.sin(a)], axis=1)]
 
 
+def _circles(g: SeedGeometry, i: int) -> list[tuple[np.ndarray, float, float]]:
+    """Robot i's constraint circles ``beta'_ij = epsilon``: ``(centre, radius, side)``, side
+    ``-1`` for the boundary (inside is feasible), ``+1`` for an obstacle."""
+    eps = g.epsilon or 0.0
+    r0 = g.robot_radii[i]
+    out = []
+    if (g.R - r0) ** 2 - eps > 0:
+        out.append((np.zeros(2), math.sqrt((g.R - r0) ** 2 - eps), -1.0))
+    out += [(np.array([cx, cy]), math.sqrt((r0 + r) ** 2 + eps), 1.0)
+            for cx, cy, r in g.obstacles]
+    return out
+
+
+def _corners(g: SeedGeometry) -> list[np.ndarray]:
+    """Every robot at a corner of its region, where two of its circles ``beta'_ij = epsilon``
+    cross (the boundary and an obstacle, or two obstacles), the robots at distinct corners
+    (issue 16: paper-fig5's sup ||grad beta'||/beta' has both robots at the corners of the
+    boundary and the small obstacle near it, 25.548; the other seeds reached 25.341)."""
+    per = []
+    for i in range(g.n_robots):
+        pts = []
+        for (c1, r1, s1), (c2, r2, s2) in itertools.combinations(_circles(g, i), 2):
+            v = c2 - c1
+            dist = float(np.hypot(*v))
+            if not abs(r1 - r2) < dist < r1 + r2:
+                continue
+            a = (r1**2 - r2**2 + dist**2) / (2 * dist)
+            h = math.sqrt(max(r1**2 - a**2, 0.0))
+            u = v / dist
+            for sign in (1.0, -1.0):
+                p = c1 + a * u + sign * h * np.array([-u[1], u[0]])
+                inward = sum(s * (p - c) / r for c, r, s in ((c1, r1, s1), (c2, r2, s2)))
+                pts.append(p + _INWARD * max(1.0, float(np.hypot(*p))) * inward)
+        per.append(pts)
+    if any(not p for p in per):
+        return []
+    out = []
+    for pick in itertools.product(*(range(len(p)) for p in per)):
+        if len(set(pick)) == len(pick) or g.n_robots == 1:
+            out.append(np.array([per[i][k] for i, k in enumerate(pick)]))
+        if len(out) >= _MAX_CORNERS:
+            break
+    return out
+
+
+_MAX_CORNERS = 512
+"""At most this many corner layouts (:func:`_corners`)."""
+
+
 def seed_points(g: SeedGeometry, names, *, n_directions: int = 8) -> np.ndarray:
     """Seeds as an array of shape ``(k, len(names))`` in the order of ``names``.
 
@@ -209,7 +258,9 @@ def seed_points(g: SeedGeometry, names, *, n_directions: int = 8) -> np.ndarray:
     if not want <= set(names):
         raise ArgumentError(f"names: expected every robot coordinate {sorted(want)}, got {names}")
     configs = []  # (positions (N, 2), target (2,))
+    corners = _corners(g)
     for x in _targets(g):
+        configs += [(p, x) for p in corners]
         for k, u in enumerate(_directions(n_directions)):
             configs += [(p, x) for p in _chains(g, x, u)]
             phase = 2 * np.pi * k / n_directions
