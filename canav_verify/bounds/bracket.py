@@ -104,6 +104,11 @@ class Bracket:
     transform : {"log"} or None
         The monotone transform the sound side was bounded through (:mod:`.transform`): the
         tree proves ``g = log f <= log(upper)``, not ``f <= upper`` directly.
+    reduction : {"rotation"} or None
+        The relaxed region the sound side's tree is over (issue 16): ``"rotation"``, the
+        region's rotation-invariant conjuncts with the rotation about the model's origin fixed
+        (:func:`canav_verify.bounds.frames.reduce_rotation`); the witness side stays the
+        original region's.
     """
 
     kind: str
@@ -118,6 +123,7 @@ class Bracket:
     message: str = ""
     proof: ProofTree | None = field(default=None, repr=False, compare=False)
     transform: str | None = None
+    reduction: str | None = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -126,6 +132,9 @@ class Bracket:
             raise ArgumentError(f"status: must be one of {STATUSES}, got {self.status!r}")
         if self.transform not in (None, "log"):
             raise ArgumentError(f"transform: must be None or 'log', got {self.transform!r}")
+        if self.reduction not in (None, "rotation"):
+            raise ArgumentError(f"reduction: must be None or 'rotation', got "
+                                f"{self.reduction!r}")
         lo, hi = float(self.lower), float(self.upper)
         if math.isnan(lo) or math.isnan(hi):
             raise ArgumentError(f"lower/upper: NaN in bracket [{lo!r}, {hi!r}]")
@@ -217,6 +226,7 @@ class Bracket:
             "seconds": float(self.seconds),
             "status": self.status,
             "transform": self.transform,
+            **({"reduction": self.reduction} if self.reduction else {}),
         }
 
     @classmethod
@@ -237,6 +247,6 @@ class Bracket:
                        upper=float_from_json(data["upper"]), witness=witness,
                        method=data["method"], boxes=int(data["boxes"]),
                        seconds=float(data["seconds"]), status=data["status"],
-                       transform=data.get("transform"))
+                       transform=data.get("transform"), reduction=data.get("reduction"))
         except KeyError as err:
             raise ArgumentError(f"data: missing bracket field {err.args[0]!r}") from err

@@ -32,6 +32,7 @@ from canav_verify.bounds import _compile
 from canav_verify.bounds.bracket import certificate_status
 from canav_verify.bounds.coarsen import coarsen
 from canav_verify.bounds.engine import bound_inf, bound_sup
+from canav_verify.bounds.frames import reduce_rotation
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.seeds import SeedGeometry, seed_points
 from canav_verify.bounds.transform import from_transformed, log_claim, log_forms
@@ -189,7 +190,7 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                          "skipped: the sup is +inf at the exact critical point of J in the "
                          "region (see exact_witness), so no sound side can be lower")
         if b is None:
-            b = _best_of(*_runs(run, forms, spec, options))
+            b = _best_of(*_runs(run, forms, spec, options), gap=gap)
             b = _seeded(b, spec, forms, geometry, gap)
             if spec.name.startswith("inf_eps_ij:"):  # issue 16: its inf is interior
                 b = widened(b, spec, _first(forms), seed=seed, gap=gap)
@@ -208,8 +209,9 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
         quantities[spec.name] = d
         if b.proof is not None and math.isfinite(b.sound):
             # a transformed bracket's tree proves g = log f <= log(upper) (bounds.transform)
-            tree = coarsen(b.proof, spec.region, _last(log_forms(forms)), log_claim(b.sound)) \
-                if b.transform == "log" else coarsen(b.proof, spec.region, _last(forms), b.sound)
+            where = _proof_region(spec, forms, b)
+            tree = coarsen(b.proof, where, _last(log_forms(forms)), log_claim(b.sound)) \
+                if b.transform == "log" else coarsen(b.proof, where, _last(forms), b.sound)
             proofs[spec.name] = tree.to_dict()
         timings[spec.name] = b.seconds
         done_w += spec.weight
@@ -333,8 +335,13 @@ def _runs(run, forms, spec, options):
         if contract and "pattern" in flags:
             tuned.update(pattern=True, n_starts=0)
         run_kind = _transformed(run, "log" in flags)
+        region = spec.region
+        if "rotation" in flags:  # issue 16: the rotation-reduced region (sound side only)
+            region = _rotation_region(spec, forms)
+            if region is None:
+                continue  # not proved invariant (obstacles): the run is left out
         try:  # a contracted run stops at MAX_CONTRACTIONS boxes: at most as many records
-            b = run_kind(forms, spec.region, options=options.replace(
+            b = run_kind(forms, region, options=options.replace(
                 centered="centered" in flags, contract=contract, split=split,
                 vertex="vertex" in flags, max_boxes=min(
                     options.max_boxes, MAX_CONTRACTIONS) if contract else options.max_boxes,
@@ -348,9 +355,15 @@ def _runs(run, forms, spec, options):
                    f"checker re-proves at most {MAX_CONTRACTIONS} in its time); rerun without")
             flags, kind = _without(flags, UNCONTRACTED)
             tried = b.seconds
-            b = run_kind(forms, spec.region, options=options.replace(
+            b = run_kind(forms, region, options=options.replace(
                 centered="centered" in flags, split=split, vertex="vertex" in flags))
             b = dataclasses.replace(b, message=f"{b.message}; {why}", seconds=b.seconds + tried)
+        if "rotation" in flags:  # its witnesses need not lie in the region: none kept
+            b = dataclasses.replace(
+                b, lower=-math.inf if spec.kind == "sup" else b.lower, witness=None,
+                region=spec.region.name,
+                reduction="rotation", status="budget" if b.status == "converged" else b.status,
+                message=f"{b.message}; over the rotation-reduced region (sound side only)")
         runs.append(b)
         kinds.append(kind)
         if b.status in ("converged", "empty-region"):
@@ -375,6 +388,24 @@ def _without(flags, drop) -> tuple[list, str]:
     """``flags`` without those in ``drop`` (``["original"]`` if none is left), and its kind."""
     kept = [f for f in flags if f not in drop] or ["original"]
     return kept, "+".join(kept)
+
+
+def _rotation_region(spec, forms):
+    """The region relaxed to its rotation-invariant conjuncts with the rotation about the
+    model's origin fixed (:func:`canav_verify.bounds.frames.reduce_rotation`; sups only), or
+    None when the objective is not proved invariant (an obstacle breaks the symmetry)."""
+    moving = [s for s in spec.region.symbols if s.name.startswith("q")]
+    if spec.kind != "sup" or not moving:
+        return None
+    try:
+        return reduce_rotation(spec.region, forms, moving)[0]
+    except ArgumentError:
+        return None
+
+
+def _proof_region(spec, forms, b):
+    """The region a bracket's tree is over (the reduced one for ``reduction="rotation"``)."""
+    return _rotation_region(spec, forms) if b.reduction == "rotation" else spec.region
 
 
 def _vertex_fits(forms, spec) -> bool:
@@ -427,11 +458,12 @@ def _replayable(b) -> bool:
     return not capped and _n_records(b) <= MAX_CONTRACTIONS
 
 
-def _best_of(runs, kinds):
+def _best_of(runs, kinds, gap: float | None = None):
     """The run with the tightest sound side, with the best witness side of all the runs.
 
-    Every run is over the same region, so each sound side is sound and each witness is a
-    certainly feasible point: the tightest of each is kept (the proof tree is the sound side's).
+    Every run is over the same region (or a relaxation of it, for its sound side only), so each
+    sound side is sound and each witness is a certainly feasible point: the tightest of each is
+    kept (the proof tree is the sound side's). With ``gap``, a combination within it converged.
     """
     if len(runs) == 1:
         return runs[0] if kinds[0] == "original" else dataclasses.replace(
@@ -442,8 +474,11 @@ def _best_of(runs, kinds):
     b, bw = runs[k], runs[w]
     side = {"lower": bw.lower} if sup else {"upper": bw.upper}
     status = "converged" if any(r.status == "converged" for r in runs) else b.status
+    out = dataclasses.replace(b, **side, witness=bw.witness)
+    if gap is not None and status == "budget" and out.relative_gap <= gap:
+        status = "converged"  # issue 16: a reduced run's sound side, another run's witness
     return dataclasses.replace(
-        b, **side, witness=bw.witness, boxes=sum(r.boxes for r in runs),
+        out, boxes=sum(r.boxes for r in runs),
         seconds=sum(r.seconds for r in runs), status=status,
         method=f"{b.method} ({kinds[k]}; runs: {', '.join(kinds)})",
         message=f"{b.message}; runs {', '.join(kinds)}: sound side from {kinds[k]}, witness "
@@ -467,6 +502,9 @@ def _source(spec, forms, b) -> str:
         text += "; bounded through g = log f = sum of the logs of its factors (monotone)"
     if "contracted" in run:
         text += "; HC4 contraction (region constraints and objective cut, recorded)"
+    if "rotation" in run:
+        text += ("; over the rotation-reduced region (rotation-invariant conjuncts, the "
+                 "rotation about the workspace centre fixed)")
     return text
 
 

@@ -48,13 +48,22 @@ ENGINE_OPTIONS = {
     # (absolute split) -> 3.9e-2 (smear, replay 4.3 s)
     # + log (bound g = sum log Max(beta'_k, eps), bounds.transform): paper-fig3 0.49 at 20k boxes
     # -> 9.3e-4 converged in ~170k boxes (2.9 s), no contraction records
-    "sup_beta": ("centered+smear+log",),
+    # + a rotation-reduced run where the first stops short (issue 16; no obstacle: the
+    # maximisers form a circle about the workspace centre; bounds.frames.reduce_rotation, the
+    # checker's own reduction in checker.rotation): ref-two-robots-certified 1.4e-2 -> 5.6e-4
+    # (the reduced run converges in 4,195 boxes, 1.0 s; the witness stays the first run's)
+    "sup_beta": ("centered+smear+log", "centered+smear+log+rotation"),
     # paper-fig2 8.9e-3 (200k boxes) -> 8.1e-4 in 3.5k; paper-fig3 7.7e-2 -> 8.1e-3 (contracted
     # with the absolute split: 4.8e-2; replay 5.3 s)
     # + vertex (corner7: the max of ||sum_k u_k grad beta'_k|| over a box is at a vertex,
     # bounds.vertex; the checker's own vertex test re-proves the leaves): paper-fig3 20k boxes
     # 7.8e-2 -> 2.9e-2 (+3 s), 200k 8.1e-3 -> 4.4e-3 (66 s wall loaded, 199k records, +26 MB
     # certificate: not taken); ref-three-robots 20k 0.42 -> 0.26 (3.9 -> 17.5 s: 64 vertices)
+    # + the wall's disc cut off the vertices (round 8, bounds.disc_clip: every worst leaf
+    # straddled both robots' walls, its corners up to 2 m outside): paper-fig3 20k 2.7e-2 ->
+    # converged 3.0e-4 in 19,907 boxes (6.9 s); ref-two-robots-certified 2.5e-2 -> 6.4e-4,
+    # ref-two-robots-one-obstacle 2.3e-2 -> 1.7e-4; paper-fig5 2.1e-2 -> 1.3e-2 (with the corner
+    # seeds' witness 25.548; robots at the corners of the wall and a small obstacle): 2x boxes
     "sup_grad_beta_over_beta": ("centered+contracted+smear+vertex",),
     # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes; centred+contracted 9.0e-4 in 23k, but
     # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
@@ -83,7 +92,11 @@ records each contraction, which the checker re-proves); with ``"+contracted"``, 
 raises the objective cut (``certify.CUT_GAP``) and ``"+pattern"`` also swaps the SLSQP polish
 for the compass witness search with boundary restoration and pattern moves; ``"+log"`` bounds
 ``g = log f``, the sum of the logs of the product's factors, with the gap target absolute on
-``g``, and records the transform (:mod:`canav_verify.bounds.transform`); ``"+vertex"``
+``g``, and records the transform (:mod:`canav_verify.bounds.transform`); ``"+rotation"`` (a
+sup) bounds the sound side over the region relaxed to its rotation-invariant conjuncts with the
+rotation about the workspace centre fixed (:func:`canav_verify.bounds.frames.reduce_rotation`;
+left out when the objective is not proved invariant), keeps no witness of it and records the
+reduction; ``"+vertex"``
 also bounds a sup of a norm of affine vectors times factors at the box's vertices
 (:mod:`canav_verify.bounds.vertex`). A contracted run
 with more than
@@ -96,6 +109,9 @@ ENGINE_BOXES: dict = {
     "sup_beta": 10,
     # the centred contracted run converges at 58-77k boxes on the two-robot worlds
     "sup_J": 4,
+    # paper-fig5 (the wall and an obstacle cross): 20k boxes 1.3e-2, 40k 2.7e-4; paper-fig3
+    # converges at 19,907 boxes (a run stops at its gap)
+    "sup_grad_beta_over_beta": 2,
 }
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""

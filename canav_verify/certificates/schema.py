@@ -66,6 +66,8 @@ class BracketModel(_Strict):
     exact_witness: dict[str, Any] | None = None
     # issues 16, 21: the sound side bounded through g = log f (bounds.transform); the tree is g's
     transform: Literal["log"] | None = None
+    # issue 16: the sound side's tree is over the rotation-reduced region (bounds.frames)
+    reduction: Literal["rotation"] | None = None
 
 
 class DerivedModel(_Strict):

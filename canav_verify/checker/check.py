@@ -63,6 +63,7 @@ from canav_verify.checker.rebuilt_regions import (
     required_emptiness,
     validity_region,
 )
+from canav_verify.checker.rotation import RotationError, rotation_reduced
 from canav_verify.checker.transformed import TransformError, transformed
 from canav_verify.checker.tree_reader import TreeError, read_tree
 from canav_verify.checker.unbounded_replay import verify_ray
@@ -248,6 +249,12 @@ def _check_sound_side(name, kind, expr, b, region, proof, prec, add):
             forms, sound = transformed(b.transform, kind, forms, sound)
         except TransformError as exc:
             add(f"{name}:sound-side", False, f"transform refused: {exc}")
+            return
+    if getattr(b, "reduction", None) == "rotation":  # issue 16: its own reduced region
+        try:
+            region = rotation_reduced(region, forms)
+        except RotationError as exc:
+            add(f"{name}:sound-side", False, f"reduction refused: {exc}")
             return
     res = replay_tree(tree, forms, region, sound, prec=prec, refine_depth=REFINE_DEPTH)
     add(f"{name}:sound-side", res.ok, res.message or f"{res.n_leaves} leaves re-proved "

@@ -116,11 +116,18 @@ class VertexTest:
         self.A = arb_code(self.syms, [a for row in coeffs for a in row], name="vertex_a")
 
     def proves(self, lo, hi) -> np.ndarray:
-        n, d = lo.shape
+        n = lo.shape[0]
         if not self.ok or n == 0:
             return np.zeros(n, dtype=bool)
+        ok = self._proves(lo, hi, self.discs)
+        if self.discs and not ok.all():  # the box's own corners where the cut did not prove
+            ok[~ok] = self._proves(lo[~ok], hi[~ok], ())
+        return ok
+
+    def _proves(self, lo, hi, discs) -> np.ndarray:
+        n, d = lo.shape
         K, C, m = self.K, self.C, min(_ACTIVE, self.K)
-        zlo, zhi, V, slo, shi, dead = _candidates(lo, hi, self.dims, self.discs)
+        zlo, zhi, V, slo, shi, dead = _candidates(lo, hi, self.dims, discs)
         U = [Batch(*(np.broadcast_to(np.asarray(e, np.float64), (n,)) for e in (u.lo, u.hi)))
              for u in self.U.directed(*(from_floats(slo[:, j], shi[:, j]) for j in range(d)))]
         ulo, uhi = np.stack([u.lo for u in U], 1), np.stack([u.hi for u in U], 1)
@@ -128,8 +135,8 @@ class VertexTest:
         alo = np.stack([np.broadcast_to(a.lo, (V * n,)) for a in A], 1).reshape(V * n, C, K)
         ahi = np.stack([np.broadcast_to(a.hi, (V * n,)) for a in A], 1).reshape(V * n, C, K)
         with np.errstate(invalid="ignore"):
-            score = np.nan_to_num((uhi - ulo) * np.maximum(abs(alo[:n]), abs(ahi[:n])).max(1),
-                                  nan=np.inf)
+            mag = np.maximum(abs(alo), abs(ahi)).reshape(V, n, C, K).max(axis=(0, 2))
+            score = np.nan_to_num((uhi - ulo) * mag, nan=np.inf)  # weigh most: at vertices
         act = np.argsort(-score, axis=1, kind="stable")[:, :m]
         free = np.ones((n, K), dtype=bool)
         np.put_along_axis(free, act, False, axis=1)
@@ -162,11 +169,13 @@ class VertexTest:
 
     def proves_arb(self, lo, hi) -> bool:
         """The same test on one leaf in intervals with exact arb end points."""
-        if not self.ok:
-            return False
+        return self.ok and (self._proves_arb(lo, hi, self.discs)
+                            or bool(self.discs) and self._proves_arb(lo, hi, ()))
+
+    def _proves_arb(self, lo, hi, discs) -> bool:
         box = [ArbInterval.from_floats(a, b) for a, b in zip(lo, hi, strict=True)]
         axes, covered, shrunk = [], set(), list(box)
-        for disc in self.discs:
+        for disc in discs:
             pts = clip_arb(lo, hi, disc)
             if not pts:
                 return True  # the leaf misses the disc: nothing of the region to bound
@@ -187,7 +196,7 @@ class VertexTest:
         K, C = self.K, self.C
         t = arb(self.claim) * arb(self.claim)
         limit = t.lower()
-        first = True
+        cands = []
         for pick in itertools.product(*(range(len(a[1])) for a in axes)):
             z = list(box)
             for (cols, pts), k in zip(axes, pick, strict=True):
@@ -196,12 +205,13 @@ class VertexTest:
             A = list(self.A.interval(*z))
             if any(a.whole for a in A):
                 return False
-            if first:  # the factors whose intervals weigh most, at the first candidate
-                mag = [max(max(abs(float(A[c * K + k].lo)), abs(float(A[c * K + k].hi)))
-                           for c in range(C)) for k in range(K)]
-                score = [float(U[k].hi - U[k].lo) * mag[k] for k in range(K)]
-                act = sorted(range(K), key=lambda k: -score[k])[:min(_ACTIVE, K)]
-                first = False
+            cands.append(A)
+        # the factors whose intervals weigh most, over every candidate (any choice is sound)
+        mag = [max(max(abs(float(A[c * K + k].lo)), abs(float(A[c * K + k].hi)))
+                   for A in cands for c in range(C)) for k in range(K)]
+        score = [float(U[k].hi - U[k].lo) * mag[k] for k in range(K)]
+        act = sorted(range(K), key=lambda k: -score[k])[:min(_ACTIVE, K)]
+        for A in cands:
             for ends in itertools.product((0, 1), repeat=len(act)):
                 u = list(U)
                 for k, e in zip(act, ends, strict=True):
