@@ -130,3 +130,4 @@ def test_paper_fig3_vertex_tree_replays_and_a_stronger_claim_is_refused(fig3_tre
     (b0, _), (b, tree) = out[False], out[True]
     assert b.upper < b0.upper  # the vertex bound tightens the sound side at equal boxes
     _replays_and_refuses(spec.expr, spec.region, b, tree)
+
