@@ -17,7 +17,8 @@ seconds and the ratio check/certify (wall). Targets: every finite bracket within
 instead of each scenario's own; ``--only``: one setting; ``--before``: the settings ``before``
 (the run lists and box factors of main before this round, :data:`BEFORE`) and ``on`` side by
 side, in one run. The ``runs`` column is the sound side's run (``c`` centred, ``k`` contracted,
-``s`` smear, ``u`` cut, ``p`` pattern, ``L`` log transform, ``v`` vertex, ``o`` original).
+``s`` smear, ``u`` cut, ``p`` pattern, ``L`` log transform, ``v`` vertex, ``r`` rotation-reduced,
+``d`` seeded, ``o`` original).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from canav_verify.bounds import engine, seeds
 from canav_verify.bounds.bracket import float_from_json
 from canav_verify.certificates.bundled import BUDGET_OVERRIDES, BUNDLED_BUDGET
 from canav_verify.certificates.certify import certify
@@ -48,14 +50,17 @@ _HC4 = re.compile(r"(\d+) contractions \((\d+) by the directed HC4 in ([\d.]+) s
                   r"the arb HC4 in ([\d.]+) s\)")
 
 
-BEFORE = {"options": {"sup_beta": ("centered+contracted+smear",), "sup_J": ("contracted+pattern",),
-                      "sup_grad_beta_over_beta": ("centered+contracted+smear",)},
-          "boxes": {"sup_beta": None, "sup_J": None}}
-"""main f22c2b1's run lists and box factors (None: the default 1) of the quantities this round
-changed (issues 16, 21: sup_beta through the log transform at 10x boxes; sup_J with a second,
-centred contracted run at 4x boxes; sup_grad_beta_over_beta with the vertex bound)."""
+BEFORE = {"options": {"sup_beta": ("centered+smear+log",),
+                      "sup_grad_beta_over_beta": ("centered+contracted+smear+vertex",)},
+          "boxes": {"sup_grad_beta_over_beta": None},
+          "patches": ((engine, "discs_of", lambda constraint, symbols: ()),
+                      (seeds, "_corners", lambda g: []))}
+"""main 14b1131's run lists, box factors (None: the default 1) and code of the quantities this
+round changed (issues 16, 21): sup_grad_beta_over_beta's vertex bound without the wall's disc cut
+(``bounds.disc_clip``) at 1x boxes, the seeds without the corner layouts, sup_beta without the
+rotation-reduced run."""
 _LETTERS = {"centered": "c", "contracted": "k", "smear": "s", "cut": "u", "pattern": "p",
-            "log": "L", "vertex": "v", "original": "o"}
+            "log": "L", "vertex": "v", "original": "o", "rotation": "r", "seeded": "d"}
 
 
 def _runs_of(b) -> str:
@@ -93,7 +98,11 @@ def _setting(setting: str):
     """certify's run list as it is (``on``), with every ``contracted`` flag dropped (``off``),
     or as before this round (``before``: :data:`BEFORE`)."""
     saved, boxes = dict(ENGINE_OPTIONS), dict(ENGINE_BOXES)
+    undo = []
     if setting == "before":
+        for module, attr, value in BEFORE["patches"]:
+            undo.append((module, attr, getattr(module, attr)))
+            setattr(module, attr, value)
         ENGINE_OPTIONS.update(BEFORE["options"])
         for name, factor in BEFORE["boxes"].items():
             ENGINE_BOXES.pop(name, None)
@@ -107,6 +116,8 @@ def _setting(setting: str):
     try:
         yield
     finally:
+        for module, attr, value in undo:
+            setattr(module, attr, value)
         ENGINE_OPTIONS.clear()
         ENGINE_OPTIONS.update(saved)
         ENGINE_BOXES.clear()

@@ -61,7 +61,7 @@ def contracted():
 def test_run_kinds_are_known():
     flags = {f for runs in ENGINE_OPTIONS.values() for k in runs for f in k.split("+")}
     assert flags <= {"original", "centered", "contracted", "smear", "cut", "pattern", "log",
-                     "vertex"}
+                     "vertex", "rotation", "seeded"}
     assert all("centered" in k.split("+") for runs in ENGINE_OPTIONS.values() for k in runs
                if "smear" in k.split("+"))  # the smear split needs the gradient enclosures
     assert all("contracted" in k.split("+") for runs in ENGINE_OPTIONS.values() for k in runs

@@ -268,7 +268,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       prepare: Callable | None = None,
                       contract: Callable | None = None, empty_code: int = BOUNDED,
                       cut_gap: float = 0.0, split_levels: int = 1,
-                      relations: tuple = (None, False)) -> _Run:
+                      relations: tuple = (None, False), starts=()) -> _Run:
     """Maximise ``g`` over ``region``.
 
     ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
@@ -342,6 +342,13 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 p, val = search.best(Q[feas])
                 if val > inc:
                     inc, inc_point = val, p
+    if len(starts) and search is not None:  # issue 16: given witness candidates (seeds)
+        P = np.asarray(starts, dtype=np.float64).reshape(-1, d)
+        feas = region.feasible(P)
+        if feas.any():
+            p, val = search.best(P[feas])
+            if val > inc:
+                inc, inc_point = val, p
     if prepare is not None:
         prepare(inc_point)
     if stop_at_witness and inc_point is not None:
@@ -649,7 +656,7 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
            max_open, n_samples, n_starts, split, centered=False, contract=False,
            cut_gap=0.0, split_levels=1, pattern=False, contract_rounds=2,
-           vertex=False) -> Bracket:
+           vertex=False, starts=()) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -715,7 +722,7 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             cut_gap=float(cut_gap) if contract else 0.0,
                             split_levels=int(split_levels),
                             relations=_relations(region) if contract and pattern
-                            else (None, False))
+                            else (None, False), starts=starts)
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -847,6 +854,9 @@ _DOC_PARAMS = """
         it by the vertex enclosure (:mod:`.vertex`: its max over a box is at a vertex) and keep
         the lower of the two upper ends. The checker re-proves such leaves by its own vertex
         test (:mod:`canav_verify.checker.vertex`).
+    starts : sequence of points, keyword-only (through ``options``)
+        Witness candidates in the region's dimensions (e.g. certify's polished structured
+        seeds), taken as the first incumbent where feasible and better.
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 

@@ -52,6 +52,8 @@ class SearchOptions:
     vertex : bool
         For a sup of a norm of affine vectors times factors: also the vertex enclosure
         (:mod:`.vertex`).
+    starts : tuple of tuple of float
+        Witness candidates (points in the region's dimensions) tried before the first batch.
     """
 
     budget_s: float = 60.0
@@ -72,6 +74,7 @@ class SearchOptions:
     pattern: bool = False
     contract_rounds: int = 2
     vertex: bool = False
+    starts: tuple = ()
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""

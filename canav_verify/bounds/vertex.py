@@ -19,8 +19,15 @@ encloses their vertices too, so any choice is sound. Every product and sum is ou
 its sup (both robots on the wall, touching each other), a box of width 0.004 m: natural
 enclosure f* + 0.0187, vertex enclosure f* + 0.0019, the true max of ``f`` on the box.
 
+Where the region keeps a pair of those dimensions in a disc (the wall's ``beta'_i0 >= epsilon``,
+eq 26), the pair's corners are replaced by the vertices of a polygon that holds the box's part
+of the disc (:mod:`.disc_clip`): every worst box of paper-fig3 at 20k boxes straddled both
+robots' walls with corners up to 2 m outside, where the factors are capped and the gradients
+keep growing (bound 29.50 against the sup 28.70); with the cut the quantity converges (issues
+16, 21). The bound then holds on the box's part of the region, which is what a sup needs.
+
 The engine takes it with ``vertex=True`` (run flag ``+vertex``); the checker re-proves such
-leaves by its own vertex test in directed rounding (:mod:`canav_verify.checker.vertex`).
+leaves by its own vertex test, in directed rounding and in arb (:mod:`canav_verify.checker.vertex`).
 """
 
 from __future__ import annotations

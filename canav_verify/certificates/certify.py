@@ -190,8 +190,13 @@ def certify(ws: Workspace, *, budget_s: float | None = None, gap: float | None =
                          "skipped: the sup is +inf at the exact critical point of J in the "
                          "region (see exact_witness), so no sound side can be lower")
         if b is None:
+            found = None
+            if any("seeded" in k.split("+") for k in spec.runs):  # issue 16: seeds first
+                found = _seed_point(spec, forms, geometry)
+                if found[0] is not None:
+                    options = options.replace(starts=(tuple(float(v) for v in found[0]),))
             b = _best_of(*_runs(run, forms, spec, options), gap=gap)
-            b = _seeded(b, spec, forms, geometry, gap)
+            b = _seeded(b, spec, forms, geometry, gap, found=found)
             if spec.name.startswith("inf_eps_ij:"):  # issue 16: its inf is interior
                 b = widened(b, spec, _first(forms), seed=seed, gap=gap)
         b = _widen_sound_side(b)
@@ -538,30 +543,37 @@ SEED_STARTS = 2
 the boundaries where the extrema are, so a short polish of the best few is enough."""
 
 
-def _seeded(b, spec, forms, geometry, gap: float = 0.0):
+def _seed_point(spec, forms, geometry):
+    """The best polished structured seed (:mod:`.bounds.seeds`) and its rounded ``g`` (the
+    engine's sign: ``-f`` for an inf), or ``(None, -inf)``. Deterministic."""
+    region = spec.region
+    try:
+        P = seed_points(geometry, region.names)
+    except CanavError:
+        return None, -math.inf
+    search = WitnessSearch(_first(forms), region, "max" if spec.kind == "sup" else "min")
+    ok = region.feasible(P)
+    if not ok.any():
+        return None, -math.inf
+    F = P[ok]
+    g = search.float_g(F)
+    g = np.where(np.isnan(g), -np.inf, g)
+    order = np.argsort(-g, kind="stable")[:SEED_STARTS]
+    return search.best(np.concatenate([F, search.polish(F[order], maxiter=50)], axis=0))
+
+
+def _seeded(b, spec, forms, geometry, gap: float = 0.0, found=None):
     """``b`` with its witness side improved from the structured seeds (:mod:`.bounds.seeds`).
 
     The seeds that are certainly feasible are polished locally; the value at the best point is
     the outward-rounded enclosure of the original form on ``[p, p]`` (a proved witness side).
     Deterministic: no random samples, no deadline. A bracket the seeds bring within the
-    relative ``gap`` becomes ``converged``.
+    relative ``gap`` becomes ``converged``. ``found``: :func:`_seed_point`'s result, if known.
     """
     region = spec.region
     if b.status in ("converged", "empty-region"):
         return b
-    try:
-        P = seed_points(geometry, region.names)
-    except CanavError:
-        return b
-    search = WitnessSearch(_first(forms), region, "max" if spec.kind == "sup" else "min")
-    ok = region.feasible(P)
-    if not ok.any():
-        return b
-    F = P[ok]
-    g = search.float_g(F)
-    g = np.where(np.isnan(g), -np.inf, g)
-    order = np.argsort(-g, kind="stable")[:SEED_STARTS]
-    p, r = search.best(np.concatenate([F, search.polish(F[order], maxiter=50)], axis=0))
+    p, r = _seed_point(spec, forms, geometry) if found is None else found
     if p is None or not math.isfinite(r):
         return b
     value = r if spec.kind == "sup" else -r

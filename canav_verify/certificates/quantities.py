@@ -63,8 +63,12 @@ ENGINE_OPTIONS = {
     # straddled both robots' walls, its corners up to 2 m outside): paper-fig3 20k 2.7e-2 ->
     # converged 3.0e-4 in 19,907 boxes (6.9 s); ref-two-robots-certified 2.5e-2 -> 6.4e-4,
     # ref-two-robots-one-obstacle 2.3e-2 -> 1.7e-4; paper-fig5 2.1e-2 -> 1.3e-2 (with the corner
-    # seeds' witness 25.548; robots at the corners of the wall and a small obstacle): 2x boxes
-    "sup_grad_beta_over_beta": ("centered+contracted+smear+vertex",),
+    # seeds' witness 25.548; robots at the corners of the wall and a small obstacle; 40k boxes:
+    # 2.7e-4)
+    # + seeded (the polished seeds are the engine's first incumbent; its own witness trailed,
+    # paper-fig3 28.650 against 28.695, and pruned less): at 20k boxes paper-fig3 converges in
+    # 10,721 boxes (9.2e-4), paper-fig5 in 4,289 (9.7e-4)
+    "sup_grad_beta_over_beta": ("centered+contracted+smear+vertex+seeded",),
     # paper-fig2 1.7e-2 -> 8.3e-4 centred (105k boxes; centred+contracted 9.0e-4 in 23k, but
     # its better witness of R0 is a worse one of the paper law's R: ref-two-robots-one-obstacle's
     # moving-target "fails" became "inconclusive")
@@ -96,7 +100,8 @@ for the compass witness search with boundary restoration and pattern moves; ``"+
 sup) bounds the sound side over the region relaxed to its rotation-invariant conjuncts with the
 rotation about the workspace centre fixed (:func:`canav_verify.bounds.frames.reduce_rotation`;
 left out when the objective is not proved invariant), keeps no witness of it and records the
-reduction; ``"+vertex"``
+reduction; ``"+seeded"`` starts the engine from the polished structured seeds
+(:mod:`canav_verify.bounds.seeds`; ``SearchOptions.starts``); ``"+vertex"``
 also bounds a sup of a norm of affine vectors times factors at the box's vertices
 (:mod:`canav_verify.bounds.vertex`). A contracted run
 with more than
@@ -109,9 +114,6 @@ ENGINE_BOXES: dict = {
     "sup_beta": 10,
     # the centred contracted run converges at 58-77k boxes on the two-robot worlds
     "sup_J": 4,
-    # paper-fig5 (the wall and an obstacle cross): 20k boxes 1.3e-2, 40k 2.7e-4; paper-fig3
-    # converges at 19,907 boxes (a run stops at its gap)
-    "sup_grad_beta_over_beta": 2,
 }
 """Per quantity, a factor on the box budget ``max_boxes`` of each of its runs (default 1):
 deterministic, sized where a quantity measured close to its gap target."""
