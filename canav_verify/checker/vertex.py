@@ -114,6 +114,7 @@ class VertexTest:
                            if set(c.dims) <= set(self.dims))
         self.U = arb_code(self.syms, factors, name="vertex_u")
         self.A = arb_code(self.syms, [a for row in coeffs for a in row], name="vertex_a")
+        self.nonzero = [[k for k in range(self.K) if row[k] != 0] for row in coeffs]
 
     def proves(self, lo, hi) -> np.ndarray:
         n = lo.shape[0]
@@ -211,16 +212,22 @@ class VertexTest:
                    for A in cands for c in range(C)) for k in range(K)]
         score = [float(U[k].hi - U[k].lo) * mag[k] for k in range(K)]
         act = sorted(range(K), key=lambda k: -score[k])[:min(_ACTIVE, K)]
+        ends_of = [(ArbInterval(U[k].lo, U[k].lo), ArbInterval(U[k].hi, U[k].hi)) for k in act]
         for A in cands:
+            rest = []  # per component: the factors left as intervals (the same for every end)
+            for c in range(C):
+                g = ArbInterval(arb(0), arb(0))
+                for k in self.nonzero[c]:
+                    if k not in act:
+                        g = g + A[c * K + k] * U[k]
+                rest.append(g)
             for ends in itertools.product((0, 1), repeat=len(act)):
-                u = list(U)
-                for k, e in zip(act, ends, strict=True):
-                    u[k] = ArbInterval(U[k].hi, U[k].hi) if e else ArbInterval(U[k].lo, U[k].lo)
                 s = ArbInterval(arb(0), arb(0))
                 for c in range(C):
-                    g = ArbInterval(arb(0), arb(0))
-                    for k in range(K):
-                        g = g + A[c * K + k] * u[k]
+                    g = rest[c]
+                    for i, (k, e) in enumerate(zip(act, ends, strict=True)):
+                        if k in self.nonzero[c]:
+                            g = g + A[c * K + k] * ends_of[i][e]
                     s = s + g * g  # its upper end is that of g^2
                 if s.whole or not s.hi <= limit:
                     return False
