@@ -47,6 +47,7 @@ from canav_verify.bounds.bracket import Bracket
 from canav_verify.bounds.centered import centered_evaluator, choose_multipliers, relaxed_forms
 from canav_verify.bounds.compass import compass_search
 from canav_verify.bounds.contractor import box_contractor, relations
+from canav_verify.bounds.disc_clip import discs_of
 from canav_verify.bounds.options import SearchOptions
 from canav_verify.bounds.proof import BOUNDED, OUTSIDE, ProofTree, split_point
 from canav_verify.bounds.region import Region
@@ -268,7 +269,7 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                       prepare: Callable | None = None,
                       contract: Callable | None = None, empty_code: int = BOUNDED,
                       cut_gap: float = 0.0, split_levels: int = 1,
-                      relations: tuple = (None, False)) -> _Run:
+                      relations: tuple = (None, False), starts=()) -> _Run:
     """Maximise ``g`` over ``region``.
 
     ``g_box(lo, hi) -> (glo, ghi, smear)`` encloses ``g`` on boxes; ``smear`` (shape ``(n, d)``
@@ -342,6 +343,13 @@ def _branch_and_bound(g_box: Callable, region: Region, search: WitnessSearch | N
                 p, val = search.best(Q[feas])
                 if val > inc:
                     inc, inc_point = val, p
+    if len(starts) and search is not None:  # issue 16: given witness candidates (seeds)
+        P = np.asarray(starts, dtype=np.float64).reshape(-1, d)
+        feas = region.feasible(P)
+        if feas.any():
+            p, val = search.best(P[feas])
+            if val > inc:
+                inc, inc_point = val, p
     if prepare is not None:
         prepare(inc_point)
     if stop_at_witness and inc_point is not None:
@@ -651,7 +659,7 @@ def _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_o
 def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, batch,
            max_open, n_samples, n_starts, split, centered=False, contract=False,
            cut_gap=0.0, split_levels=1, pattern=False, contract_rounds=2,
-           vertex=False, taylor=False) -> Bracket:
+           vertex=False, taylor=False, starts=()) -> Bracket:
     _check_common(region, budget_s, max_boxes, gap, seed, progress, batch, max_open,
                   n_samples, n_starts)
     if isinstance(atol, bool) or not isinstance(atol, int | float) or not 0 <= atol < math.inf:
@@ -721,7 +729,7 @@ def _bound(kind, f, region, *, budget_s, max_boxes, gap, atol, seed, progress, b
                             cut_gap=float(cut_gap) if contract else 0.0,
                             split_levels=int(split_levels),
                             relations=_relations(region) if contract and pattern
-                            else (None, False))
+                            else (None, False), starts=starts)
     if run.status == "empty-region":
         lower = upper = -math.inf if kind == "sup" else math.inf
         bound = lower
@@ -747,7 +755,8 @@ def _with_vertex(g_box, forms, region: Region, kind: str):
     if kind != "sup" or not any(p is not None for p in parts):
         raise ArgumentError("vertex: needs a sup of a norm of affine vectors times factors "
                             "(bounds.vertex)")
-    ups = [vertex_evaluator(region.symbols, p) for p in parts if p is not None]
+    discs = discs_of(region.constraint, region.symbols)  # issues 16, 21: the wall's disc
+    ups = [vertex_evaluator(region.symbols, p, discs=discs) for p in parts if p is not None]
 
     def boxed(lo, hi):
         a, b, sm = g_box(lo, hi)
@@ -857,6 +866,9 @@ _DOC_PARAMS = """
         also bound ``log f`` by its second-order Taylor form and drop the boxes the
         monotonicity test proves hold no maximiser (:mod:`.taylor`, :mod:`.monotone`). The
         checker re-proves such leaves by its own tests (:mod:`canav_verify.checker.taylor`).
+    starts : sequence of points, keyword-only (through ``options``)
+        Witness candidates in the region's dimensions (e.g. certify's polished structured
+        seeds), taken as the first incumbent where feasible and better.
     options : SearchOptions, optional
         All of the above as one frozen object (:mod:`.options`); when given, it replaces them.
 

@@ -55,6 +55,8 @@ class SearchOptions:
     taylor : bool
         For a sup of a product of clamps and square roots: the second-order Taylor bound of
         ``log f`` and the monotonicity test (:mod:`.taylor`).
+    starts : tuple of tuple of float
+        Witness candidates (points in the region's dimensions) tried before the first batch.
     """
 
     budget_s: float = 60.0
@@ -76,6 +78,7 @@ class SearchOptions:
     contract_rounds: int = 2
     vertex: bool = False
     taylor: bool = False
+    starts: tuple = ()
 
     def replace(self, **changes) -> SearchOptions:
         """A copy with some fields changed."""

@@ -8,7 +8,8 @@ For every leaf of the tree (:mod:`.tree_reader`) over a region of :mod:`.rebuilt
   from the tree's multipliers proves it on the box's part of the region (``g_k <= 0`` are the
   constraint's top-level conjuncts, ``s = +1`` for inf, ``-1`` for sup); each with the natural
   enclosure and then with the mean-value form ``u(c) + sum du/dz_k(X) (X_k - c_k)``; a sup of
-  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path),
+  a norm of affine vectors times factors also by its vertex bound (:mod:`.vertex`, fast path and
+  arb),
   and a sup of a product of clamps and square roots by its second-order Taylor bound or its
   monotonicity test (:mod:`.taylor`, fast path and arb).
 
@@ -131,6 +132,7 @@ class _Leaves:
         self.mv = None  # mean-value code, compiled on first need
         self.vertex = None  # vertex tests (.vertex), built on first need
         self.taylor, self.region = None, region  # Taylor / monotone test (.taylor), likewise
+        self.constraint = c  # issues 16, 21: the vertex test cuts off the wall's discs
         if not self.trivial:
             self.F = arb_code(self.syms, forms, name="objective")
             self.relaxed = _relaxed(forms, c, kind, multipliers)
@@ -197,7 +199,7 @@ class _Leaves:
             if self._outside(arith, args):
                 return True
         return code != OUTSIDE and (any(self._mean_value(a, lo, hi) for a in _SIDES)
-                                    or self._taylor_arb(lo, hi))
+                                    or self._vertex_arb(lo, hi) or self._taylor_arb(lo, hi))
 
     def _taylor_arb(self, lo, hi) -> bool:
         """The Taylor and monotonicity tests in arb (:mod:`.taylor`; a sup only)."""
@@ -206,6 +208,17 @@ class _Leaves:
         if self.taylor is None:
             self.taylor = TaylorTest(self.forms[0], self.syms, self.region, self.claim)
         return self.taylor.proves_arb(lo, hi)
+
+    def _vertex_tests(self) -> list:
+        if self.vertex is None:
+            self.vertex = [VertexTest(f, self.syms, self.claim, self.constraint)
+                           for f in self.forms]
+        return self.vertex
+
+    def _vertex_arb(self, lo, hi) -> bool:
+        """The vertex test in arb (issues 16, 21: the arb-only path had none)."""
+        return not self.trivial and self.kind == "sup" and any(
+            v.proves_arb(lo, hi) for v in self._vertex_tests())
 
     def fast(self, lo, hi, codes, chunk: int = 32768) -> np.ndarray:
         """Which boxes the directed-rounding natural enclosures decide (a boolean array)."""
@@ -244,10 +257,8 @@ class _Leaves:
                 pass  # an operation outside the fast arithmetic: arb decides these
         todo = bounded & ~ok
         if not self.trivial and self.kind == "sup" and todo.any():
-            if self.vertex is None:
-                self.vertex = [VertexTest(f, self.syms, self.claim) for f in self.forms]
             try:
-                for v in self.vertex:
+                for v in self._vertex_tests():
                     ok[todo] |= v.proves(lo[todo], hi[todo])
             except Unsupported:
                 pass
