@@ -60,7 +60,8 @@ round changed (issues 16, 21): sup_grad_beta_over_beta's vertex bound without th
 (``bounds.disc_clip``) at 1x boxes, the seeds without the corner layouts, sup_beta without the
 rotation-reduced run."""
 _LETTERS = {"centered": "c", "contracted": "k", "smear": "s", "cut": "u", "pattern": "p",
-            "log": "L", "vertex": "v", "original": "o", "rotation": "r", "seeded": "d"}
+            "log": "L", "vertex": "v", "original": "o", "rotation": "r", "seeded": "d",
+            "taylor": "t"}
 
 
 def _runs_of(b) -> str:
