@@ -45,9 +45,10 @@ class _Fast:
         self.ch = ch
         syms = list(ch.region.symbols[:-1])
         L = ch.L
-        self.fn = tuple(arb_code(syms, [L.exprs[i] for i in part], name="nav_arb").directed
+        tx = getattr(ch, "tx", list)  # at q = a + x for a NEAR tree (navigation/relative.py)
+        self.fn = tuple(arb_code(syms, tx([L.exprs[i] for i in part]), name="nav_arb").directed
                         for part in ch.parts) + (
-            arb_code(syms, list(ch.region.constraints), name="nav_arb").directed,)
+            arb_code(syms, tx(ch.region.constraints), name="nav_arb").directed,)
         self._layouts = {}
 
     def _layout_values(self, key, build, lo, hi):
@@ -55,7 +56,8 @@ class _Fast:
         has none) on the boxes; compiled on first use and kept under ``key``."""
         if key not in self._layouts:
             T = build(self.ch.region.model)
-            fn = (arb_code(list(self.ch.region.symbols[:-1]), list(T.exprs),
+            tx = getattr(self.ch, "tx", list)
+            fn = (arb_code(list(self.ch.region.symbols[:-1]), tx(T.exprs),
                            name="nav_arb").directed if T is not None else None)
             self._layouts[key] = (T, fn)
         T, fn = self._layouts[key]
@@ -127,7 +129,7 @@ class _Fast:
         if mask != 0:
             ok &= natural
         else:
-            need = ok & ~natural
+            need = ok & ~natural & (not getattr(ch, "relative", False))  # d/dx at fixed q
             if need.any():  # the mean-value form at the split point, where the natural fails
                 n = np.flatnonzero(need)
                 ok[n] = self._mean_value(lo[n], hi[n], kappa, u[n])

@@ -30,6 +30,7 @@ from canav_verify.checker.contract import _Arb, _empty_on
 from canav_verify.checker.directed_hc4 import DirectedHC4
 from canav_verify.errors import ArgumentError
 from canav_verify.navigation.critical_hc4 import critical_relations, unit_args_clear
+from canav_verify.navigation.relative import relative_args_clear, shift_all
 
 __all__ = ["CriticalCheck"]
 
@@ -51,11 +52,18 @@ class CriticalCheck:
         Rebuilt from the workspace.
     kappa : float
         The record's gain.
+    relative : bool
+        Boxes over ``(a, x)``, ``a_j = q_j - x`` (a NEAR tree, :mod:`..navigation.relative`):
+        the relations are the model's at ``q = a + x``.
     """
 
-    def __init__(self, region, kappa: float):
+    def __init__(self, region, kappa: float, relative: bool = False):
         self.region = region
+        self.relative = bool(relative)
         rel = critical_relations(region, kappa)
+        if self.relative:
+            rel = tuple(zip(shift_all(region.model, [e for e, _, _ in rel]),
+                            *zip(*[(a, b) for _, a, b in rel], strict=True), strict=True))
         syms = list(region.symbols[:-1])
         self.exprs = tuple(e for e, _, _ in rel)
         self.ranges = [(-math.inf if a is None else float(a), math.inf if b is None else float(b))
@@ -66,10 +74,16 @@ class CriticalCheck:
         self._directed = None
         self._arb = None
 
+    def _clear(self, lo, hi) -> np.ndarray:
+        """Per box: no cone point (every unit-vector argument of J's gradient excludes 0)."""
+        if self.relative:
+            return relative_args_clear(lo, hi, self.region)
+        return unit_args_clear(lo, hi, self.region)
+
     def prove_batch(self, lo, hi) -> np.ndarray:
         """Per box (rows): proved by the directed HC4 (all False without directed rounding)."""
         lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-        out = unit_args_clear(lo, hi, self.region)
+        out = self._clear(lo, hi)
         if not fpu_mode.available():
             return np.zeros(lo.shape[0], dtype=bool)
         if self._directed is None:
@@ -94,7 +108,7 @@ class CriticalCheck:
         """One box: the arb HC4 empties it or each part of it bisected up to BISECT times
         (along its widest side relative to the box), or else the directed HC4 empties it."""
         lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-        if not unit_args_clear(lo[None, :], hi[None, :], self.region)[0]:
+        if not self._clear(lo[None, :], hi[None, :])[0]:
             return False
         if self._arb is None:
             self._arb = _Arb(self.syms)

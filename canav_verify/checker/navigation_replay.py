@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import base64
 import math
+from fractions import Fraction
 
 import numpy as np
 from flint import arb
@@ -27,6 +28,7 @@ from canav_verify.navigation import angular, centred, compose, cone
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
+    COVERED,
     NO_CRITICAL,
     NO_CRITICAL_HC4,
     OUTSIDE,
@@ -41,6 +43,7 @@ from canav_verify.navigation.record import (
     NavigationTree,
     split_point,
 )
+from canav_verify.navigation.relative import COORDINATES, near_root, shift_all
 from canav_verify.pipeline import prepare
 from canav_verify.workspace import Workspace
 
@@ -120,8 +123,14 @@ class _Ends:
 
 
 class _Checker:
-    def __init__(self, region):
+    """The leaf re-proofs for one region; ``relative``: boxes over ``(a, x)``, ``a_j = q_j -
+    x`` (a NEAR tree, :mod:`..navigation.relative`: every expression compiled at ``q = a + x``,
+    the mean-value forms refused); ``near``: the half-width D of the record's NEAR box, which
+    ``covered`` leaves must lie in (0: none may)."""
+
+    def __init__(self, region, relative: bool = False, near: float = 0.0):
         self.region = region
+        self.relative, self.near = bool(relative), float(near)
         self.L = compose.piece_layout(region.model)
         syms = list(region.symbols[:-1])
         self.P = region.n_pairs
@@ -133,19 +142,33 @@ class _Checker:
         extra = set(L.HJ.values()) | set((L.dgx or {}).values()) | set(L.gxJ)
         self.parts = (tuple(i for i in range(len(L.exprs)) if i not in extra),
                       tuple(sorted(extra)))
-        self.fn = {a.name: tuple(_compiled(syms, [L.exprs[i] for i in part], a.name)
+        self.fn = {a.name: tuple(_compiled(syms, self.tx([L.exprs[i] for i in part]), a.name)
                                  for part in self.parts)
-                   + (_compiled(syms, list(region.constraints), a.name),)
+                   + (_compiled(syms, self.tx(region.constraints), a.name),)
                    for a in (_Ball, _Ends)}
         self.syms = syms
         self._layouts = {}
+
+    def tx(self, exprs) -> list:
+        """The expressions at ``q = a + x`` when relative, else as they are."""
+        return shift_all(self.region.model, exprs) if self.relative else list(exprs)
+
+    def covered(self, lo, hi) -> bool:
+        """``-D <= q_j,c - x_c <= D`` on the whole (q, x) box, in exact rationals."""
+        if not self.near > 0 or self.relative:
+            return False
+        D, q = Fraction(self.near), self.q
+        return all(Fraction(float(lo[c])) - Fraction(float(hi[q + c % 2])) >= -D
+                   and Fraction(float(hi[c])) - Fraction(float(lo[q + c % 2])) <= D
+                   for c in range(q))
 
     def _layout(self, key, build, A):
         """An extra piece layout (``build(model)``) and its arb function in the arithmetic
         ``A`` (both compiled on first use), or None when the model has none."""
         if key not in self._layouts:
             T = build(self.region.model)
-            fns = ({a.name: _compiled(self.syms, list(T.exprs), a.name) for a in (_Ball, _Ends)}
+            fns = ({a.name: _compiled(self.syms, self.tx(T.exprs), a.name)
+                    for a in (_Ball, _Ends)}
                    if T is not None else None)
             self._layouts[key] = (T, fns)
         T, fns = self._layouts[key]
@@ -154,7 +177,7 @@ class _Checker:
     def critical(self, kappa) -> CriticalCheck:
         """The no_critical_hc4 re-proof at ``kappa`` (:mod:`.navigation_hc4`), built once."""
         if self.__dict__.get("_critical_kappa") != kappa:
-            self._critical = CriticalCheck(self.region, kappa)
+            self._critical = CriticalCheck(self.region, kappa, self.relative)
             self._critical_kappa = kappa
         return self._critical
 
@@ -214,7 +237,7 @@ class _Checker:
             if u[c] != 0.0:
                 s = F[c] * float(u[c]) + s
         if not A.lo(s) > 0:
-            if mask != 0:
+            if mask != 0 or self.relative:  # the mean-value form: d/dx at fixed q
                 return False
             # the mean-value form at the box's split point (inside the box)
             c = [float(v) for v in split_point(lo, hi)]
@@ -275,7 +298,7 @@ class _Checker:
         """Claim (c) in centred form at the box's split point (mask 0, :mod:`..navigation.
         centred`)."""
         t = self.third(A)
-        if t is None or mask != 0:
+        if t is None or mask != 0 or self.relative:  # the centred form: d/dx at fixed q
             return False
         T, fn3 = t
         V = self._values(A, lo, hi, 0, full=True)
@@ -409,6 +432,8 @@ def _prepared(obj):
 
 
 def _leaf_ok(ch, lo, hi, kappa, code, data) -> bool:
+    if code == COVERED:
+        return ch.covered(lo, hi)
     if code == NO_CRITICAL_HC4:
         return ch.critical(kappa).prove_one(lo, hi)
     for A in (_Ball, _Ends):
@@ -499,19 +524,44 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         return [msg] if msg else []
     if verdict not in ("holds", "inconclusive"):
         return [f"verdict: must be holds, fails or inconclusive, got {verdict!r}"]
+    near = record.get("near")
+    D = 0.0
+    if near is not None:
+        try:
+            D = float.fromhex(near["half_width"])
+            coords = near["coordinates"]
+        except (KeyError, TypeError, ValueError) as err:
+            return [f"near: missing or malformed field ({err})"]
+        if coords != COORDINATES:
+            return [f"near: coordinates must be {COORDINATES!r}, got {coords!r}"]
+        if not (math.isfinite(D) and D > 0):
+            return ["near: half_width must be finite and > 0"]
+    ch.near = D  # FAR's covered leaves must lie in NEAR (none may without a NEAR tree)
+    problems += _recheck_tree(ch, record.get("tree"), region.root, "tree", verdict, kappa,
+                              arith, max_failures)
+    if near is not None:
+        rch = _Checker(region, relative=True)
+        problems += _recheck_tree(rch, near.get("tree"), near_root(region, D), "near.tree",
+                                  verdict, kappa, arith, max_failures)
+    return problems
+
+
+def _recheck_tree(ch, tree_d, root, name, verdict, kappa, arith, max_failures) -> list[str]:
+    """Re-prove one tree of the record over ``root`` (the region's, or NEAR's over (a, x))."""
+    problems = []
     try:
-        tree = NavigationTree.from_dict(record["tree"])
+        tree = NavigationTree.from_dict(tree_d)
         tree.leaf_ids()  # the split record is a tree (checked once, before any batch)
     except (ArgumentError, KeyError, TypeError) as err:
-        return [f"tree: {err}"]
-    if tree.dim != region.dim:
-        return [f"tree: dimension {tree.dim}, the workspace needs {region.dim}"]
-    rlo, rhi = region.root
+        return [f"{name}: {err}"]
+    if tree.dim != ch.region.dim:
+        return [f"{name}: dimension {tree.dim}, the workspace needs {ch.region.dim}"]
+    rlo, rhi = root
     if np.any(tree.root_lo > rlo) or np.any(tree.root_hi < rhi):
-        problems.append("tree: the root box does not contain the region's bounding box")
+        problems.append(f"{name}: the root box does not contain the region's bounding box")
     n_und = int(np.count_nonzero(tree.claims == UNDECIDED))
     if verdict == "holds" and n_und:
-        problems.append(f"tree: a 'holds' record has {n_und} undecided leaves")
+        problems.append(f"{name}: a 'holds' record has {n_und} undecided leaves")
     failed = []
     n_failed = 0
     for batch in tree.leaf_batches():  # the leaf boxes a batch at a time (bounded memory)
@@ -519,7 +569,7 @@ def recheck_navigation(record, prepared_or_workspace, *, max_failures: int | Non
         if max_failures is not None and n_failed >= max_failures:
             problems.append("(stopped at the first failures)")
             break
-    problems += failed
+    problems += [f"{name}: {f}" for f in failed] if name != "tree" else failed
     if n_failed > len(failed):
         problems.append(f"... {n_failed} leaves in all do not re-prove")
     return problems
@@ -546,7 +596,7 @@ def _recheck_batch(ch, batch, kappa, arith, failed, n_failed, max_failures=None)
             data = (batch.radial[ir], batch.masks[im])
             ir += 1
             im += 1
-        elif code == NO_CRITICAL_HC4:
+        elif code in (NO_CRITICAL_HC4, COVERED):
             data = None
         else:
             continue

@@ -27,9 +27,9 @@ from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.angular import angular_quad
 from canav_verify.navigation.cone import cone_quad
-from canav_verify.navigation.critical_hc4 import unit_args_clear
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
+    COVERED,
     NO_CRITICAL,
     NO_CRITICAL_HC4,
     OUTSIDE,
@@ -42,6 +42,7 @@ from canav_verify.navigation.record import (
     record_vectors,
     split_point,
 )
+from canav_verify.navigation.relative import args_clear, covered, is_relative, robot_offsets
 
 __all__ = ["BatchClaims", "close_batch", "smear_dims"]
 
@@ -135,12 +136,15 @@ def smear_dims(ev, lo, hi, kappa) -> np.ndarray:
                     s = s + V[L.gb[(kk, a)]] / V[L.beta[kk]]
             gl.append(s)
         S = np.zeros((n, q + 2))
+        rel = is_relative(ev)  # boxes over (a, x): d/dx at fixed a adds the robots' d/dq
         for a in range(q):
+            dq = [(F[a] * V[L.gJ[b]] + Cd[(min(a, b), max(a, b))]) / J for b in range(q)]
             for b in range(q):
-                S[:, b] += np.abs((F[a] * V[L.gJ[b]] + Cd[(min(a, b), max(a, b))]) / J)
+                S[:, b] += np.abs(dq[b])
             for m in range(2):
                 d = kappa * V[L.dgx[(a, m)]] if (a, m) in L.dgx else 0.0
-                S[:, q + m] += np.abs(d - V[L.gxJ[m]] * gl[a])
+                S[:, q + m] += np.abs(d - V[L.gxJ[m]] * gl[a]
+                                      + (sum(dq[m::2]) if rel else 0.0))
         S *= hi - lo
     bad = ~np.all(np.isfinite(S), axis=1)
     S[bad] = (hi - lo)[bad]
@@ -265,14 +269,13 @@ def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector, mask) -> None:
     T = ev.cone
     if r.size == 0 or T is None:
         return
-    q = ev.psi.dim
     todo = np.ones(r.size, dtype=bool)
     v = None
     for j, plan in enumerate(T.plans):
         if plan is None:
             continue
-        far = np.maximum(np.abs(blo[r, 2 * j:2 * j + 2] - bhi[r, q:q + 2]),
-                         np.abs(bhi[r, 2 * j:2 * j + 2] - blo[r, q:q + 2]))
+        a_lo, a_hi = robot_offsets(ev, blo[r], bhi[r], j)
+        far = np.maximum(np.abs(a_lo), np.abs(a_hi))
         t = np.flatnonzero(todo & (np.linalg.norm(far, axis=1) * plan.c0 < -plan.c1))
         if t.size == 0:
             continue
@@ -316,6 +319,11 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     out = false.any(axis=1)
     code[out] = OUTSIDE
     constraint[out] = np.argmax(false[out], axis=1)
+    near = float(getattr(ev, "near", 0.0))  # FAR's boxes inside NEAR (:mod:`.relative`)
+    if near > 0:
+        cov = ~out & covered(lo, hi, q, near)
+        code[cov] = COVERED
+        out = out | cov
     mask = _masks(GLO, GHI, P)
     idx = np.flatnonzero(~out)
     if idx.size == 0:
@@ -359,13 +367,14 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
     vector[idx[ok]] = U[ok]
     if HC4:  # before the mean-value form: on paper-fig3's frontier it closes all that form does
         r = np.flatnonzero(code[idx] == OPEN)
-        r = r[unit_args_clear(blo[r], bhi[r], ev.region)]
+        r = r[args_clear(ev, blo[r], bhi[r])]
         if r.size:
             code[idx[r[ev.critical_empty(blo[r], bhi[r], kappa)]]] = NO_CRITICAL_HC4
     # the mean-value form on interior boxes (mask 0), with u the field at the centre
     U1, good = _normalise(Fc)
+    mv_width = -1.0 if is_relative(ev) else MV_WIDTH  # d/dx at fixed q: not over (a, x)
     t = np.flatnonzero((code[idx] == OPEN) & good & (m == 0)
-                       & ((bhi - blo).max(axis=1) <= MV_WIDTH))
+                       & ((bhi - blo).max(axis=1) <= mv_width))
     if t.size:
         sub = [Interval(np.asarray(v.lo)[t], np.asarray(v.hi)[t]) for v in V]
         vc = ev.pieces(C[t], C[t])
@@ -376,8 +385,7 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
         code[idx[t[okm]]] = NO_CRITICAL
         vector[idx[t[okm]]] = U1[t[okm]]
     for j in range(ev.region.n_robots):
-        a_lo = blo[:, 2 * j:2 * j + 2] - bhi[:, q:q + 2]
-        a_hi = bhi[:, 2 * j:2 * j + 2] - blo[:, q:q + 2]
+        a_lo, a_hi = robot_offsets(ev, blo, bhi, j)
         # near J's cone point: the a-box is within CONE_REACH times its width of a = 0 (where
         # e_j turns too much over the box for a fixed u)
         gap = np.maximum(np.maximum(a_lo, -a_hi), 0.0)
@@ -431,6 +439,7 @@ def close_batch(ev, lo, hi, kappa, *, saddle_width: float) -> BatchClaims:
             if ev.third is not None:
                 rest = r[~okc & (m[r] == 0)]
                 rest = rest[_radial_saddle(ev, idx, rest, V, blo, bhi, kappa, E, code, vector)]
-                _centred_saddle(ev, idx, rest[width[rest] <= CENTRED_WIDTH], V, blo, bhi, C,
+                cw = -1.0 if is_relative(ev) else CENTRED_WIDTH  # d/dx at fixed q
+                _centred_saddle(ev, idx, rest[width[rest] <= cw], V, blo, bhi, C,
                                 kappa, E, code, vector)
     return BatchClaims(code, constraint, vector, mask, radial)

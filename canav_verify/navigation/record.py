@@ -47,6 +47,9 @@ component. Leaf claims (``claims``, one ``uint8`` per leaf):
 * ``NO_CRITICAL_HC4`` (9): HC4-revise over the region's constraints and the critical equations
   ``kappa dJ/dq_c - J d(log beta')/dq_c = 0`` empties the box, which holds no cone point
   (:mod:`.critical_hc4`); no vector, no mask.
+* ``COVERED`` (10): the box lies certainly in the record's NEAR box (``|q_j,c - x_c| <= D`` on
+  the whole box), whose own tree (over ``(a, x)``, ``a_j = q_j - x``) closes it
+  (:mod:`.relative`); no data. Only in a record with a NEAR tree, never in the NEAR tree itself.
 """
 
 from __future__ import annotations
@@ -59,7 +62,7 @@ import numpy as np
 
 from canav_verify.errors import ArgumentError
 
-__all__ = ["CLAIM_NAMES", "FORMAT", "FORMATS", "MASKLESS", "NO_CRITICAL", "NO_CRITICAL_HC4",
+__all__ = ["CLAIM_NAMES", "COVERED", "FORMAT", "FORMATS", "MASKLESS", "NO_CRITICAL", "NO_CRITICAL_HC4",
            "OUTSIDE", "RADIAL", "SADDLE", "SADDLES", "SADDLE_ANGULAR", "SADDLE_CENTRED",
            "SADDLE_CONE", "SADDLE_RADIAL", "UNDECIDED", "LeafBatch", "NavigationTree", "pack_field", "rebuild_boxes",
            "record_vectors", "split_point"]
@@ -70,8 +73,9 @@ OUTSIDE, NO_CRITICAL, RADIAL, SADDLE, UNDECIDED, SADDLE_CENTRED, SADDLE_RADIAL =
 SADDLE_ANGULAR = 7  # orbit5: the angular saddle claim (navigation/angular.py)
 SADDLE_CONE = 8  # cone6: the cone-point saddle claim (navigation/cone.py)
 NO_CRITICAL_HC4 = 9  # round 7: the critical equations contract the box to empty (critical_hc4.py)
+COVERED = 10  # issue 14: the box lies in the NEAR box, closed by its own tree (relative.py)
 CLAIM_NAMES = ("outside", "no_critical_point", "radial", "saddle", "undecided", "saddle_centred",
-               "saddle_radial", "saddle_angular", "saddle_cone", "no_critical_hc4")
+               "saddle_radial", "saddle_angular", "saddle_cone", "no_critical_hc4", "covered")
 SADDLES = (SADDLE, SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR, SADDLE_CONE)
 # their recorded mask is 0
 MASKLESS = (SADDLE_CENTRED, SADDLE_RADIAL, SADDLE_ANGULAR, SADDLE_CONE)

@@ -46,6 +46,8 @@ from canav_verify.navigation.record import (
     rebuild_boxes,
     split_point,
 )
+from canav_verify.navigation.relative import is_relative
+from canav_verify.navigation.relative_evaluators import RelativeEvaluators
 
 __all__ = ["FLOOR", "SearchOutcome", "run_search"]
 
@@ -176,8 +178,11 @@ def _examine(ev, kappa, saddle_width, lo, hi) -> tuple:
 _WORKER: dict = {}
 
 
-def _init_worker(prepared, delta) -> None:
-    _WORKER["ev"] = ClaimEvaluators(navigation_region(prepared, delta=delta))
+def _init_worker(prepared, delta, near=0.0, relative=False) -> None:
+    # the evaluators of the tree being grown: FAR's with its NEAR box, or NEAR's (relative.py)
+    cls = RelativeEvaluators if relative else ClaimEvaluators
+    _WORKER["ev"] = cls(navigation_region(prepared, delta=delta))
+    _WORKER["ev"].near = near
 
 
 def _examine_in_worker(args) -> tuple:
@@ -322,7 +327,7 @@ class _Growth:
 
 
 def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
-               floor: float = FLOOR, workers: int = 1) -> SearchOutcome:
+               floor: float = FLOOR, workers: int = 1, root=None) -> SearchOutcome:
     """Run the branch and bound (see the module docstring).
 
     Parameters
@@ -342,15 +347,19 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
         its own evaluators); the record is the same for any number. A script that asks for
         more than one needs the ``if __name__ == "__main__":`` guard (spawned processes import
         the main module).
+    root : (ndarray, ndarray), optional
+        The root box (default: the region's; NEAR's root over (a, x) for relative evaluators,
+        :mod:`.relative`).
     """
     region = ev.region
     t0 = time.perf_counter()
     pool = None
     if workers > 1:
         pool = mp.get_context("spawn").Pool(workers - 1, _init_worker,
-                                            (region.prepared, region.delta))
+                                            (region.prepared, region.delta,
+                                             float(getattr(ev, "near", 0.0)), is_relative(ev)))
     try:
-        g = _Growth(ev, kappa, floor, region.root, pool, workers)
+        g = _Growth(ev, kappa, floor, region.root if root is None else root, pool, workers)
         g.grow(max_boxes, t0 + budget_s, t0, progress)
     finally:
         if pool is not None:
