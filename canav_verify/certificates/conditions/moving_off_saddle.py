@@ -315,16 +315,18 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         ``(record, summary, witness point)``: the record the checker replays (:data:`FORMAT`),
         the summary (sound and witness sides of ``sup R``, boxes, refinement, seconds) and the
         witness ``(q, x)`` in the model frame (None when no point of the region was sampled);
-        None without a tree, or when the tree has no leaf free of critical points (a budget too
-        small to decide any box: the statement would be about an empty set).
+        None without a tree, with a NEAR tree over (a, x) (:mod:`canav_verify.navigation.
+        relative`, whose leaves this does not bound yet), or when the tree has no leaf free of
+        critical points (a budget too small to decide any box: the statement would be about an
+        empty set).
     """
     t0 = time.perf_counter()
     budget_s = BUDGET_S if budget_s is None else float(budget_s)
     max_boxes = MAX_BOXES if max_boxes is None else int(max_boxes)
     gap = GAP if gap is None else float(gap)
     tree_d = (nav_record or {}).get("tree")
-    if not tree_d:
-        return None
+    if not tree_d or (nav_record or {}).get("near") is not None:
+        return None  # a NEAR tree's leaves (navigation/relative.py) are not bounded here yet
     tree = NavigationTree.from_dict(tree_d)
     lo, hi, _ = tree.boxes()
     claims = tree.claims
