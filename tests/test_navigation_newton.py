@@ -205,7 +205,7 @@ def test_one_tree_when_near_is_zero_and_for_one_robot_by_default(prepared, gains
                          near=0)
     assert "near" not in r.record and r.counts["covered"] == 0
     s = prepared.model.spec
-    assert near_half_width(prepared.model) == float(s.r_s) + 4.0 + 1.0  # its d is 4
+    assert near_half_width(prepared.model) == float(s.r_s) + 0.75 * 4.0  # its d is 4
     one = prepare(loads_workspace(world_toml(name="one", robots=[(-1.0, 0.0)], radius=7.0)))
     assert near_half_width(one.model) == 0.0
     with pytest.raises(ArgumentError, match="near"):

@@ -10,8 +10,8 @@ claim, ``fails`` when a strict local minimum with ``J >= delta`` is proved (:mod
 
 For a team the search is split in two trees (:mod:`.relative`): FAR over ``(q, x)``, whose boxes
 inside the NEAR box ``|q_j - x|_c <= D`` are closed as ``covered``, and NEAR over ``(a, x)``,
-``a_j = q_j - x`` (the record's ``near``). On paper-fig3 NF went from inconclusive after 7.6 M
-boxes (600 s, 2 workers) to holds in about 3.5 M.
+``a_j = q_j - x`` (the record's ``near``); round 8, paper-fig3: 4e-7 of the root box undecided
+after 2.44 M boxes (220 s, 2 workers), where one tree over (q, x) left 9.5e-6 after 7.58 M.
 """
 
 from __future__ import annotations
@@ -158,8 +158,8 @@ def prove_navigation(prepared, *, kappa, delta, max_boxes: int = 2_000_000,
         depend on it when no budget binds).
     near : float, optional
         The NEAR box's half-width D (m, :mod:`.relative`); default
-        :func:`.relative.near_half_width` (``r_s + d + 1`` for a team, 0 for one robot); 0: one
-        tree over ``(q, x)``.
+        :func:`.relative.near_half_width` (``r_s + 0.75 d`` for a team, 0 for one robot); 0:
+        one tree over ``(q, x)``.
 
     Returns
     -------

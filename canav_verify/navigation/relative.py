@@ -41,9 +41,12 @@ __all__ = ["COORDINATES", "args_clear", "covered", "is_relative", "near_half_wid
            "shifted"]
 
 COORDINATES = "relative: a_j = q_j - x, then x"
-# the near box's half-width beyond r_s + d (m): on paper-fig3 (r_s = 5, d = 8) D = 14 left the
-# FAR tree 912,571 boxes (38.7 s) and NEAR 2,609,665 (164.6 s), one worker
-MARGIN = 1.0
+# NEAR's half-width D = r_s + PAIR_SHARE d (round 8). paper-fig3 (r_s = 5, d = 8), 2 workers,
+# 220 s, loaded machine: D = 9 left FAR open (the cone family is then in FAR); D = 11 closed FAR
+# in about 1.05 M boxes and left 4e-7 of the root undecided after 2.44 M boxes in all; D = 14
+# closed FAR in 913k and NEAR in 2.61 M more (1 worker). ref-two-robots-certified (r_s = 3,
+# d = 4) holds in 110,702 boxes at D = 5, 100,402 at 6, 101,308 at 8 (186,931 in one tree).
+PAIR_SHARE = 0.75
 
 
 def shifted(model):
@@ -60,13 +63,13 @@ def shift_all(model, exprs) -> list:
 
 
 def near_half_width(model) -> float:
-    """D for the near box: ``r_s + d + MARGIN`` (d only with a pair term, N >= 2); 0 (no split)
-    for one robot, whose J has no pair term (the split then only adds work: paper-fig2 holds in
-    2,661 boxes over (q, x), 6,149 over (a, x))."""
+    """D for the NEAR box: ``r_s + PAIR_SHARE d`` (d the largest pair range, N >= 2); 0 (no
+    split) for one robot, whose J has no pair term (the split then only adds work: paper-fig2
+    holds in 2,661 boxes over (q, x), 6,149 over (a, x))."""
     if model.N < 2:
         return 0.0
     s = model.spec
-    return float(s.r_s) + max((float(v) for v in s.d.values()), default=0.0) + MARGIN
+    return float(s.r_s) + PAIR_SHARE * max((float(v) for v in s.d.values()), default=0.0)
 
 
 def near_root(region, half_width: float) -> tuple[np.ndarray, np.ndarray]:
