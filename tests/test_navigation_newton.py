@@ -50,7 +50,7 @@ from canav_verify.symbolic.functions import expand_units
 from canav_verify.symbolic.psi import psi_model
 from canav_verify.workspace import loads_workspace
 
-TEAM = "ref-two-robots-certified"  # FAR closes in about 5,000 boxes, the whole in about 100,000
+TEAM = "ref-two-robots-certified"  # holds in about 100,000 boxes in all
 
 
 @pytest.fixture(scope="module")
@@ -71,9 +71,11 @@ def region(prepared, gains):
 
 @pytest.fixture(scope="module")
 def split(prepared, gains):
-    """An inconclusive split record: FAR closed, NEAR grown for some thousands of boxes."""
+    """An inconclusive split record: FAR closed, NEAR grown for some thousands of boxes (at
+    D = 8 m FAR closes in about 5,000 boxes; at the default 6 m in more)."""
     kappa, delta = gains
-    return prove_navigation(prepared, kappa=kappa, delta=delta, budget_s=120, max_boxes=12_000)
+    return prove_navigation(prepared, kappa=kappa, delta=delta, budget_s=120, max_boxes=12_000,
+                            near=8.0)
 
 
 def _points(region, rng, n):
