@@ -1,6 +1,8 @@
 """Closing boxes of the NF branch and bound: one batch of boxes -> a claim per box or a split.
 
-For each box, in order: (a) a constraint certainly false (outside); (b) ``u . F > 0`` with
+For each box, in order: (a) a constraint certainly false (outside), or (a') the box lies in the
+NEAR box of the evaluators' ``near`` half-width (covered, :mod:`.relative`; relative evaluators
+read boxes over ``(a, x)``, where the mean-value forms are not offered); (b) ``u . F > 0`` with
 ``F = kappa grad J - J grad log beta'`` and the shells of the mask bounded one-sidedly (see
 :mod:`.record`), ``u`` the signs of the components of certain sign, the field at the centre,
 the shells' inward normals or the enclosure's midpoint, then the mean-value form on interior
