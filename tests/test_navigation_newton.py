@@ -298,3 +298,29 @@ def test_altered_split_records_are_refused(split, prepared, region):
         assert recheck_navigation(bad, prepared) != []
     # the shifted expressions really differ from the plain ones (the test can fail)
     assert shift_all(prepared.model, [prepared.model.J])[0] != prepared.model.J
+
+
+def test_fast_pass_on_near_leaves_agrees_with_arb_and_needs_the_shift(split, prepared, region,
+                                                                      gains):
+    """On NEAR's leaves the directed-rounding pass (with the shift) proves only what arb proves,
+    and the same leaves read as boxes over (q, x) (no shift) mostly do not re-prove: the
+    coordinates matter, so a checker that dropped the shift would be caught."""
+    from canav_verify.checker import navigation_fast
+
+    kappa = gains[0]
+    near = NavigationTree.from_dict(split.record["near"]["tree"])
+    batch = next(near.leaf_batches())
+    rel = _Checker(region, relative=True)
+    closed = batch.claims != UNDECIDED
+    fast = navigation_fast.prove_leaves(rel, batch, batch.lo, batch.hi, kappa)
+    assert fast[closed].mean() > 0.5 and not fast[~closed].any()
+    plain = _Checker(region)
+    fast_plain = navigation_fast.prove_leaves(plain, batch, batch.lo, batch.hi, kappa)
+    assert fast_plain.sum() < 0.8 * fast.sum()
+    rows = np.cumsum(batch.claims == OUTSIDE) - 1
+    rng = np.random.default_rng(0)
+    for i in rng.choice(np.flatnonzero(fast & np.isin(batch.claims, (OUTSIDE, NO_CRITICAL_HC4))),
+                        12, replace=False):
+        code = int(batch.claims[i])
+        data = batch.constraint[rows[i]] if code == OUTSIDE else None
+        assert _leaf_ok(rel, batch.lo[i], batch.hi[i], kappa, code, data)
