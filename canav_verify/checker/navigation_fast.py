@@ -19,7 +19,7 @@ import numpy as np
 from canav_verify.checker import fpu_mode
 from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.directed import Batch, Unsupported
-from canav_verify.navigation import angular, centred, compose, cone
+from canav_verify.navigation import angular, centred, compose, cone, cone_tight
 from canav_verify.navigation.record import (
     NO_CRITICAL,
     NO_CRITICAL_HC4,
@@ -246,8 +246,29 @@ class _Fast:
                    for x in v]
 
             E = cone.cone_quad(T, j, sub, kappa, _point, _top)
-            out[r] = np.broadcast_to(E.hi, (r.size,)) < 0
+            ok = np.broadcast_to(E.hi, (r.size,)) < 0
+            if not ok.all():  # round 8: the joint bound (:mod:`..navigation.cone_tight`)
+                up = cone_tight.cone_tight(T, j, sub, kappa, self.ch.region.delta,
+                                           self.cone_arith(T))
+                ok = ok | (np.broadcast_to(up, (r.size,)) < 0)
+            out[r] = ok
         return out
+
+    def cone_arith(self, T) -> cone_tight.ConeArith:
+        """:func:`..navigation.cone_tight.cone_tight`'s operations in directed rounding."""
+        if "cone_arith" not in self._layouts:
+            fn = arb_code([cone.R_SYMBOL], list(T.r_exprs), name="nav_arb").directed
+
+            def r_fun(k, r):
+                out = fn(r)
+                return out[k], out[k + 1]
+
+            self._layouts["cone_arith"] = cone_tight.ConeArith(
+                make=lambda a, b: Batch(np.asarray(a, dtype=float), np.asarray(b, dtype=float)),
+                lo=lambda y: np.asarray(y.lo, dtype=float),
+                hi=lambda y: np.asarray(y.hi, dtype=float), sqrt=lambda y: y.sqrt(),
+                r_fun=r_fun)
+        return self._layouts["cone_arith"]
 
 
 def _point(a):

@@ -23,7 +23,7 @@ from canav_verify.checker.arb_code import arb_code
 from canav_verify.checker.arb_endpoints import WHOLE, ArbInterval
 from canav_verify.checker.navigation_hc4 import CriticalCheck
 from canav_verify.errors import ArgumentError, CanavError
-from canav_verify.navigation import angular, centred, compose, cone
+from canav_verify.navigation import angular, centred, compose, cone, cone_tight
 from canav_verify.navigation.krawczyk import congruent_gershgorin, krawczyk_contains
 from canav_verify.navigation.nf_region import navigation_region
 from canav_verify.navigation.record import (
@@ -346,7 +346,31 @@ class _Checker:
             return A.point(A.hi(y))
 
         E = cone.cone_quad(T, j, v, kappa, const, top)
-        return bool(_Ball.hi(A.hi(E)) < arb(0))
+        if _Ball.hi(A.hi(E)) < arb(0):
+            return True
+        # round 8: the joint bound, in this arithmetic (:mod:`..navigation.cone_tight`)
+        up = cone_tight.cone_tight(T, j, v, kappa, self.region.delta, self.cone_arith(A))
+        return up is not None and bool(up < 0)
+
+    def cone_arith(self, A) -> cone_tight.ConeArith:
+        """:func:`..navigation.cone_tight.cone_tight`'s operations in the arithmetic ``A``."""
+        key = "cone_arith_" + A.name
+        if key not in self._layouts:
+            T = self.cone(A)[0]
+            fn = _compiled([cone.R_SYMBOL], list(T.r_exprs), A.name)
+
+            def r_fun(k, r):
+                out = list(fn(r))
+                return out[k], out[k + 1]
+
+            def sqrt(y):
+                t = A.hi(y)
+                return A.point(t.sqrt().upper() if t.is_finite() and t >= 0 else arb("inf"))
+
+            self._layouts[key] = cone_tight.ConeArith(
+                make=lambda a, b: A.make(float(a), float(b)), lo=lambda y: _float_down(A.lo(y)),
+                hi=lambda y: -_float_down(-A.hi(y)), sqrt=sqrt, r_fun=r_fun)
+        return self._layouts[key]
 
     def witness(self, A, w, kappa) -> str:
         x = [float.fromhex(v) for v in w["x"]]
@@ -380,6 +404,15 @@ class _Checker:
         if not congruent_gershgorin(C, P, A.make, A.lo):
             return "witness: the Hessian of psi is not proved positive definite on the box"
         return ""
+
+
+def _float_down(a) -> float:
+    """The largest double <= the arb value ``a`` (an exact point: an end; -inf, inf kept)."""
+    a = a if isinstance(a, arb) else arb(a)
+    if not a.is_finite():
+        return -math.inf if a < 0 else math.inf
+    f = float(a.mid())
+    return f if arb(f) <= a.lower() else math.nextafter(f, -math.inf)
 
 
 def cone_robot(w, n_robots: int) -> int | None:

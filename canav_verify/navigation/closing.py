@@ -27,6 +27,7 @@ from canav_verify.intervals.arith import Interval
 from canav_verify.navigation import centred, compose
 from canav_verify.navigation.angular import angular_quad
 from canav_verify.navigation.cone import cone_quad
+from canav_verify.navigation.cone_tight import cone_tight
 from canav_verify.navigation.critical_hc4 import unit_args_clear
 from canav_verify.navigation.evaluators import as_arrays, dot_lower, quad_upper
 from canav_verify.navigation.record import (
@@ -60,6 +61,7 @@ OPEN = 255
 # 186,931 boxes without it, 185,939 with it (7.0 s against 8.8 s); paper-fig2 2,661 / 2,623
 ANGULAR = None
 CONE = True  # try claim saddle_cone (:mod:`.cone`) after the radial claims
+CONE_TIGHT = True  # and, where cone_quad fails, its joint bound (:mod:`.cone_tight`)
 # try claim no_critical_hc4 (:mod:`.critical_hc4`) after the radial claims: on 2,000 open boxes of
 # a 120 s paper-fig3 run it emptied 1,651, at about 25 us a box
 HC4 = True
@@ -281,7 +283,10 @@ def _cone_saddle(ev, idx, r, blo, bhi, kappa, code, vector, mask) -> None:
         sub = [Interval(np.asarray(x.lo)[t], np.asarray(x.hi)[t]) for x in v]
         with np.errstate(all="ignore"):
             up = np.asarray(cone_quad(T, j, sub, kappa, _const, _top).hi)
-        ok = np.where(np.isnan(up), False, up < 0)
+            ok = np.where(np.isnan(up), False, up < 0)
+            if CONE_TIGHT and not ok.all():  # round 8: the joint bound (:mod:`.cone_tight`)
+                tight = cone_tight(T, j, sub, kappa, ev.region.delta, ev.cone_arith)
+                ok |= tight is not None and np.where(np.isnan(tight), False, tight < 0)
         for b, *_ in plan.shells:  # sup beta'_k > 0: the bound -h/sup beta'_k is finite
             ok &= np.asarray(sub[b].hi) > 0
         rows = r[t[ok]]

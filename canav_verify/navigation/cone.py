@@ -43,7 +43,10 @@ import sympy as sp
 
 from canav_verify.symbolic.functions import UnitX, UnitY
 
-__all__ = ["ConeLayout", "ConePlan", "cone_layout", "cone_quad", "sensing_coefficients"]
+__all__ = ["R_SYMBOL", "ConeLayout", "ConePlan", "cone_layout", "cone_quad",
+           "sensing_coefficients"]
+
+R_SYMBOL = sp.Symbol("r_pair", positive=True)
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,14 @@ class ConePlan:
         ``shells``, or None without a pair term.
     shells : tuple of (b, gx, gy, h)
         Per beta' factor of robot j: ``beta'_k``, ``grad_j beta'_k`` and ``h_k``.
+    w : tuple of (int, int)
+        Per shell ``k != k*`` (in shell order): ``grad_j beta'_k`` at ``q_j = x``, with which
+        ``grad_j beta'_k . t = grad_j beta'_k(q_j = x) . t`` exactly (:mod:`.cone_tight`).
+    r_fun : int or None
+        Index of ``(A(s), f'(s))`` in :attr:`ConeLayout.r_exprs` (functions of the pair's
+        distance alone, ``s`` = :data:`R_SYMBOL`), or None.
+    b_offset : float or None
+        ``beta'_k* = r^2 + b_offset`` (an exact double), or None.
     """
 
     c0: float
@@ -69,15 +80,20 @@ class ConePlan:
     e: tuple
     pair: tuple | None
     shells: tuple
+    w: tuple = ()
+    r_fun: int | None = None
+    b_offset: float | None = None
 
 
 @dataclass(frozen=True)
 class ConeLayout:
-    """The pieces (``exprs``, J first) and one :class:`ConePlan` per robot (None: not offered)."""
+    """The pieces (``exprs``, J first), one :class:`ConePlan` per robot (None: not offered) and
+    the pair terms' ``(A, f')`` as functions of ``r`` alone (``r_exprs``, in :data:`R_SYMBOL`)."""
 
     exprs: tuple
     plans: tuple
     n_robots: int
+    r_exprs: tuple = ()
 
 
 def _exact(c) -> float | None:
@@ -107,7 +123,7 @@ def sensing_coefficients(model, j: int) -> tuple | None:
     return c0, c1
 
 
-def _plan(model, j: int, put) -> ConePlan | None:
+def _plan(model, j: int, put, put_r) -> ConePlan | None:
     r = sp.Symbol("r", positive=True)
     qj = model.robot(j)
     own = (qj[0] - model.x[0], qj[1] - model.x[1])
@@ -127,7 +143,7 @@ def _plan(model, j: int, put) -> ConePlan | None:
     c0, c1 = coef
     rho = put(sp.sqrt(sense[0].n2))
     e = (put(UnitX(*own)), put(UnitY(*own)))
-    shells, star = [], None
+    shells, star, at_x = [], None, []
     a_pair = None
     if pairs:
         t = pairs[0]
@@ -146,6 +162,8 @@ def _plan(model, j: int, put) -> ConePlan | None:
                 and sp.expand(gx - 2 * a_pair[0]) == 0 and sp.expand(gy - 2 * a_pair[1]) == 0):
             star = len(shells)
         shells.append((put(model.beta_terms[key]), put(gx), put(gy), _exact(hxx)))
+        at_x.append((gx.subs({model.q[2 * j]: model.x[0], model.q[2 * j + 1]: model.x[1]}),
+                     gy.subs({model.q[2 * j]: model.x[0], model.q[2 * j + 1]: model.x[1]})))
         del kk
     pair = None
     if pairs:
@@ -156,10 +174,21 @@ def _plan(model, j: int, put) -> ConePlan | None:
         f1p, f2p = t.f1.subs(nn, r), t.f2.subs(nn, r)
         if f1p.has(nn) or (f1p.free_symbols | f2p.free_symbols) - {r}:
             return None
-        A = sp.factor(sp.together(f2p - f1p / r)).subs(r, nn)
+        Ar = sp.factor(sp.together(f2p - f1p / r))
+        A = Ar.subs(r, nn)
         B = sp.factor(sp.together(f1p / r)).subs(r, nn)
         pair = ((put(nn), put(A), put(B), put(t.f1)), star)
+        boff = sp.expand(model.beta_terms[model.pair_keys[_shell_key(model, j, star)]] - t.n2)
+        if boff.is_number and _exact(boff) is not None:
+            w = tuple((put(gx), put(gy)) for k, (gx, gy) in enumerate(at_x) if k != star)
+            r_fun = put_r((Ar.subs(r, R_SYMBOL), f1p.subs(r, R_SYMBOL)))
+            return ConePlan(c0, c1, rho, e, pair, tuple(shells), w, r_fun, _exact(boff))
     return ConePlan(c0, c1, rho, e, pair, tuple(shells))
+
+
+def _shell_key(model, j: int, k: int) -> int:
+    """Index in ``model.pair_keys`` of robot j's k-th shell."""
+    return [i for i, key in enumerate(model.pair_keys) if j in key][k]
 
 
 def cone_layout(model) -> ConeLayout | None:
@@ -168,16 +197,20 @@ def cone_layout(model) -> ConeLayout | None:
     substituted from the one tangential equation)."""
     if model._noise_terms:
         return None
-    exprs = [model.J]
+    exprs, r_exprs = [model.J], []
 
     def put(e):
         exprs.append(e)
         return len(exprs) - 1
 
-    plans = tuple(_plan(model, j, put) for j in range(model.N))
+    def put_r(pair):
+        r_exprs.extend(pair)
+        return len(r_exprs) - 2
+
+    plans = tuple(_plan(model, j, put, put_r) for j in range(model.N))
     if all(p is None for p in plans):
         return None
-    return ConeLayout(tuple(exprs), plans, model.N)
+    return ConeLayout(tuple(exprs), plans, model.N, tuple(r_exprs))
 
 
 def cone_quad(T: ConeLayout, j: int, v, kappa, const, top):

@@ -15,8 +15,9 @@ import numpy as np
 from canav_verify.bounds._compile import point_function
 from canav_verify.bounds.contractor import Contractor
 from canav_verify.intervals.arith import Interval
+from canav_verify.intervals.arith import sqrt as isqrt
 from canav_verify.intervals.printer import interval_lambdify
-from canav_verify.navigation import angular, centred, compose, cone
+from canav_verify.navigation import angular, centred, compose, cone, cone_tight
 from canav_verify.navigation.critical_hc4 import critical_relations
 
 __all__ = ["ClaimEvaluators", "dot_lower", "quad_upper"]
@@ -73,6 +74,20 @@ class ClaimEvaluators:
     @cached_property
     def _cone(self):
         return interval_lambdify(self.syms, list(self.cone.exprs), name="nav_cone")
+
+    @cached_property
+    def cone_arith(self) -> cone_tight.ConeArith:
+        """:func:`.cone_tight.cone_tight`'s operations in float intervals."""
+        fn = interval_lambdify([cone.R_SYMBOL], list(self.cone.r_exprs), name="nav_cone_r")
+
+        def r_fun(k, r):
+            out = fn(r)
+            return out[k], out[k + 1]
+
+        return cone_tight.ConeArith(
+            make=lambda a, b: Interval(np.asarray(a, dtype=float), np.asarray(b, dtype=float)),
+            lo=lambda y: np.asarray(y.lo, dtype=float), hi=lambda y: np.asarray(y.hi, dtype=float),
+            sqrt=isqrt, r_fun=r_fun)
 
     @cached_property
     def _angular(self):
