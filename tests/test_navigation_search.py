@@ -248,3 +248,32 @@ def test_an_angular_leaf_is_recorded_with_mask_0_and_re_proves(monkeypatch):
     ch = _Checker(region)
     assert _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], masks[0]))
     assert not _leaf_ok(ch, lo[0], hi[0], kappa, SADDLE_ANGULAR, (vec[0], 1))  # a shell mask
+
+
+def test_forked_workers_give_the_same_record_when_the_box_budget_binds(one, monkeypatch):
+    """Two real (forked) processes against one, with a box budget that stops the search: the
+    same record (the budget binds at a batch's end, whatever the timing)."""
+    p, ev, region, kappa, delta = one
+    if search.START != "fork":
+        pytest.skip("no fork on this platform")
+    monkeypatch.setattr(search, "MIN_SHARE", 4)
+    monkeypatch.setattr(search, "BATCH", 16)
+    a = search.run_search(ev, kappa, max_boxes=150, budget_s=600.0)
+    b = search.run_search(ev, kappa, max_boxes=150, budget_s=600.0, workers=2)
+    assert a.stopped == b.stopped == "boxes" and a.boxes == b.boxes
+    assert a.tree.to_dict() == b.tree.to_dict()
+
+
+def test_certify_proves_nf_with_the_default_workers(one, monkeypatch):
+    """certify's NF call (prove_for_certificate) gives the one-process record with its default
+    NF_WORKERS processes."""
+    from canav_verify.navigation import certificate
+
+    p, ev, region, kappa, delta = one
+    monkeypatch.setattr(search, "MIN_SHARE", 4)
+    monkeypatch.setattr(search, "BATCH", 16)
+    kw = {"delta": delta, "epsilon": 1.0, "budget_s": 60.0, "seed": 0, "max_boxes": 700}
+    one_proc = certificate.prove_for_certificate(p, workers=1, **kw)
+    default = certificate.prove_for_certificate(p, **kw)
+    assert certificate.NF_WORKERS == (2 if search.START == "fork" else 1)
+    assert default.records == one_proc.records

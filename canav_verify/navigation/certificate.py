@@ -6,8 +6,14 @@ from dataclasses import dataclass, field
 
 from canav_verify.navigation.kappa import find_kappa as find_kappa_bracket
 from canav_verify.navigation.prover import prove_navigation
+from canav_verify.navigation.search import START
 
-__all__ = ["CertificateRecord", "prove_for_certificate"]
+__all__ = ["NF_WORKERS", "CertificateRecord", "prove_for_certificate"]
+
+NF_WORKERS = 2 if START == "fork" else 1
+"""Processes of certify's NF proof (issue 14: paper-fig3 within 10 minutes on 2 cores). The box
+budget decides the record, so it is the same for any number; spawned processes (no fork) would
+need the caller's ``__main__`` guard, so they are only used when asked for."""
 
 
 @dataclass(frozen=True)
@@ -31,15 +37,18 @@ class CertificateRecord:
 
 
 def prove_for_certificate(prepared, *, delta, epsilon, budget_s, seed, find_kappa=None,
-                          max_boxes=None, progress=None, workers: int = 1) -> CertificateRecord:
+                          max_boxes=None, progress=None,
+                          workers: int | None = None) -> CertificateRecord:
     """NF at the workspace's kappa, with ``certification.navigation_*`` budgets.
 
     ``budget_s`` (certify's share) is ignored in favour of ``navigation_budget_s``, a safety cap:
     the box budget ``navigation_max_boxes`` (or ``max_boxes``) decides. ``find_kappa = (lo, hi)``
     also brackets the smallest certified kappa in that range. ``workers`` processes share the
     NF proof's batches (:func:`.prover.prove_navigation`; the record is the same for any number,
-    the box budget binding at a batch's end).
+    the box budget binding at a batch's end); None: :data:`NF_WORKERS`.
     """
+    if workers is None:
+        workers = NF_WORKERS
     ws = prepared.workspace
     c = ws.certification
     if max_boxes is not None:

@@ -57,6 +57,9 @@ FLOOR = 2.0 ** -14
 ID_LIMIT = 2**31 - 1  # the record's box ids are int32: the search stops before them
 MIN_SHARE = 1024  # smallest batch share worth sending to another process
 MAX_LISTED = 20  # undecided boxes kept with their corners (the largest)
+# worker processes: forked where the platform can (no re-import of the caller's main module, so
+# no ``__main__`` guard is needed, and the workers inherit the compiled evaluators), else spawned
+START = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
 
 
 @dataclass(frozen=True)
@@ -180,6 +183,10 @@ def _init_worker(prepared, delta) -> None:
     _WORKER["ev"] = ClaimEvaluators(navigation_region(prepared, delta=delta))
 
 
+def _init_forked(ev) -> None:
+    _WORKER["ev"] = ev  # a forked worker inherits this process's compiled evaluators
+
+
 def _examine_in_worker(args) -> tuple:
     return _examine(_WORKER["ev"], *args)
 
@@ -189,6 +196,8 @@ class _Growth:
 
     def __init__(self, ev, kappa, floor: float, root, pool=None, workers: int = 1):
         self.ev, self.kappa = ev, kappa
+        # ``pool``: a pool, or a callable that makes one when a batch first needs it (a run
+        # whose batches are all small starts no process)
         self.rlo, self.rhi = (np.asarray(r, dtype=np.float64) for r in root)
         self.root_w = self.rhi - self.rlo
         self.pool, self.workers = pool, workers
@@ -233,6 +242,8 @@ class _Growth:
         n = lo.shape[0]
         if self.pool is None or n < MIN_SHARE * self.workers:
             return _examine(self.ev, *args, lo, hi)
+        if callable(self.pool) and not hasattr(self.pool, "apply_async"):
+            self.pool = self.pool()
         cuts = np.linspace(0, n, self.workers + 1).astype(int)
         jobs = [self.pool.apply_async(_examine_in_worker, ((*args, lo[a:b], hi[a:b]),))
                 for a, b in zip(cuts[1:-1], cuts[2:], strict=True)]
@@ -338,23 +349,27 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
     floor : float
         Width floor, a fraction of the root's sides (0: never give up a box); in 0 <= floor < 1.
     workers : int
-        Processes examining each batch (this one and ``workers - 1`` spawned ones, each with
-        its own evaluators); the record is the same for any number. A script that asks for
+        Processes examining each batch (this one and ``workers - 1`` others, started when a
+        batch first has MIN_SHARE boxes per process: forked, see START); the record is the
+        same for any number. Where processes are spawned (no fork), a script that asks for
         more than one needs the ``if __name__ == "__main__":`` guard (spawned processes import
         the main module).
     """
     region = ev.region
     t0 = time.perf_counter()
-    pool = None
-    if workers > 1:
-        pool = mp.get_context("spawn").Pool(workers - 1, _init_worker,
-                                            (region.prepared, region.delta))
+
+    def start():
+        ctx = mp.get_context(START)
+        if START == "fork":
+            return ctx.Pool(workers - 1, _init_forked, (ev,))
+        return ctx.Pool(workers - 1, _init_worker, (region.prepared, region.delta))
+
+    g = _Growth(ev, kappa, floor, region.root, start if workers > 1 else None, workers)
     try:
-        g = _Growth(ev, kappa, floor, region.root, pool, workers)
         g.grow(max_boxes, t0 + budget_s, t0, progress)
     finally:
-        if pool is not None:
-            pool.terminate()
-            pool.join()
+        if g.pool is not None and hasattr(g.pool, "apply_async"):
+            g.pool.terminate()
+            g.pool.join()
     g.close_out()
     return g.outcome(region)
