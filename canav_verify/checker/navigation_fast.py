@@ -257,7 +257,8 @@ class _Fast:
     def cone_arith(self, T) -> cone_tight.ConeArith:
         """:func:`..navigation.cone_tight.cone_tight`'s operations in directed rounding."""
         if "cone_arith" not in self._layouts:
-            fn = arb_code([cone.R_SYMBOL], list(T.r_exprs), name="nav_arb").directed
+            fn = (arb_code([cone.R_SYMBOL], list(T.r_exprs), name="nav_arb").directed
+                  if T.r_exprs else None)  # None: no robot has a pair term (never called)
 
             def r_fun(k, r):
                 out = fn(r)

@@ -357,7 +357,7 @@ class _Checker:
         key = "cone_arith_" + A.name
         if key not in self._layouts:
             T = self.cone(A)[0]
-            fn = _compiled([cone.R_SYMBOL], list(T.r_exprs), A.name)
+            fn = _compiled([cone.R_SYMBOL], list(T.r_exprs), A.name) if T.r_exprs else None
 
             def r_fun(k, r):
                 out = list(fn(r))

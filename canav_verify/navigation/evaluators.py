@@ -78,7 +78,8 @@ class ClaimEvaluators:
     @cached_property
     def cone_arith(self) -> cone_tight.ConeArith:
         """:func:`.cone_tight.cone_tight`'s operations in float intervals."""
-        fn = interval_lambdify([cone.R_SYMBOL], list(self.cone.r_exprs), name="nav_cone_r")
+        fn = (interval_lambdify([cone.R_SYMBOL], list(self.cone.r_exprs), name="nav_cone_r")
+              if self.cone.r_exprs else None)  # None: no robot has a pair term
 
         def r_fun(k, r):
             out = fn(r)
