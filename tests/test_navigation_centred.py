@@ -214,8 +214,10 @@ def test_recheck_reproves_the_leaf_and_rejects_tampering(centred_leaf, code):
 def test_new_saddle_claims_hold_at_sampled_points(fig3, monkeypatch):
     """Wherever the per-term or centred claim (c) closes a box, eta^T C eta < 0 at 100 random
     points of the box (floats: a claim that passed on a box where the form is positive
-    somewhere would be an unsound enclosure); the HC4 claim, which would take most, is off."""
+    somewhere would be an unsound enclosure); the HC4 claim and the cone claim's joint bound,
+    which would take most, are off."""
     monkeypatch.setattr(closing, "HC4", False)
+    monkeypatch.setattr(closing, "CONE_TIGHT", False)
     p, region, ev = fig3
     kappa = p.workspace.navigation.kappa
     rng = np.random.default_rng(7)

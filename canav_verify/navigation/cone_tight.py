@@ -72,7 +72,8 @@ def _pt(ar, a):
     return ar.make(a, a)
 
 
-def cone_tight(T, j: int, v, kappa: float, delta: float, ar: ConeArith, pieces: int = PIECES):
+def cone_tight(T, j: int, v, kappa: float, delta: float, ar: ConeArith,
+               pieces: int | None = None):
     """An upper bound of ``E_j`` on the box (floats, per box), or None without a joint plan.
 
     Parameters
@@ -85,9 +86,10 @@ def cone_tight(T, j: int, v, kappa: float, delta: float, ar: ConeArith, pieces: 
     kappa, delta : float
         The gain (an exact double) and NF's ``delta`` (``J >= delta`` on the region).
     ar : ConeArith
-    pieces : int
-        Pieces of the pair distance's range.
+    pieces : int, optional
+        Pieces of the pair distance's range (default :data:`PIECES`).
     """
+    pieces = PIECES if pieces is None else int(pieces)
     plan = T.plans[j]
     if plan is None or plan.pair is None or plan.r_fun is None:
         return None
