@@ -132,10 +132,12 @@ def test_bound_is_above_the_tangential_curvature_at_critical_points(  # noqa: F8
                 assert t[0] < 0
 
 
-@pytest.mark.parametrize(("seed", "width"), [(0, 0.4), (1, 0.4), (2, 0.01)])
-def test_piece_bound_is_above_sampled_G(ev, seed, width):
-    """``_piece`` against ``G = (v^2 + alpha v - u^2/kappa) / (u + v)^2`` on a grid of (r, J):
-    above it, and on narrow r pieces (u and alpha nearly fixed) close to its maximum."""
+@pytest.mark.parametrize(("seed", "width", "j_pieces"),
+                         [(0, 0.4, 1), (1, 0.4, 4), (2, 0.01, 1), (3, 0.01, 4)])
+def test_piece_bound_is_above_sampled_J2_G(ev, seed, width, j_pieces):
+    """``_piece`` against ``J^2 G``, ``G = (v^2 + alpha v - u^2/kappa) / (u + v)^2``, on a grid of
+    (r, J): above it (with one J piece, above ``sup J^2 sup G``), and on narrow r pieces with one
+    J piece (u and alpha nearly fixed) close to ``sup J^2 sup G``."""
     plan = ev.cone.plans[0]
     rng = np.random.default_rng(seed)
     n = 16
@@ -145,21 +147,26 @@ def test_piece_bound_is_above_sampled_G(ev, seed, width):
     Jh = Jl + rng.uniform(0.0, 20.0, n)
     r = Interval(rl, rh)
     with np.errstate(all="ignore"):
-        g = _piece(ev.cone_arith, plan, r, Jl, Jh, KAPPA)
+        g = _piece(ev.cone_arith, plan, r, Jl, Jh, KAPPA, j_pieces)
     A_f = sp.lambdify(ev.cone.r_exprs[0].free_symbols.pop(), list(ev.cone.r_exprs[:2]),
                       "numpy")
-    worst = np.zeros(n)
+    sup_g, sup_jg = np.zeros(n), np.zeros(n)
     for s in np.linspace(0.0, 1.0, 41):
         rr = rl + s * (rh - rl)
         A, f1 = (np.asarray(a, dtype=float) * np.ones(n) for a in A_f(rr))
         b = rr * rr + plan.b_offset
         u, alpha = -KAPPA * f1 * b, KAPPA * A * b * b / (2 * rr)
         for c in np.linspace(0.0, 1.0, 41):
-            vv = 2 * (Jl + c * (Jh - Jl)) * rr
-            worst = np.maximum(worst, (vv * vv + alpha * vv - u * u / KAPPA) / (u + vv) ** 2)
-    assert np.all(g >= worst)
-    if width < 0.1:  # an exact one-dimensional maximum per piece
-        assert np.all(g <= 1.1 * worst + 0.05)
+            J = Jl + c * (Jh - Jl)
+            vv = 2 * J * rr
+            G = (vv * vv + alpha * vv - u * u / KAPPA) / (u + vv) ** 2
+            sup_g = np.maximum(sup_g, G)
+            sup_jg = np.maximum(sup_jg, J * J * G)
+    assert np.all(g >= sup_jg)
+    if j_pieces == 1:
+        assert np.all(g >= Jh * Jh * sup_g)
+        if width < 0.1:  # an exact one-dimensional maximum per piece
+            assert np.all(g <= Jh * Jh * (1.1 * sup_g + 0.05))
 
 
 def test_only_tight_boxes_recheck_in_arb_and_directed_rounding(ev, only_tight):

@@ -23,10 +23,11 @@ G > 0 its numerator only grows and its denominator only falls), and ``g'(v)`` ha
 / (alpha_hi - 2 u_lo)`` (or for ever when ``alpha_hi <= 2 u_lo``) and falls after it. Its maximum over ``v in
 [2 J_lo r_lo, 2 J_hi r_hi]`` is at v* clamped to that range: g is enclosed over an interval that
 holds the clamped v* (computed in the arithmetic, so it holds it whatever the rounding). The
-pair's r range is cut in :data:`PIECES` pieces, each with its own u, alpha, g. Then ``sup E <=
-sup J^2 min(|Y|, ||W||)^2 max_pieces G + sup (kappa J (c0 + c1/rho_j + B) - J^2 sum_k h_k/b_k +
-J^2 sum y_k^2)``. On the 2,000 boxes above (8 pieces) it closed 10x fewer boxes' subtrees: 100 of
-them took 814 boxes to close instead of 9,278.
+pair's r range is cut in :data:`PIECES` pieces, each with its own u, alpha, and J's range in
+:data:`J_PIECES`, each with its own v range and ``J^2 <= J_hi^2`` of the piece. Then ``sup E <=
+min(|Y|, ||W||)^2 max_pieces sup J^2 G + sup (kappa J (c0 + c1/rho_j + B) - J^2 sum_k h_k/b_k +
+J^2 sum y_k^2)``. With 8 x 1 pieces, 100 boxes left open by a paper-fig3 run took 814 boxes to
+close instead of 9,278 (see :data:`PIECES` for more).
 
 The bound is written once for any arithmetic through a small adapter (:class:`ConeArith`): the
 prover's float intervals, the checker's directed-rounding batch and its arb intervals.
@@ -40,8 +41,12 @@ import numpy as np
 
 __all__ = ["PIECES", "ConeArith", "cone_tight"]
 
-PIECES = 8  # pieces of the pair distance's range (round 8, paper-fig3: 4 -> 156, 8 -> ~250,
-# 16 -> 317 of 2,000 open boxes closed at their size; the subtrees decide: see the docstring)
+# pieces of the pair distance's and of J's ranges (sup J^2 G per (r, J) piece). Round 8, subtrees of
+# 300 boxes left open by a 2.5 M-box paper-fig3 run: without the joint bound 9,278 boxes for 100
+# of them; (r, J) pieces 8 x 1: 3,078 for the 300, 16 x 1: 2,418, 32 x 1: 1,972, 32 x 4: 1,492,
+# 64 x 4: 1,336; a 16,384-box batch of them took 1.6 s at 8 x 1, 2.2 s at 32 x 4, 2.6 s at 64 x 4
+PIECES = 32
+J_PIECES = 4
 
 
 @dataclass(frozen=True)
@@ -73,7 +78,7 @@ def _pt(ar, a):
 
 
 def cone_tight(T, j: int, v, kappa: float, delta: float, ar: ConeArith,
-               pieces: int | None = None):
+               pieces: int | None = None, j_pieces: int | None = None):
     """An upper bound of ``E_j`` on the box (floats, per box), or None without a joint plan.
 
     Parameters
@@ -86,10 +91,12 @@ def cone_tight(T, j: int, v, kappa: float, delta: float, ar: ConeArith,
     kappa, delta : float
         The gain (an exact double) and NF's ``delta`` (``J >= delta`` on the region).
     ar : ConeArith
-    pieces : int, optional
-        Pieces of the pair distance's range (default :data:`PIECES`).
+    pieces, j_pieces : int, optional
+        Pieces of the pair distance's range and of J's (default :data:`PIECES`,
+        :data:`J_PIECES`).
     """
     pieces = PIECES if pieces is None else int(pieces)
+    j_pieces = J_PIECES if j_pieces is None else int(j_pieces)
     plan = T.plans[j]
     if plan is None or plan.pair is None or plan.r_fun is None:
         return None
@@ -123,24 +130,30 @@ def cone_tight(T, j: int, v, kappa: float, delta: float, ar: ConeArith,
     Ym = np.minimum(np.maximum(np.abs(ar.lo(Yt)), np.abs(ar.hi(Yt))), Wn)
     ysq = np.minimum(ar.hi(ysq_t), ar.hi(ysq_w))
     rl, rh = ar.lo(v[ri]), ar.hi(v[ri])
-    G = None
+    JG = None  # sup J^2 max(0, G) over the (r, J) pieces
     for a in range(pieces):
         # the pieces share their float ends, the first starts at rl and the last ends at rh
-        p0 = np.minimum(rl + (rh - rl) * (a / pieces), rh)
-        p1 = rh if a == pieces - 1 else np.minimum(rl + (rh - rl) * ((a + 1) / pieces), rh)
-        g = _piece(ar, plan, ar.make(p0, p1), Jl, Jh, kappa)
-        G = g if G is None else np.maximum(G, g)
+        g = _piece(ar, plan, ar.make(*_cut(rl, rh, a, pieces)), Jl, Jh, kappa, j_pieces)
+        JG = g if JG is None else np.maximum(JG, g)
     JJ = J * J
     Y2 = _pt(ar, Ym) * _pt(ar, Ym)
-    zc2 = JJ * Y2 * _pt(ar, G)
+    zc2 = Y2 * _pt(ar, JG)
     Bs = _pt(ar, plan.c0) + _pt(ar, plan.c1) / _pt(ar, ar.hi(v[plan.rho]))
     rest = J * (Bs + v[Bi]) * kappa - JJ * sh + JJ * ar.make(np.zeros_like(ysq), ysq)
     up = ar.hi(zc2 + rest)
     return np.where(np.isnan(up), np.inf, up)
 
 
-def _piece(ar, plan, r, Jl, Jh, kappa):
-    """Sound ``sup max(0, G)`` over the r piece (floats, inf where it is not proved finite)."""
+def _cut(lo, hi, a: int, n: int):
+    """The a-th of n pieces of ``[lo, hi]`` (floats; neighbours share their ends exactly)."""
+    p0 = np.minimum(lo + (hi - lo) * (a / n), hi)
+    p1 = hi if a == n - 1 else np.minimum(lo + (hi - lo) * ((a + 1) / n), hi)
+    return p0, p1
+
+
+def _piece(ar, plan, r, Jl, Jh, kappa, j_pieces: int = 1):
+    """Sound ``sup J^2 max(0, G)`` over the r piece and J in ``[Jl, Jh]`` cut in ``j_pieces``
+    (floats, inf where it is not proved finite)."""
     A, f1 = ar.r_fun(plan.r_fun, r)
     b = r * r + _pt(ar, plan.b_offset)
     u = -(f1 * b) * kappa
@@ -150,20 +163,26 @@ def _piece(ar, plan, r, Jl, Jh, kappa):
     U, AH = _pt(ar, ul), _pt(ar, ah)
     C = _pt(ar, np.maximum(ul, 0.0))  # u^2 >= max(u_lo, 0)^2
     C = C * C / kappa
-    rl, rh = ar.lo(r), ar.hi(r)
-    vl = ar.lo(_pt(ar, Jl) * _pt(ar, rl) * 2.0)
-    vh = ar.hi(_pt(ar, Jh) * _pt(ar, rh) * 2.0)
-    vl = np.minimum(np.maximum(vl, 0.0), vh)
-    ok = ar.lo(U + _pt(ar, vl)) > 0  # u + v >= u_lo + v > 0: (u + v)^2 >= (u_lo + v)^2
     dn = AH - U * 2.0  # alpha_hi - 2 u_lo: g falls after v* when > 0
     k0 = AH * U + C * 2.0
     pos, rising = ar.lo(dn) > 0, ar.hi(dn) <= 0
     safe = ar.make(np.where(pos, ar.lo(dn), 1.0), np.where(pos, ar.hi(dn), 1.0))
     vs = k0 / safe
-    s0 = np.where(pos, np.clip(ar.lo(vs), vl, vh), np.where(rising, vh, vl))
-    s1 = np.where(pos, np.clip(ar.hi(vs), vl, vh), vh)
-    V = ar.make(s0, s1)
-    UV = U + V
-    g = ar.hi((V * V + AH * V - C) / (UV * UV))
-    g = np.where(np.isnan(g) | np.logical_not(ok), np.inf, np.maximum(g, 0.0))
-    return g
+    rl, rh = ar.lo(r), ar.hi(r)
+    out = None
+    for c in range(j_pieces):
+        j0, j1 = _cut(Jl, Jh, c, j_pieces)
+        vl = ar.lo(_pt(ar, j0) * _pt(ar, rl) * 2.0)
+        vh = ar.hi(_pt(ar, j1) * _pt(ar, rh) * 2.0)
+        vl = np.minimum(np.maximum(vl, 0.0), vh)
+        ok = ar.lo(U + _pt(ar, vl)) > 0  # u + v >= u_lo + v > 0: (u + v)^2 >= (u_lo + v)^2
+        s0 = np.where(pos, np.clip(ar.lo(vs), vl, vh), np.where(rising, vh, vl))
+        s1 = np.where(pos, np.clip(ar.hi(vs), vl, vh), vh)
+        V = ar.make(s0, s1)
+        UV = U + V
+        g = ar.hi((V * V + AH * V - C) / (UV * UV))
+        g = np.where(np.isnan(g) | np.logical_not(ok), np.inf, np.maximum(g, 0.0))
+        jg = ar.hi(_pt(ar, j1) * _pt(ar, j1) * _pt(ar, g))
+        jg = np.where(np.isnan(jg), np.inf, jg)
+        out = jg if out is None else np.maximum(out, jg)
+    return out
