@@ -56,6 +56,10 @@ BATCH = 16384
 FLOOR = 2.0 ** -14
 ID_LIMIT = 2**31 - 1  # the record's box ids are int32: the search stops before them
 MIN_SHARE = 1024  # smallest batch share worth sending to another process
+# chunks per worker process of a batch (round 8: with an even split, 2 processes on a 2-core
+# machine that 3 other jobs load took 45 s for what 1 process did in 30 s, the batch waiting on
+# the slower share)
+CHUNKS = 4
 MAX_LISTED = 20  # undecided boxes kept with their corners (the largest)
 # worker processes: forked where the platform can (no re-import of the caller's main module, so
 # no ``__main__`` guard is needed, and the workers inherit the compiled evaluators), else spawned
@@ -235,20 +239,21 @@ class _Growth:
         return depth, ids, lo, hi
 
     def _examine(self, lo, hi) -> tuple:
-        """:func:`_examine`, its rows shared out to the pool (this process takes the first
-        share); each box's result depends on the box alone, so the record does not depend on
-        the number of workers."""
+        """:func:`_examine`, its rows shared out to the pool in CHUNKS chunks per process
+        (taken as processes come free, so a process that gets less of a busy machine's time
+        takes fewer; this one waits), joined in row order; each box's result depends on the
+        box alone, so the record does not depend on the number of workers."""
         args = (self.kappa, self.saddle_width)
         n = lo.shape[0]
         if self.pool is None or n < MIN_SHARE * self.workers:
             return _examine(self.ev, *args, lo, hi)
         if callable(self.pool) and not hasattr(self.pool, "apply_async"):
             self.pool = self.pool()
-        cuts = np.linspace(0, n, self.workers + 1).astype(int)
+        m = max(1, min(CHUNKS * self.workers, n // MIN_SHARE))
+        cuts = np.linspace(0, n, m + 1).astype(int)
         jobs = [self.pool.apply_async(_examine_in_worker, ((*args, lo[a:b], hi[a:b]),))
-                for a, b in zip(cuts[1:-1], cuts[2:], strict=True)]
-        parts = [_examine(self.ev, *args, lo[:cuts[1]], hi[:cuts[1]])]
-        parts += [job.get() for job in jobs]
+                for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+        parts = [job.get() for job in jobs]
         return tuple(np.concatenate([p[k] for p in parts]) for k in range(6))
 
     def grow(self, max_boxes: int, deadline: float, t0: float, progress=None) -> None:
@@ -349,8 +354,8 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
     floor : float
         Width floor, a fraction of the root's sides (0: never give up a box); in 0 <= floor < 1.
     workers : int
-        Processes examining each batch (this one and ``workers - 1`` others, started when a
-        batch first has MIN_SHARE boxes per process: forked, see START); the record is the
+        Processes examining each batch (``workers`` others while this one waits, started when
+        a batch first has MIN_SHARE boxes per process: forked, see START); the record is the
         same for any number. Where processes are spawned (no fork), a script that asks for
         more than one needs the ``if __name__ == "__main__":`` guard (spawned processes import
         the main module).
@@ -361,8 +366,8 @@ def run_search(ev, kappa, *, max_boxes: int, budget_s: float, progress=None,
     def start():
         ctx = mp.get_context(START)
         if START == "fork":
-            return ctx.Pool(workers - 1, _init_forked, (ev,))
-        return ctx.Pool(workers - 1, _init_worker, (region.prepared, region.delta))
+            return ctx.Pool(workers, _init_forked, (ev,))
+        return ctx.Pool(workers, _init_worker, (region.prepared, region.delta))
 
     g = _Growth(ev, kappa, floor, region.root, start if workers > 1 else None, workers)
     try:
