@@ -12,7 +12,7 @@ resident memory after certifying and after the re-check (target < 2 GB), and the
 as JSON (format 2) beside what format 1 (round 5's raw base64 arrays, float64 vectors) takes for
 the same tree, printed side by side. The default run gives paper-fig3 120 s (about 4 min in all
 with the re-check); ``--full`` gives it the 600 s of the target; ``--team`` adds the certified
-two-robot world ref-two-robots-certified (about 8.2 M boxes: 4 min and a 40 s re-check).
+two-robot world ref-two-robots-certified (round 8: 64,111 boxes, 6 s, a 0.6 s re-check).
 """
 
 from __future__ import annotations
