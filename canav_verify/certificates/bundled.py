@@ -45,6 +45,9 @@ BUDGET_OVERRIDES = {
     # the certified team: NF needed 8.2 M boxes in round 5, 790k with the cone claim, and 187k
     # with no_critical_hc4 (round 7); the budget is a cap, the proof decides
     "ref-two-robots-certified": {"navigation_max_boxes": 20_000_000},
+    # issue 14: paper-fig3's NF holds in about 1.25 M boxes (round 8: the NEAR tree in relative
+    # coordinates and the cone claim's joint bound; round 7: 9.5e-6 undecided after 7.58 M); a cap
+    "paper-fig3": {"navigation_max_boxes": 4_000_000},
 }
 
 SKIPPED: dict[str, str] = {}
