@@ -201,7 +201,8 @@ class _Replay:
         for c in range(self.ch.q):
             s = F[c] * u[c] + s
             n2 = ops.make(u[c], u[c]) * u[c] + n2
-        mv = compose.mean_value_dot(self.L, V, Vc, self.kappa, u, dz)
+        mv = compose.mean_value_dot(self.L, V, Vc, self.kappa, u, dz,
+                                    relative=self.ch.relative)  # NEAR: d/dx at fixed a
         a, b = ops.lo(s), ops.lo(mv)
         return (np.maximum(a, b) if isinstance(a, np.ndarray) else (a if a > b else b)), \
             ops.hi(n2)
@@ -337,17 +338,81 @@ def _arb_one(R, ch, A, lo, hi, kind, u, signed, limit) -> bool:
     return bool(R.bound(ops, jn, d, n2) <= arb(float(limit)))
 
 
+def _recheck_part(part, tree, ch, R, where) -> tuple[str, np.ndarray]:
+    """Re-prove one tree's part of the record (``ch`` reads that tree's boxes); ``("",
+    leaf bounds)`` or ``(why, _)``."""
+    claims = tree.claims
+    leaves = _unb64(part["leaves"], "<i4", "leaves").astype(np.int64)
+    free = (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)  # the HC4 claim's leaves too
+    want = np.flatnonzero(np.isin(claims, free))
+    if leaves.size != want.size or np.any(leaves != want):
+        bad = [int(k) for k in leaves if not (0 <= k < claims.size)
+               or claims[k] not in free][:MAX_LISTED]
+        return ((f"{where}: leaves {bad} are listed as off-saddle but are not no-critical-point "
+                 "leaves of the navigation record" if bad else
+                 f"{where}: the listed leaves are not the navigation record's no-critical-point "
+                 "leaves"), None)
+    blo, bhi, own = _boxes(tree, leaves, part.get("refined", []))
+    kinds = _unb64(part["kinds"], "i1", "kinds").astype(np.int64)
+    if kinds.size != blo.shape[0]:
+        return (f"{where}: {kinds.size} box kinds for {blo.shape[0]} boxes (a sub-box dropped "
+                "or added)", None)
+    q = tree.dim - 2
+    vec = _unb64(part["vectors"], "<f2", "vectors").astype(np.float64).reshape(-1, q)
+    if vec.shape[0] != int(np.count_nonzero(kinds == VECTOR)):
+        return f"{where}: one vector per VECTOR box expected", None
+    U = np.zeros((kinds.size, q))
+    U[kinds == VECTOR] = vec
+    if not np.all(np.isfinite(vec)):
+        return f"{where}: a recorded vector is not finite", None
+    rad = _unb64(part["radial"], "i1", "radial").astype(np.int64)
+    if rad.size != int(np.count_nonzero(kinds == RADIAL_BOX)):
+        return f"{where}: one signed robot per RADIAL box expected", None
+    if np.any((rad == 0) | (np.abs(rad) > tree.dim // 2 - 1)):
+        return f"{where}: a radial box's signed robot is not a robot", None
+    signed = np.zeros(kinds.size, dtype=np.int64)
+    signed[kinds == RADIAL_BOX] = rad
+    if np.any((kinds < MISS) | (kinds > TRIANGLE)):
+        return f"{where}: unknown box kind", None
+    lb = _unb64(part["leaf_bounds"], "<f8", "leaf_bounds")
+    if lb.size != leaves.size:
+        return f"{where}: one bound per leaf expected", None
+    limit = lb[own]
+    ok = np.zeros(kinds.size, dtype=bool)
+    if fpu_mode.available():
+        fast = _Fast(ch)
+        try:
+            for a in range(0, kinds.size, CHUNK):
+                s = slice(a, a + CHUNK)
+                ok[s] = _directed(R, fast, blo[s], bhi[s], kinds[s], U[s], signed[s], limit[s])
+        except Unsupported:
+            ok[:] = False
+    for i in np.flatnonzero(~ok):
+        if not any(_arb_one(R, ch, A, blo[i], bhi[i], int(kinds[i]), U[i], int(signed[i]),
+                            limit[i]) for A in (_Ball, _Ends)):
+            what = "misses F3" if kinds[i] == MISS else f"has sup R <= {float(limit[i])!r}"
+            return (f"{where}: box {int(i)} (leaf {int(leaves[own[i]])}): not re-proved that it "
+                    f"{what}"), None
+    return "", lb
+
+
 def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_floor, epsilon,
                        delta) -> str:
     """``""`` when the record re-proves (see the module), else why not.
+
+    A split navigation record (a NEAR tree over ``(a, x)``, :mod:`..navigation.relative`) needs
+    NEAR's part under ``record["near"]``: its leaves must be NEAR's no-critical-point leaves and
+    its boxes are re-proved over ``(a, x)`` (every expression at ``q = a + x``, the mean-value
+    form's x-derivative at fixed a); FAR's part (the top level) lists FAR's, ``covered`` leaves
+    excluded.
 
     Parameters
     ----------
     record : dict
         The off-saddle record.
     nav_record : dict
-        The certificate's navigation record (``{"tree": ...}``), re-proved by the navigation
-        re-check.
+        The certificate's navigation record (``{"tree": ...}``, and ``"near"`` when split),
+        re-proved by the navigation re-check.
     prepared : Prepared
     kappa, j_floor, grad_floor, epsilon, delta : float
         The certified gain, J's floor on F3, the re-proved ``inf_grad_J`` lower side, F3's
@@ -356,65 +421,27 @@ def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_flo
     try:
         if record.get("format") != FORMAT:
             return f"format: expected {FORMAT!r}"
-        tree = NavigationTree.from_dict(nav_record["tree"])
-        claims = tree.claims
-        leaves = _unb64(record["leaves"], "<i4", "leaves").astype(np.int64)
-        free = (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)  # the HC4 claim's leaves too
-        want = np.flatnonzero(np.isin(claims, free))
-        if leaves.size != want.size or np.any(leaves != want):
-            bad = [int(k) for k in leaves if not (0 <= k < claims.size)
-                   or claims[k] not in free][:MAX_LISTED]
-            return (f"leaves {bad} are listed as off-saddle but are not no-critical-point "
-                    "leaves of the navigation record" if bad else
-                    "the listed leaves are not the navigation record's no-critical-point leaves")
-        blo, bhi, own = _boxes(tree, leaves, record.get("refined", []))
-        kinds = _unb64(record["kinds"], "i1", "kinds").astype(np.int64)
-        if kinds.size != blo.shape[0]:
-            return (f"{kinds.size} box kinds for {blo.shape[0]} boxes (a sub-box dropped or "
-                    "added)")
-        q = tree.dim - 2
-        vec = _unb64(record["vectors"], "<f2", "vectors").astype(np.float64).reshape(-1, q)
-        if vec.shape[0] != int(np.count_nonzero(kinds == VECTOR)):
-            return "one vector per VECTOR box expected"
-        U = np.zeros((kinds.size, q))
-        U[kinds == VECTOR] = vec
-        if not np.all(np.isfinite(vec)):
-            return "a recorded vector is not finite"
-        rad = _unb64(record["radial"], "i1", "radial").astype(np.int64)
-        if rad.size != int(np.count_nonzero(kinds == RADIAL_BOX)):
-            return "one signed robot per RADIAL box expected"
-        if np.any((rad == 0) | (np.abs(rad) > tree.dim // 2 - 1)):
-            return "a radial box's signed robot is not a robot"
-        signed = np.zeros(kinds.size, dtype=np.int64)
-        signed[kinds == RADIAL_BOX] = rad
-        if np.any((kinds < MISS) | (kinds > TRIANGLE)):
-            return "unknown box kind"
-        lb = _unb64(record["leaf_bounds"], "<f8", "leaf_bounds")
-        if lb.size != leaves.size:
-            return "one bound per leaf expected"
+        near_nav = nav_record.get("near")
+        if (near_nav is None) != (record.get("near") is None):
+            return ("near: the navigation record has a NEAR tree and the off-saddle record no "
+                    "part for it, or the other way round")
+        region = navigation_region(prepared, delta=float(delta))
+        parts = [(record, nav_record["tree"], _Checker(region), "tree")]
+        if near_nav is not None:
+            parts.append((record["near"], near_nav["tree"], _Checker(region, relative=True),
+                          "near.tree"))
+        bounds = []
+        for part, tree_d, ch, where in parts:
+            R = _Replay(prepared, ch, kappa=kappa, j_floor=j_floor, grad_floor=grad_floor,
+                        epsilon=epsilon)
+            why, lb = _recheck_part(part, NavigationTree.from_dict(tree_d), ch, R, where)
+            if why:
+                return why.removeprefix("tree: ") if len(parts) == 1 else why
+            bounds.append(lb)
         sup = float(record["sup_R_upper"])
-        if not (sup >= 0 and np.all(sup >= lb)):
+        allb = np.concatenate(bounds)
+        if not (sup >= 0 and np.all(sup >= allb)):
             return f"sup_R_upper {sup!r} is below a leaf's bound"
-        limit = lb[own]
-        ch = _Checker(navigation_region(prepared, delta=float(delta)))
-        R = _Replay(prepared, ch, kappa=kappa, j_floor=j_floor, grad_floor=grad_floor,
-                    epsilon=epsilon)
-        ok = np.zeros(kinds.size, dtype=bool)
-        if fpu_mode.available():
-            fast = _Fast(ch)
-            try:
-                for a in range(0, kinds.size, CHUNK):
-                    s = slice(a, a + CHUNK)
-                    ok[s] = _directed(R, fast, blo[s], bhi[s], kinds[s], U[s], signed[s],
-                                      limit[s])
-            except Unsupported:
-                ok[:] = False
-        for i in np.flatnonzero(~ok):
-            if not any(_arb_one(R, ch, A, blo[i], bhi[i], int(kinds[i]), U[i], int(signed[i]),
-                                limit[i]) for A in (_Ball, _Ends)):
-                what = "misses F3" if kinds[i] == MISS else \
-                    f"has sup R <= {float(limit[i])!r}"
-                return f"box {int(i)} (leaf {int(leaves[own[i]])}): not re-proved that it {what}"
         return ""
     except (KeyError, TypeError, ValueError, ArgumentError) as err:
         return f"malformed off-saddle record ({err})"

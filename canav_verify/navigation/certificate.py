@@ -47,8 +47,7 @@ def prove_for_certificate(prepared, *, delta, epsilon, budget_s, seed, find_kapp
     result = prove_navigation(prepared, kappa=ws.navigation.kappa, delta=delta,
                               max_boxes=c.navigation_max_boxes,
                               budget_s=c.navigation_budget_s, seed=seed, progress=progress,
-                              workers=workers, near=0)  # one tree: the moving-target condition
-    # off the saddles (moving_off_saddle.py) reads the (q, x) tree only, not a NEAR tree
+                              workers=workers)  # near automatic: FAR and NEAR for a team
     kb = None
     if find_kappa is not None:
         lo, hi = find_kappa

@@ -196,7 +196,7 @@ def _nonzero(c) -> bool:
     return bool(np.any(np.asarray(c) != 0.0))
 
 
-def mean_value_dot(L: PieceLayout, v, vc, kappa, u, dz):
+def mean_value_dot(L: PieceLayout, v, vc, kappa, u, dz, relative: bool = False):
     """Mean-value enclosure of ``u . F`` (mask 0, ``F = kappa grad J - J grad log beta'``).
 
     ``u . F(c) + sum_b (u . dF/dq_b)(B) (q_b - c_b) + sum_m (u . dF/dx_m)(B) (x_m - c_m)`` with
@@ -204,6 +204,9 @@ def mean_value_dot(L: PieceLayout, v, vc, kappa, u, dz):
     (q then x). ``dF/dq = (F grad J^T + C) / J`` (C the curvature of mask 0) and ``dF_a/dx_m =
     kappa d(grad J)_a/dx_m - (dJ/dx_m) (grad log beta')_a``. F must be differentiable on B
     (near J's cone point the derivative's enclosure is the whole line: the form gives nothing).
+    ``relative``: B and c over ``(a, x)``, ``a_j = q_j - x`` (pieces at ``q = a + x``,
+    :mod:`.relative`): then ``d/da_j = d/dq_j`` and ``d/dx_m`` at fixed a is ``dF/dx_m +
+    sum_j dF/dq_{j,m}`` (the chain rule through ``q_j = a_j + x``).
     """
     def sel(k, b):
         return 1.0
@@ -227,12 +230,14 @@ def mean_value_dot(L: PieceLayout, v, vc, kappa, u, dz):
     for a in range(n):
         if _nonzero(u[a]):
             out = Fc[a] * u[a] + out
+    qcol = []
     for b in range(n):
         col = 0.0
         for a in range(n):
             if _nonzero(u[a]):
                 C = Cd[(min(a, b), max(a, b))]
                 col = ((F[a] * v[L.gJ[b]] + C) / J) * u[a] + col
+        qcol.append(col)
         out = col * dz[b] + out
     for m in range(2):
         col = 0.0
@@ -240,6 +245,9 @@ def mean_value_dot(L: PieceLayout, v, vc, kappa, u, dz):
             if _nonzero(u[a]):
                 d = kappa * v[L.dgx[(a, m)]] if (a, m) in L.dgx else 0.0
                 col = (d - v[L.gxJ[m]] * gl[a]) * u[a] + col
+        if relative:  # d/dx at fixed a = d/dx at fixed q + sum_j d/dq_j (coordinate m)
+            for b in range(m, n, 2):
+                col = qcol[b] + col
         out = col * dz[n + m] + out
     return out
 

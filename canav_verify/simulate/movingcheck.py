@@ -302,13 +302,21 @@ def _mask(system, q, x, *, delta, epsilon, center, radius):
     return ok & np.all(np.isfinite(q), axis=1), J
 
 
-def excluded_boxes(certificate: dict) -> tuple[np.ndarray, np.ndarray]:
+def excluded_boxes(certificate: dict, near: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """``(lo, hi)`` (model frame, (n, 2N+2)) of the navigation record's saddle and undecided
-    leaves: the boxes ``conditions.moving_target.off_saddle`` leaves out."""
-    tree_d = ((certificate.get("proof") or {}).get("navigation") or {}).get("tree")
+    leaves: the boxes ``conditions.moving_target.off_saddle`` leaves out. ``near``: those of
+    the NEAR tree of a split record, boxes over ``(a, x)``, ``a_j = q_j - x`` (none without
+    one)."""
+    nav = (certificate.get("proof") or {}).get("navigation") or {}
+    tree_d = nav.get("tree")
     if not tree_d:
         raise ArgumentError("certificate.proof.navigation: no navigation record to read the "
                             "saddle boxes from")
+    if near:
+        tree_d = (nav.get("near") or {}).get("tree")
+        if not tree_d:
+            n = NavigationTree.from_dict(nav["tree"]).dim
+            return np.zeros((0, n)), np.zeros((0, n))
     tree = NavigationTree.from_dict(tree_d)
     lo, hi, _ = tree.boxes()
     out = np.isin(tree.claims, (*SADDLES, UNDECIDED))
@@ -330,8 +338,8 @@ def _in_boxes(Z, boxes, chunk: int = 4096) -> np.ndarray:
 def _decrease(system, law, tq, tx, dt, *, delta, epsilon, center, radius,
               excluded=None) -> Decrease:
     """:class:`Decrease` from model-frame trajectories ``tq`` (runs, T, 2N), ``tx`` (runs, T, 2);
-    ``excluded``: boxes (model frame) whose samples are left out, with ``J < delta`` (see the
-    module)."""
+    ``excluded``: ``(FAR, NEAR)`` boxes (model frame, NEAR's over ``(q - x, x)``,
+    :func:`excluded_boxes`) whose samples are left out, with ``J < delta`` (see the module)."""
     R, T, n = tq.shape
     Q, X = tq.reshape(-1, n), tx.reshape(-1, 2)
     fin = np.all(np.isfinite(Q), axis=1)
@@ -343,9 +351,10 @@ def _decrease(system, law, tq, tx, dt, *, delta, epsilon, center, radius,
     if fin.any():
         ok[fin], J = _mask(system, Q[fin], X[fin], delta=delta, epsilon=epsilon, center=center,
                            radius=radius)
-        if excluded is not None:
-            ok[fin] &= (J >= delta) & ~_in_boxes(np.concatenate([Q[fin], X[fin]], axis=1),
-                                                 excluded)
+        if excluded is not None:  # FAR's boxes over (q, x), NEAR's over (q - x, x)
+            Z = np.concatenate([Q[fin], X[fin]], axis=1)
+            A = np.concatenate([Q[fin] - np.tile(X[fin], Q.shape[1] // 2), X[fin]], axis=1)
+            ok[fin] &= (J >= delta) & ~_in_boxes(Z, excluded[0]) & ~_in_boxes(A, excluded[1])
         psi[fin], dot[fin], mag[fin], binds[fin] = _psi_parts(system, law, Q[fin], X[fin])
     ok &= np.isfinite(dot)
     capped = int(np.sum(ok & binds))
@@ -461,7 +470,8 @@ def moving_check(ws: Workspace, certificate: dict, *, runs: int = 20, seed: int 
         off = mt.get("off_saddle")
         if not isinstance(off, dict):
             raise ArgumentError("certificate.conditions.moving_target.off_saddle: missing")
-        excluded, where = excluded_boxes(certificate), "moving_target.off_saddle"
+        excluded = (excluded_boxes(certificate), excluded_boxes(certificate, near=True))
+        where = "moving_target.off_saddle"
         rec = {**(rec or {}), **((off.get("laws") or {}).get(law) or {})}
         rec["verdict"] = rec.get("holds_at_gain")
     if not isinstance(rec, dict) or not isinstance(rec.get("log10_mu_min"), dict):

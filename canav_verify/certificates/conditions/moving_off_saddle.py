@@ -55,6 +55,8 @@ from canav_verify.navigation.record import (
     NavigationTree,
     split_point,
 )
+from canav_verify.navigation.relative import is_relative
+from canav_verify.navigation.relative_evaluators import RelativeEvaluators
 
 __all__ = ["FORMAT", "KEY", "MISS", "RADIAL_BOX", "TRIANGLE", "VECTOR", "off_saddle"]
 
@@ -108,6 +110,7 @@ class _Bounds:
         self.Phi = [[float(v) for v in row] for row in ws.target.Phi]
         self.off = [float(v) for v in prepared.dynamics_offset]
         self.P, self.q = ev.region.n_pairs, ev.psi.dim
+        self.relative = is_relative(ev)  # boxes over (a, x), a_j = q_j - x (a NEAR tree)
 
     def miss(self, lo, hi, V) -> np.ndarray:
         """The boxes that certainly miss F3 (a ``beta'_k < epsilon``, ``J < delta`` for one
@@ -231,7 +234,8 @@ def _evaluate(B, lo, hi, urec):
         u = np.nan_to_num(cand).astype(np.float16).astype(np.float32)  # recorded as float16
         u64 = u.astype(np.float64)
         with np.errstate(all="ignore"):  # the mean-value form on the whole box (not clamped)
-            mv = np.asarray(compose.mean_value_dot(B.L, sub, Vc_iv, B.kappa, u64.T, dz).lo,
+            mv = np.asarray(compose.mean_value_dot(B.L, sub, Vc_iv, B.kappa, u64.T, dz,
+                                                    relative=B.relative).lo,
                             dtype=float)
         mv = np.where(np.isnan(mv), -np.inf, mv)
         b = B.bound(jn, np.maximum(_dot_lower(F, u64), mv), _norm2_upper(u64))
@@ -284,16 +288,106 @@ def _widest(lo, hi) -> np.ndarray:
     return np.argmax(hi - lo, axis=1).astype(np.uint8)
 
 
+class _Part:
+    """One tree's no-critical-point leaves and their refinement (FAR over (q, x), NEAR over
+    (a, x)): boxes ``(leaf row, local id)``, per leaf the local splits ``(parent, dim)``."""
+
+    def __init__(self, B, tree):
+        self.B, self.tree = B, tree
+        lo, hi, _ = tree.boxes()
+        claims = tree.claims
+        q = tree.dim - 2
+        is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
+        vrow = np.cumsum(is_v) - 1
+        # the HC4 claim's leaves hold no critical point either (no recorded u); FAR's covered
+        # leaves are not listed: their points lie in NEAR's leaves
+        self.leaves = np.flatnonzero(np.isin(claims, (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)))
+        n = self.leaves.size
+        self.urec = np.zeros((n, q))
+        nc = claims[self.leaves] == NO_CRITICAL
+        self.urec[nc] = tree.vectors[vrow[self.leaves[nc]]]
+        self.blo, self.bhi = lo[self.leaves].copy(), hi[self.leaves].copy()
+        self.owner, self.local = np.arange(n), np.zeros(n, dtype=np.int64)
+        self.splits: dict[int, list] = {}
+        self.kind, self.S = np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int8)
+        self.U, self.bound = np.zeros((n, q), dtype=np.float32), np.zeros(n)
+        for a in range(0, n, BATCH):
+            s = slice(a, a + BATCH)
+            self.kind[s], self.U[s], self.S[s], self.bound[s] = _evaluate(
+                B, self.blo[s], self.bhi[s], self.urec[s])
+
+    def split(self, open_):
+        """Bisect the boxes ``open_`` (the navigation record's split rule); re-evaluate."""
+        dims = _widest(self.blo[open_], self.bhi[open_])
+        r = np.arange(open_.size)
+        mid = split_point(self.blo[open_, dims], self.bhi[open_, dims])
+        # the lower half replaces the box, the upper half is appended
+        nlo, nhi = self.blo[open_].copy(), self.bhi[open_].copy()
+        nlo[r, dims] = mid
+        self.bhi[open_, dims] = mid
+        new_local = np.empty(open_.size, dtype=np.int64)
+        for i, b in enumerate(open_):
+            sp_ = self.splits.setdefault(int(self.owner[b]), [])
+            k = len(sp_)
+            sp_.append((int(self.local[b]), int(dims[i])))
+            self.local[b] = 2 * k + 1
+            new_local[i] = 2 * k + 2
+        m, q = open_.size, self.U.shape[1]
+        self.blo, self.bhi = np.concatenate([self.blo, nlo]), np.concatenate([self.bhi, nhi])
+        self.owner = np.concatenate([self.owner, self.owner[open_]])
+        self.local = np.concatenate([self.local, new_local])
+        self.kind = np.concatenate([self.kind, np.zeros(m, dtype=np.int8)])
+        self.U = np.concatenate([self.U, np.zeros((m, q), dtype=np.float32)])
+        self.S = np.concatenate([self.S, np.zeros(m, dtype=np.int8)])
+        self.bound = np.concatenate([self.bound, np.zeros(m)])
+        redo = np.concatenate([open_, np.arange(self.blo.shape[0] - m, self.blo.shape[0])])
+        self.kind[redo], self.U[redo], self.S[redo], self.bound[redo] = _evaluate(
+            self.B, self.blo[redo], self.bhi[redo], self.urec[self.owner[redo]])
+        return redo
+
+    def model_point(self, z) -> np.ndarray:
+        """A box point in the model frame ``(q, x)`` (``q_j = a_j + x`` for NEAR)."""
+        z = np.array(z, dtype=np.float64)
+        if self.B.relative:
+            q = z.size - 2
+            z[:q] += np.tile(z[q:], q // 2)
+        return z
+
+    def record(self) -> tuple[dict, np.ndarray]:
+        """The tree's part of the record, and its per-leaf bounds."""
+        order = np.lexsort((self.local, self.owner))  # leaf order, then local id
+        kind, U, S = self.kind[order], self.U[order], self.S[order]
+        per_leaf = np.full(self.leaves.size, -np.inf)
+        np.maximum.at(per_leaf, self.owner[order], self.bound[order])
+        sp = self.splits
+        return {
+            "leaves": _b64(self.leaves, "<i4"),
+            "n_leaves": int(self.leaves.size),
+            "refined": [{"leaf": int(k), "split_parent": _b64([p for p, _ in sp[k]], "<i4"),
+                         "split_dim": _b64([d for _, d in sp[k]], "u1")} for k in sorted(sp)],
+            "kinds": _b64(kind, "i1"),
+            "vectors": _b64(U[kind == VECTOR], "<f2"),  # any u != 0 is valid: float16 suffices
+            "radial": _b64(S[kind == RADIAL_BOX], "i1"),
+            "leaf_bounds": _b64(per_leaf, "<f8"),
+        }, per_leaf
+
+
 def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, seed=0,
                budget_s: float | None = None, max_boxes: int | None = None,
                gap: float | None = None):
     """Bound ``sup R`` over F3 minus the navigation record's saddle and undecided leaves.
 
+    A split record (:mod:`canav_verify.navigation.relative`) has two trees: FAR over ``(q, x)``
+    and NEAR over ``(a, x)``, ``a_j = q_j - x``. The no-critical-point leaves of both are
+    bounded (FAR's ``covered`` leaves are not: their points lie in NEAR's leaves), NEAR's with
+    the evaluators compiled at ``q = a + x`` and the mean-value form's x-derivative at fixed a
+    (``d/dx + sum_j d/dq_j``); the record lists NEAR's part under ``"near"``.
+
     Parameters
     ----------
     prepared : Prepared
     nav_record : dict
-        The navigation prover's record (``{"tree": ...}``).
+        The navigation prover's record (``{"tree": ...}``, and ``"near"`` for a split one).
     j_floor : float
         A lower bound of J on F3 (``delta`` for one robot, 0 for a team).
     grad_floor : float
@@ -306,8 +400,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         The witness sampler's seed.
     budget_s, max_boxes, gap : float, int, float, optional
         The refinement stops when every box bound is within ``1 + gap`` of the witness side,
-        after ``budget_s`` seconds, or when it has added ``max_boxes`` boxes to the leaves
-        (default: :data:`BUDGET_S`, :data:`MAX_BOXES`, :data:`GAP`).
+        after ``budget_s`` seconds, or when it has added ``max_boxes`` boxes to the leaves of
+        both trees (default: :data:`BUDGET_S`, :data:`MAX_BOXES`, :data:`GAP`).
 
     Returns
     -------
@@ -315,124 +409,91 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         ``(record, summary, witness point)``: the record the checker replays (:data:`FORMAT`),
         the summary (sound and witness sides of ``sup R``, boxes, refinement, seconds) and the
         witness ``(q, x)`` in the model frame (None when no point of the region was sampled);
-        None without a tree, with a NEAR tree over (a, x) (:mod:`canav_verify.navigation.
-        relative`, whose leaves this does not bound yet), or when the tree has no leaf free of
-        critical points (a budget too small to decide any box: the statement would be about an
-        empty set).
+        None without a tree, or when no tree has a leaf free of critical points (a budget too
+        small to decide any box: the statement would be about an empty set).
     """
     t0 = time.perf_counter()
     budget_s = BUDGET_S if budget_s is None else float(budget_s)
     max_boxes = MAX_BOXES if max_boxes is None else int(max_boxes)
     gap = GAP if gap is None else float(gap)
     tree_d = (nav_record or {}).get("tree")
-    if not tree_d or (nav_record or {}).get("near") is not None:
-        return None  # a NEAR tree's leaves (navigation/relative.py) are not bounded here yet
-    tree = NavigationTree.from_dict(tree_d)
-    lo, hi, _ = tree.boxes()
-    claims = tree.claims
-    q = tree.dim - 2
-    is_v = (claims == NO_CRITICAL) | np.isin(claims, SADDLES)
-    vrow = np.cumsum(is_v) - 1
-    # the HC4 claim's leaves hold no critical point either (no recorded u)
-    leaves = np.flatnonzero(np.isin(claims, (NO_CRITICAL, RADIAL, NO_CRITICAL_HC4)))
-    if leaves.size == 0:
+    if not tree_d:
         return None
-    urec = np.zeros((leaves.size, q))
-    nc = claims[leaves] == NO_CRITICAL
-    urec[nc] = tree.vectors[vrow[leaves[nc]]]
-    ev = ClaimEvaluators(navigation_region(prepared, delta=float(delta)))
-    B = _Bounds(prepared, ev, prepared.workspace.navigation.kappa, j_floor=j_floor,
-                epsilon=epsilon, grad_floor=grad_floor)
-    # the boxes: (leaf row, local id); per leaf the local splits (parent, dim)
-    blo, bhi = lo[leaves].copy(), hi[leaves].copy()
-    owner = np.arange(leaves.size)
-    local = np.zeros(leaves.size, dtype=np.int64)
-    splits: dict[int, list] = {}
-    kind = np.zeros(leaves.size, dtype=np.int8)
-    U = np.zeros((leaves.size, q), dtype=np.float32)
-    S = np.zeros(leaves.size, dtype=np.int8)
-    bound = np.zeros(leaves.size)
-    for a in range(0, leaves.size, BATCH):
-        s = slice(a, a + BATCH)
-        kind[s], U[s], S[s], bound[s] = _evaluate(B, blo[s], bhi[s], urec[s])
+    near_d = nav_record.get("near")
+    region = navigation_region(prepared, delta=float(delta))
+    kappa = prepared.workspace.navigation.kappa
+
+    def bounds(ev):
+        return _Bounds(prepared, ev, kappa, j_floor=j_floor, epsilon=epsilon,
+                       grad_floor=grad_floor)
+
+    parts = [_Part(bounds(ClaimEvaluators(region)), NavigationTree.from_dict(tree_d))]
+    if near_d is not None:
+        parts.append(_Part(bounds(RelativeEvaluators(region)),
+                           NavigationTree.from_dict(near_d["tree"])))
+    n_leaves = sum(P.leaves.size for P in parts)
+    if n_leaves == 0:
+        return None
     rng = np.random.default_rng(seed)
     best_R, best_p = -np.inf, None
 
-    def sample(idx):
+    def sample(P, idx):
         nonlocal best_R, best_p
         if not idx.size:
             return
-        pts = [split_point(blo[idx], bhi[idx])]
+        dim = P.tree.dim
+        pts = [split_point(P.blo[idx], P.bhi[idx])]
         for _ in range(SAMPLES):
-            pts.append(blo[idx] + rng.random((idx.size, tree.dim)) * (bhi[idx] - blo[idx]))
-        top = idx[np.argsort(-bound[idx])][:CORNERS]  # the sup may sit on a box's boundary
-        for c in range(2 ** tree.dim):
-            bits = (c >> np.arange(tree.dim)) & 1
-            pts.append(np.where(bits[None, :] == 1, bhi[top], blo[top]))
-        P = np.concatenate(pts)
-        R = _R_points(B, P)
+            pts.append(P.blo[idx] + rng.random((idx.size, dim)) * (P.bhi[idx] - P.blo[idx]))
+        top = idx[np.argsort(-P.bound[idx])][:CORNERS]  # the sup may sit on a box's boundary
+        for c in range(2 ** dim):
+            bits = (c >> np.arange(dim)) & 1
+            pts.append(np.where(bits[None, :] == 1, P.bhi[top], P.blo[top]))
+        Z = np.concatenate(pts)
+        R = _R_points(P.B, Z)
         k = int(np.argmax(R))
         if R[k] > best_R:
-            best_R, best_p = float(R[k]), P[k].copy()
+            best_R, best_p = float(R[k]), P.model_point(Z[k])
 
-    sample(np.flatnonzero(kind != MISS))
+    for P in parts:
+        sample(P, np.flatnonzero(P.kind != MISS))
     rounds = 0
     while True:
         target = max(best_R, 0.0) * (1 + gap)
-        open_ = np.flatnonzero((kind != MISS) & (bound > target))
-        room = min(BATCH, max_boxes - (blo.shape[0] - leaves.size))  # each split adds one box
-        if not open_.size or time.perf_counter() - t0 > budget_s or room <= 0:
+        opens = [np.flatnonzero((P.kind != MISS) & (P.bound > target)) for P in parts]
+        added = sum(P.blo.shape[0] - P.leaves.size for P in parts)
+        room = min(BATCH, max_boxes - added)  # each split adds one box
+        if not sum(o.size for o in opens) or time.perf_counter() - t0 > budget_s or room <= 0:
             break
         rounds += 1
-        open_ = open_[np.argsort(-bound[open_])][:room]
-        dims = _widest(blo[open_], bhi[open_])
-        r = np.arange(open_.size)
-        mid = split_point(blo[open_, dims], bhi[open_, dims])
-        # the lower half replaces the box, the upper half is appended
-        nlo, nhi = blo[open_].copy(), bhi[open_].copy()
-        nlo[r, dims] = mid
-        bhi[open_, dims] = mid
-        new_local = np.empty(open_.size, dtype=np.int64)
-        for i, b in enumerate(open_):
-            sp_ = splits.setdefault(int(owner[b]), [])
-            k = len(sp_)
-            sp_.append((int(local[b]), int(dims[i])))
-            local[b] = 2 * k + 1
-            new_local[i] = 2 * k + 2
-        blo, bhi = np.concatenate([blo, nlo]), np.concatenate([bhi, nhi])
-        owner = np.concatenate([owner, owner[open_]])
-        local = np.concatenate([local, new_local])
-        kind = np.concatenate([kind, np.zeros(open_.size, dtype=np.int8)])
-        U = np.concatenate([U, np.zeros((open_.size, q), dtype=np.float32)])
-        S = np.concatenate([S, np.zeros(open_.size, dtype=np.int8)])
-        bound = np.concatenate([bound, np.zeros(open_.size)])
-        redo = np.concatenate([open_, np.arange(blo.shape[0] - open_.size, blo.shape[0])])
-        kind[redo], U[redo], S[redo], bound[redo] = _evaluate(B, blo[redo], bhi[redo],
-                                                              urec[owner[redo]])
-        sample(redo[kind[redo] != MISS])
-    order = np.lexsort((local, owner))  # leaf order, then local id (the tree's leaf order)
-    kind, U, S, bound, owner = kind[order], U[order], S[order], bound[order], owner[order]
-    per_leaf = np.full(leaves.size, -np.inf)
-    np.maximum.at(per_leaf, owner, bound)
-    live = kind != MISS
-    sup = max(float(per_leaf.max()) if leaves.size else 0.0, 0.0)
-    record = {
-        "format": FORMAT,
-        "leaves": _b64(leaves, "<i4"),
-        "n_leaves": int(leaves.size),
-        "refined": [{"leaf": int(k), "split_parent": _b64([p for p, _ in splits[k]], "<i4"),
-                     "split_dim": _b64([d for _, d in splits[k]], "u1")}
-                    for k in sorted(splits)],
-        "kinds": _b64(kind, "i1"),
-        "vectors": _b64(U[kind == VECTOR], "<f2"),  # any u != 0 is valid: float16 suffices
-        "radial": _b64(S[kind == RADIAL_BOX], "i1"),
-        "leaf_bounds": _b64(per_leaf, "<f8"),
-        # JSON has no infinity (the writer would make it null): an unbounded sup is "inf"
-        "sup_R_upper": float(sup) if math.isfinite(sup) else "inf",
-    }
-    summary = {"sup_R_upper": sup, "sup_R_lower": best_R, "boxes": int(kind.size),
-               "boxes_meeting_F3": int(live.sum()), "leaves": int(leaves.size),
-               "refined_leaves": len(splits), "rounds": rounds, "gap_target": gap,
+        # the largest bounds of both trees first
+        b = np.concatenate([P.bound[o] for P, o in zip(parts, opens, strict=True)])
+        which = np.concatenate([np.full(o.size, i) for i, o in enumerate(opens)])
+        idx = np.concatenate(opens)
+        pick = np.argsort(-b, kind="stable")[:room]
+        for i, P in enumerate(parts):
+            sel = idx[pick[which[pick] == i]]  # largest bound first, as in one tree
+            if sel.size:
+                redo = P.split(sel)
+                sample(P, redo[P.kind[redo] != MISS])
+    rec_far, lb_far = parts[0].record()
+    per_leaf = [lb_far]
+    record = {"format": FORMAT, **rec_far}
+    if len(parts) > 1:
+        rec_near, lb_near = parts[1].record()
+        per_leaf.append(lb_near)
+        record["near"] = rec_near  # NEAR's leaves: boxes over (a, x)
+    allb = np.concatenate(per_leaf)
+    sup = max(float(allb.max()), 0.0)
+    # JSON has no infinity (the writer would make it null): an unbounded sup is "inf"
+    record["sup_R_upper"] = float(sup) if math.isfinite(sup) else "inf"
+    n_boxes = [int(P.kind.size) for P in parts]
+    summary = {"sup_R_upper": sup, "sup_R_lower": best_R, "boxes": sum(n_boxes),
+               "boxes_meeting_F3": int(sum(np.count_nonzero(P.kind != MISS) for P in parts)),
+               "leaves": int(n_leaves), "refined_leaves": sum(len(P.splits) for P in parts),
+               "rounds": rounds, "gap_target": gap,
                "converged": bool(sup <= max(best_R, 0.0) * (1 + gap)),
                "seconds": time.perf_counter() - t0}
+    if len(parts) > 1:
+        summary.update(near_leaves=int(parts[1].leaves.size), near_boxes=n_boxes[1])
     return record, summary, best_p

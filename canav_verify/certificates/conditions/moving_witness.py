@@ -185,17 +185,29 @@ def saddle_summary(prepared, nav_record: dict | None, critical=()) -> dict | Non
         return None
     tree = NavigationTree.from_dict(tree_d)
     lo, hi, _ = tree.boxes()
-    sad = np.isin(tree.claims, SADDLES)  # every form of the saddle claim (c)
+    claims, vols = tree.claims, np.prod(hi - lo, axis=1)
+    near_d = (nav_record.get("near") or {}).get("tree")
+    if near_d:  # a split record's NEAR boxes over (a, x): the same volume (the shear's det
+        # is 1); their (q, x) bounding boxes q_j in a_j + x
+        near = NavigationTree.from_dict(near_d)
+        nlo, nhi, _ = near.boxes()
+        n = near.dim - 2
+        vols = np.concatenate([vols, np.prod(nhi - nlo, axis=1)])
+        nlo[:, :n] += np.tile(nlo[:, n:], n // 2)
+        nhi[:, :n] += np.tile(nhi[:, n:], n // 2)
+        lo, hi = np.concatenate([lo, nlo]), np.concatenate([hi, nhi])
+        claims = np.concatenate([claims, near.claims])
+    sad = np.isin(claims, SADDLES)  # every form of the saddle claim (c)
     root = float(np.prod(tree.root_hi - tree.root_lo))
-    und = tree.claims == UNDECIDED
+    und = claims == UNDECIDED
     out = {"boxes": int(sad.sum()), "volume": 0.0, "fraction": 0.0, "bounding_box": None,
            "groups": [], "undecided_boxes": int(und.sum()),
-           "undecided_volume": float(np.sum(np.prod(hi[und] - lo[und], axis=1)))}
+           "undecided_volume": float(np.sum(vols[und]))}
     if not sad.any():
         return out
     c = np.tile(np.asarray(prepared.center, dtype=float), tree.dim // 2)
     lo, hi = lo[sad] + c, hi[sad] + c
-    vols = np.prod(hi - lo, axis=1)
+    vols = vols[sad]
 
     def box(sel):
         return {"lo": lo[sel].min(axis=0).reshape(-1, 2).tolist(),
