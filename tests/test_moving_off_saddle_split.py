@@ -232,3 +232,17 @@ def test_saddle_summary_and_excluded_boxes_read_both_trees(split):
     n = a.size - 2
     q = a[:n] + np.tile(a[n:], n // 2)
     assert np.allclose(q - np.tile(a[n:], n // 2), a[:n])
+
+
+def test_a_near_tree_with_no_free_leaf_re_checks(split):
+    """A short NF run leaves NEAR without a no-critical-point leaf: its part of the record is
+    empty, and the replay accepts it (regression: paper-fig3 at 300,000 NF boxes)."""
+    p, nav, kw, rec, summ, w = split
+    c = p.workspace.certification
+    r = prove_navigation(p, kappa=p.workspace.navigation.kappa, delta=c.delta, budget_s=60.0,
+                         max_boxes=1500, near=8.0)
+    near = NavigationTree.from_dict(r.record["near"]["tree"])
+    assert not np.any(np.isin(near.claims, FREE))
+    out = OS.off_saddle(p, r.record, budget_s=60.0, max_boxes=500, **kw)
+    assert out is not None and out[0]["near"]["n_leaves"] == 0
+    assert _recheck(p, r.record, kw, out[0]) == ""

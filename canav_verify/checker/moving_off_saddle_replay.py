@@ -273,6 +273,8 @@ def _boxes(tree, leaves, refined):
         blo.append(a)
         bhi.append(b)
         own.append(np.full(a.shape[0], k))
+    if not blo:  # a tree with no leaf free of critical points (a NEAR tree still undecided)
+        return np.zeros((0, tree.dim)), np.zeros((0, tree.dim)), np.zeros(0, dtype=np.int64)
     return np.concatenate(blo), np.concatenate(bhi), np.concatenate(own)
 
 
