@@ -20,7 +20,11 @@ intersected with ``[epsilon, inf)`` and ``J`` with ``[J floor, inf)`` (values on
 re-proved ``inf_grad_J``; and ``sup_R_upper`` at least every leaf bound. Each box is first
 evaluated in the checker's directed rounding (:mod:`.directed`, batched), and in arb balls, then
 arb end points, where that does not prove it. The leaves' claims and boxes come from the
-navigation record, which the navigation re-check proves (this re-check relies on it).
+navigation record, which the navigation re-check proves (this re-check relies on it). For a
+split navigation record the part ``"near"`` lists the NEAR tree's no-critical-point leaves, boxes
+over ``(a, x)``, ``a_j = q_j - x``, re-proved with every expression at ``q = a + x`` (the checker's
+``tx``) and the mean-value form's x-derivative at fixed a; FAR's ``covered`` leaves are not
+no-critical-point leaves.
 """
 
 from __future__ import annotations

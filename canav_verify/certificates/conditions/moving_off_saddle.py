@@ -24,6 +24,12 @@ undecided leaves is the largest box bound; the witness side is ``R`` at the best
 of those leaves in F3 (floats, then 60 digits). Each law's ``log10 mu_min`` follows as on all of
 F3 (``inf c`` over F3 bounds ``inf c`` over the subset).
 
+A split navigation record (:mod:`canav_verify.navigation.relative`: a FAR tree over ``(q, x)``
+whose ``covered`` leaves lie in a NEAR tree over ``(a, x)``, ``a_j = q_j - x``) has its
+no-critical-point leaves in both trees: NEAR's are bounded with the evaluators compiled at ``q = a
++ x``, and the mean-value form's derivative in x at fixed a is ``d/dx + sum_j d/dq_j``; the record
+lists NEAR's part under ``"near"``.
+
 Not computed for eq 51 (the communication-noise receiver): its J is not C1 (near-field kink,
 shadow chords), so neither R nor the mean-value form is defined across a kink.
 

@@ -557,6 +557,7 @@ def _off_saddle(ctx, own, *, sup_J, sup_beta) -> dict | None:
                                                   "undecided_boxes", "undecided_volume")},
             "boxes": summ["boxes"], "boxes_meeting_F3": summ["boxes_meeting_F3"],
             "leaves": summ["leaves"], "refined_leaves": summ["refined_leaves"],
+            **({"near_leaves": summ["near_leaves"]} if "near_leaves" in summ else {}),  # split
             "converged": summ["converged"], "gap_target": summ["gap_target"],
             "seconds": summ["seconds"],
             "witness": None if w is None else {"q": [list(v) for v in w.q], "x": list(w.x)},

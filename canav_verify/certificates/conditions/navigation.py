@@ -115,6 +115,8 @@ def advice(model: NavigationModel, quantities, fmt, *, n_robots: int, epsilon: f
         hint = (f"certified: {saddles} saddle, {free} "
                 f"no-critical-point, {c.get('radial', 0)} radial and {c.get('outside', 0)} "
                 "outside leaves")
+        if c.get("covered"):  # a split record: FAR's leaves inside NEAR (navigation/relative.py)
+            hint += f" ({c['covered']} covered leaves closed by the NEAR tree over (a, x))"
     elif model.verdict == "fails":
         hint = "a spurious local minimum is proved: raise κ (canav certify --find-kappa)"
     else:
