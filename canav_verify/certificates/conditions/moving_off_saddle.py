@@ -472,11 +472,14 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         if not sum(o.size for o in opens) or time.perf_counter() - t0 > budget_s or room <= 0:
             break
         rounds += 1
-        # the largest bounds of both trees first
+        # the largest bounds of both trees first; among equal ones (+inf) the largest boxes
+        # (a box over (a, x) has the volume of its image over (q, x): the shear's det is 1)
         b = np.concatenate([P.bound[o] for P, o in zip(parts, opens, strict=True)])
+        vol = np.concatenate([np.prod(P.bhi[o] - P.blo[o], axis=1)
+                              for P, o in zip(parts, opens, strict=True)])
         which = np.concatenate([np.full(o.size, i) for i, o in enumerate(opens)])
         idx = np.concatenate(opens)
-        pick = np.argsort(-b, kind="stable")[:room]
+        pick = np.lexsort((-vol, -b))[:room]
         for i, P in enumerate(parts):
             sel = idx[pick[which[pick] == i]]  # largest bound first, as in one tree
             if sel.size:
