@@ -362,7 +362,12 @@ def render_derivation(n_robots: int = 2, n_obstacles: int = 1) -> str:
             "Each law needs $\\log_{10}\\mu > \\log_{10}\\sup R - \\log_{10}\\inf_{F3} c$ as on "
             "all of F3 (`certificates/conditions/moving_off_saddle.py`; re-proved by "
             "`checker/moving_off_saddle_replay.py`). It says where psi decreases off the boxes "
-            "NF closed as saddles or left undecided, not that the robots converge.\n")
+            "NF closed as saddles or left undecided, not that the robots converge. Over a "
+            "split NF record (round 8) NEAR's leaves are boxes over $(a, x)$, $a_j = q_j - x$: "
+            "the pieces are taken at $q = a + x$, and the mean-value form's derivative in x "
+            "at fixed a is $\\partial_x + \\sum_j \\partial_{q_j}$ (the chain rule through "
+            "$q_j = a_j + x$); FAR's covered leaves are not listed (their points lie in "
+            "NEAR's leaves).\n")
     noise = build_model(ModelSpec.symbolic(n_robots, n_obstacles, receiver="communication-noise"))
     section("Communication-noise receiver (eq 51)", "With $f(q_j) = \\alpha (\\|q_j - x\\| - "
             "r_s)^2 + \\sigma_j^2$ ($\\sigma_j^2 = 0$ here; pluggable in `ModelSpec.sigma2`):\n\n"
