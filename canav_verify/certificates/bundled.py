@@ -48,6 +48,9 @@ BUDGET_OVERRIDES = {
     # issue 14: paper-fig3's NF holds in about 1.25 M boxes (round 8: the NEAR tree in relative
     # coordinates and the cone claim's joint bound; round 7: 9.5e-6 undecided after 7.58 M); a cap
     "paper-fig3": {"navigation_max_boxes": 4_000_000},
+    # round 8: NF holds in about 1.39 M boxes (127 s on 2 workers); paper-fig5 stays undecided
+    # (0.0085 of its root box after 2.96 M boxes, 242 s) and keeps the small budget
+    "ref-two-robots-one-obstacle": {"navigation_max_boxes": 4_000_000},
 }
 
 SKIPPED: dict[str, str] = {}
