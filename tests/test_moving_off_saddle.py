@@ -305,3 +305,22 @@ def test_no_statement_over_an_empty_set():
     assert r.verdict == "inconclusive"
     assert not np.any((tree.claims == NO_CRITICAL) | (tree.claims == RADIAL))
     assert OS.off_saddle(p, r.record, **_kw(p, cert)) is None
+
+
+def test_an_unbounded_sound_side_records_no_leaf(one, monkeypatch):
+    """sup R <= +inf claims nothing: the prover then keeps no leaf (paper-fig3's deep NF record
+    gave 17 MB of leaves for it), the checker accepts the compact record, and a finite sound
+    side still needs every leaf (the compact form with a finite sup is malformed)."""
+    p, cert, nav, kw, rec, summ, _ = one
+    real = OS._Part.record
+
+    def unbounded(self):
+        r, lb = real(self)
+        return r, np.full_like(lb, np.inf)
+
+    monkeypatch.setattr(OS._Part, "record", unbounded)
+    rec_inf, summ_inf, _ = OS.off_saddle(p, nav, budget_s=60.0, max_boxes=2_000, **kw)
+    assert summ_inf["sup_R_upper"] == math.inf
+    assert set(rec_inf) == {"format", "sup_R_upper", "leaves_recorded"}
+    assert _recheck(p, nav, kw, json.loads(json.dumps(rec_inf))) == ""
+    assert "malformed" in _recheck(p, nav, kw, dict(rec_inf, sup_R_upper=1.0))

@@ -49,7 +49,8 @@ def split():
     r = prove_navigation(p, kappa=ws.navigation.kappa, delta=c.delta, budget_s=60.0,
                          max_boxes=8000, near=8.0)
     kw = dict(j_floor=MT.J_floor(p, c.delta), delta=c.delta, epsilon=c.epsilon, grad_floor=0.0)
-    rec, summ, w = OS.off_saddle(p, r.record, budget_s=60.0, max_boxes=4000, **kw)
+    rec, summ, w = OS.off_saddle(p, r.record, budget_s=60.0, max_boxes=4000,
+                                 keep_unbounded=True, **kw)
     return p, r.record, kw, rec, summ, w
 
 
@@ -243,6 +244,6 @@ def test_a_near_tree_with_no_free_leaf_re_checks(split):
                          max_boxes=1500, near=8.0)
     near = NavigationTree.from_dict(r.record["near"]["tree"])
     assert not np.any(np.isin(near.claims, FREE))
-    out = OS.off_saddle(p, r.record, budget_s=60.0, max_boxes=500, **kw)
+    out = OS.off_saddle(p, r.record, budget_s=60.0, max_boxes=500, keep_unbounded=True, **kw)
     assert out is not None and out[0]["near"]["n_leaves"] == 0
     assert _recheck(p, r.record, kw, out[0]) == ""

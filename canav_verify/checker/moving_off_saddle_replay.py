@@ -30,6 +30,7 @@ no-critical-point leaves.
 from __future__ import annotations
 
 import base64
+import math
 
 import numpy as np
 from flint import arb
@@ -427,6 +428,8 @@ def recheck_off_saddle(record, nav_record, prepared, *, kappa, j_floor, grad_flo
     try:
         if record.get("format") != FORMAT:
             return f"format: expected {FORMAT!r}"
+        if "leaves" not in record and float(record.get("sup_R_upper", 0.0)) == math.inf:
+            return ""  # the compact record: sup R <= +inf claims nothing, no leaf is listed
         near_nav = nav_record.get("near")
         if (near_nav is None) != (record.get("near") is None):
             return ("near: the navigation record has a NEAR tree and the off-saddle record no "

@@ -380,7 +380,7 @@ class _Part:
 
 def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, seed=0,
                budget_s: float | None = None, max_boxes: int | None = None,
-               gap: float | None = None):
+               gap: float | None = None, keep_unbounded: bool = False):
     """Bound ``sup R`` over F3 minus the navigation record's saddle and undecided leaves.
 
     A split record (:mod:`canav_verify.navigation.relative`) has two trees: FAR over ``(q, x)``
@@ -408,6 +408,10 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
         The refinement stops when every box bound is within ``1 + gap`` of the witness side,
         after ``budget_s`` seconds, or when it has added ``max_boxes`` boxes to the leaves of
         both trees (default: :data:`BUDGET_S`, :data:`MAX_BOXES`, :data:`GAP`).
+    keep_unbounded : bool
+        Keep every leaf in the record when the sound side is +inf (default: an upper side of
+        +inf claims nothing, so the record is then ``{"format", "sup_R_upper": "inf"}``: 17 MB
+        less on paper-fig3); the tests of the per-leaf replay set it.
 
     Returns
     -------
@@ -496,6 +500,8 @@ def off_saddle(prepared, nav_record, *, j_floor, grad_floor, delta, epsilon, see
     sup = max(float(allb.max()), 0.0)
     # JSON has no infinity (the writer would make it null): an unbounded sup is "inf"
     record["sup_R_upper"] = float(sup) if math.isfinite(sup) else "inf"
+    if not (math.isfinite(sup) or keep_unbounded):  # sup R <= +inf claims nothing
+        record = {"format": FORMAT, "sup_R_upper": "inf", "leaves_recorded": False}
     n_boxes = [int(P.kind.size) for P in parts]
     summary = {"sup_R_upper": sup, "sup_R_lower": best_R, "boxes": sum(n_boxes),
                "boxes_meeting_F3": int(sum(np.count_nonzero(P.kind != MISS) for P in parts)),
