@@ -171,10 +171,11 @@ def test_saddle_boxes_of_the_navigation_record(fig2):
 
 
 def test_an_inconclusive_navigation_record_is_said_so():
-    """paper-fig3's committed NF record is inconclusive (undecided boxes): the statement must not
-    say that the critical points were excluded."""
-    p = prepare(load_scenario("paper-fig3"))
-    cert = json.loads((ROOT / "certificates" / "paper-fig3" / "certificate.json").read_text())
+    """paper-fig5's committed NF record is inconclusive (undecided boxes; paper-fig3's holds since
+    round 8): the statement must not say that the critical points were excluded."""
+    p = prepare(load_scenario("paper-fig5"))
+    cert = json.loads((ROOT / "certificates" / "paper-fig5" / "certificate.json").read_text())
+    assert cert["conditions"]["navigation"]["verdict"] == "inconclusive"
     s = saddle_summary(p, cert["proof"]["navigation"])
     assert s["undecided_boxes"] == cert["conditions"]["navigation"]["leaf_counts"]["undecided"]
     text = MT._nf_saddle(SimpleNamespace(saddle=s))["statement"]
