@@ -39,11 +39,12 @@ def test_committed_certificate_is_current(name):
 
 
 SLOW_CHECKS = {"paper-fig2", "paper-fig2-moving", "paper-fig4", "paper-fig5", "ref-three-robots",
-               "ref-two-robots-certified"}
+               "ref-two-robots-certified", "ref-two-robots-one-obstacle"}
 """Checked in the slow suite only: about 120 s (paper-fig2 and -fig2-moving, with their
 navigation-function records), 21 s and 20 s on 2 cores; paper-fig4 (eq 51) about 90 s;
-ref-two-robots-certified (8.2 M boxes of NF record) about 20 s. The other scenarios are the fast
-representatives: paper-fig3 and ref-two-robots-one-obstacle for teams, the one-robot ones for a
+ref-two-robots-certified (8.2 M boxes of NF record) about 20 s; ref-two-robots-one-obstacle (its
+split NF record of 1.39 M boxes, round 8) about 20 s. The other scenarios are the fast
+representatives: paper-fig3 for teams (a split NF record that holds), the one-robot ones for a
 navigation-function record that holds, ref-one-robot-certified-moving for the moving target."""
 
 
